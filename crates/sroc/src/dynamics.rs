@@ -1,0 +1,262 @@
+//! Rigid-body dynamics: RNEA inverse dynamics, CRBA joint-space inertia, the bias terms
+//! `b(q, q̇)` and `g(q)`, forward dynamics and energies.
+//!
+//! Equation of motion (the plant): `A(q) q̈ + b(q, q̇) + g(q) + τ_f(q̇) = τ`, with `A` including
+//! the rotor armature `G² J_m` on its diagonal, `b` the Coriolis/centrifugal torques, `g` the
+//! gravity torques and `τ_f = B q̇` the viscous friction ([`Model::friction_torque`]).
+//! [`rnea`] returns `A q̈ + b + g` (no friction), exactly what Pinocchio's `rnea` and
+//! roboticstoolbox's friction-free `rne` return.
+//!
+//! All functions are allocation-free and work on fixed-size stack values.
+
+use crate::model::{JointKind, Model};
+use crate::spatial::{rot_z, JMat, JVec, Mat3, Vec3, MAX_DOF};
+use thiserror::Error;
+
+/// Errors from dynamics computations on finite inputs.
+#[derive(Debug, Error, Clone, Copy, PartialEq)]
+pub enum DynamicsError {
+    /// The joint-space inertia is not positive definite (a massless chain with no armature).
+    #[error("joint-space inertia is not positive definite")]
+    SingularInertia,
+    /// The result overflowed to a non-finite number.
+    #[error("non-finite result (inputs too large)")]
+    NonFinite,
+}
+
+/// Relative transforms `ⁱ⁻¹R_i`, `ⁱ⁻¹p_i` of every joint frame at `q`.
+#[inline(always)]
+fn relative(model: &Model, q: &JVec) -> ([Mat3; MAX_DOF], [Vec3; MAX_DOF]) {
+    let mut r = [Mat3::identity(); MAX_DOF];
+    let mut p = [Vec3::zeros(); MAX_DOF];
+    for (i, j) in model.joints().iter().enumerate() {
+        let s = q[i] + j.offset;
+        match j.kind {
+            JointKind::Revolute => {
+                r[i] = j.x_rot * rot_z(s);
+                p[i] = j.x_pos;
+            }
+            JointKind::Prismatic => {
+                r[i] = j.x_rot;
+                p[i] = j.x_pos + j.x_rot.column(2) * s;
+            }
+        }
+    }
+    (r, p)
+}
+
+fn rnea_impl(model: &Model, q: &JVec, qd: &JVec, qdd: &JVec, gravity: &Vec3) -> JVec {
+    let n = model.dof();
+    let joints = model.joints();
+    let (rel_r, rel_p) = relative(model, q);
+    let mut force = [Vec3::zeros(); MAX_DOF];
+    let mut moment = [Vec3::zeros(); MAX_DOF];
+    let z = Vec3::z();
+    let (mut w, mut wd, mut vd) = (Vec3::zeros(), Vec3::zeros(), -gravity);
+    for i in 0..n {
+        let j = &joints[i];
+        let rt = rel_r[i].transpose();
+        let p = &rel_p[i];
+        let vd_new = rt * (vd + wd.cross(p) + w.cross(&w.cross(p)));
+        let w_in = rt * w;
+        let wd_in = rt * wd;
+        match j.kind {
+            JointKind::Revolute => {
+                let wz = z * qd[i];
+                w = w_in + wz;
+                wd = wd_in + w_in.cross(&wz) + z * qdd[i];
+                vd = vd_new;
+            }
+            JointKind::Prismatic => {
+                w = w_in;
+                wd = wd_in;
+                vd = vd_new + 2.0 * w.cross(&(z * qd[i])) + z * qdd[i];
+            }
+        }
+        let c = &j.com;
+        let ac = vd + wd.cross(c) + w.cross(&w.cross(c));
+        force[i] = ac * j.mass;
+        moment[i] = j.inertia_com * wd + w.cross(&(j.inertia_com * w));
+    }
+    let mut tau = JVec::zeros();
+    let (mut f, mut m) = (Vec3::zeros(), Vec3::zeros());
+    for i in (0..n).rev() {
+        let j = &joints[i];
+        // f, m hold the wrench of link i+1 on link i, already expressed in frame i.
+        let fi = force[i] + f;
+        let mi = moment[i] + m + j.com.cross(&force[i]) + next_moment_arm(&rel_p, i, n).cross(&f);
+        tau[i] = match j.kind {
+            JointKind::Revolute => mi.z,
+            JointKind::Prismatic => fi.z,
+        } + j.armature * qdd[i];
+        let r = &rel_r[i];
+        f = r * fi;
+        m = r * mi;
+    }
+    tau
+}
+
+#[inline(always)]
+fn next_moment_arm(rel_p: &[Vec3; MAX_DOF], i: usize, n: usize) -> Vec3 {
+    if i + 1 < n {
+        rel_p[i + 1]
+    } else {
+        Vec3::zeros()
+    }
+}
+
+/// Recursive Newton–Euler inverse dynamics: `τ = A(q) q̈ + b(q, q̇) + g(q)` (armature included,
+/// friction excluded).
+///
+/// Forward pass (joint frame `i`, `R = ⁱ⁻¹R_i`, revolute joint about `z`):
+/// `ωᵢ = Rᵀωᵢ₋₁ + q̇ᵢ z`, `ω̇ᵢ = Rᵀω̇ᵢ₋₁ + Rᵀωᵢ₋₁ × q̇ᵢ z + q̈ᵢ z`,
+/// `v̇ᵢ = Rᵀ(v̇ᵢ₋₁ + ω̇ᵢ₋₁ × pᵢ + ωᵢ₋₁ × (ωᵢ₋₁ × pᵢ))`, with `v̇₀ = −g`;
+/// `Fᵢ = m(v̇ᵢ + ω̇ᵢ × c + ωᵢ × (ωᵢ × c))`, `Nᵢ = I_c ω̇ᵢ + ωᵢ × I_c ωᵢ`.
+/// Backward pass: `fᵢ = Fᵢ + R fᵢ₊₁`, `nᵢ = Nᵢ + R nᵢ₊₁ + c × Fᵢ + pᵢ₊₁ × R fᵢ₊₁`,
+/// `τᵢ = nᵢ·z + G²J_m q̈ᵢ` (or `fᵢ·z` for a prismatic joint).
+///
+/// ```
+/// use sroc::{dynamics::rnea, model::robots};
+/// let puma = robots::puma560();
+/// let z = sroc::JVec::zeros();
+/// let g = rnea(&puma, &puma.pose("qz").unwrap(), &z, &z);
+/// // AKB gravity load at q = 0 (puma560.md §3.3): [0, −36.9858, 0.2489, 0, 0, 0].
+/// assert!((g[1] + 36.9858).abs() < 1e-4 && (g[2] - 0.2489).abs() < 1e-4);
+/// ```
+pub fn rnea(model: &Model, q: &JVec, qd: &JVec, qdd: &JVec) -> JVec {
+    rnea_impl(model, q, qd, qdd, &model.gravity())
+}
+
+/// Gravity torques `g(q)`: the torques that hold the arm still, `rnea(q, 0, 0)`.
+pub fn gravity_torque(model: &Model, q: &JVec) -> JVec {
+    let z = JVec::zeros();
+    rnea_impl(model, q, &z, &z, &model.gravity())
+}
+
+/// Coriolis and centrifugal torques `b(q, q̇) = C(q, q̇) q̇`: `rnea(q, q̇, 0)` with gravity off.
+pub fn coriolis_torque(model: &Model, q: &JVec, qd: &JVec) -> JVec {
+    rnea_impl(model, q, qd, &JVec::zeros(), &Vec3::zeros())
+}
+
+/// Nonlinear effects `b(q, q̇) + g(q)` in one pass: `rnea(q, q̇, 0)`.
+pub fn nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> JVec {
+    rnea_impl(model, q, qd, &JVec::zeros(), &model.gravity())
+}
+
+/// Composite-rigid-body algorithm: the joint-space inertia `A(q)` (kinetic-energy matrix),
+/// armature `G² J_m` included on the diagonal. Entries past `n` form an identity block, so the
+/// padded matrix stays positive definite.
+///
+/// Composite inertias are accumulated tip to base as `(m, h = m c, I_O)` about each joint
+/// frame's origin; moving one to its parent frame (`R`, origin at `p`) uses
+/// `h' = R h + m p`, `I' = R I Rᵀ + 2(h_R·p) E − h_R pᵀ − p h_Rᵀ + m(|p|² E − p pᵀ)`.
+/// Then `A_ii = Sᵢᵀ Iᶜᵢ Sᵢ`, and the wrench `Iᶜᵢ Sᵢ` carried down the chain gives `A_ji`.
+///
+/// ```
+/// use sroc::{dynamics::crba, model::robots};
+/// let puma = robots::puma560();
+/// let a = crba(&puma, &puma.pose("qz").unwrap());
+/// // AKB inertia at q = 0 (puma560.md §3.3): diagonal [4.2740, 6.7967, 1.1787, 0.2040, 0.1817, 0.2059].
+/// assert!((a[(0, 0)] - 4.2740).abs() < 1e-4 && (a[(1, 1)] - 6.7967).abs() < 1e-4);
+/// assert_eq!(a[(7, 7)], 1.0);
+/// ```
+pub fn crba(model: &Model, q: &JVec) -> JMat {
+    let n = model.dof();
+    let joints = model.joints();
+    let (rel_r, rel_p) = relative(model, q);
+    let mut mass = [0.0; MAX_DOF];
+    let mut h = [Vec3::zeros(); MAX_DOF];
+    let mut inertia = [Mat3::zeros(); MAX_DOF];
+    for (i, j) in joints.iter().enumerate() {
+        let c = &j.com;
+        mass[i] = j.mass;
+        h[i] = c * j.mass;
+        inertia[i] = j.inertia_com + (Mat3::identity() * c.norm_squared() - c * c.transpose()) * j.mass;
+    }
+    for i in (1..n).rev() {
+        let r = &rel_r[i];
+        let p = &rel_p[i];
+        let m = mass[i];
+        let hr = r * h[i];
+        let ir = r * inertia[i] * r.transpose()
+            + Mat3::identity() * (2.0 * hr.dot(p) + m * p.norm_squared())
+            - hr * p.transpose()
+            - p * hr.transpose()
+            - p * p.transpose() * m;
+        mass[i - 1] += m;
+        h[i - 1] += hr + p * m;
+        inertia[i - 1] += ir;
+    }
+    let mut a = JMat::identity();
+    let z = Vec3::z();
+    for i in 0..n {
+        let (mut f, mut mo) = match joints[i].kind {
+            JointKind::Revolute => (z.cross(&h[i]), inertia[i] * z),
+            JointKind::Prismatic => (z * mass[i], h[i].cross(&z)),
+        };
+        a[(i, i)] = project(joints[i].kind, &f, &mo) + joints[i].armature;
+        for k in (0..i).rev() {
+            // Carry the wrench from frame k+1 into frame k.
+            let r = &rel_r[k + 1];
+            f = r * f;
+            mo = r * mo + rel_p[k + 1].cross(&f);
+            let v = project(joints[k].kind, &f, &mo);
+            a[(k, i)] = v;
+            a[(i, k)] = v;
+        }
+    }
+    a
+}
+
+#[inline(always)]
+fn project(kind: JointKind, f: &Vec3, m: &Vec3) -> f64 {
+    match kind {
+        JointKind::Revolute => m.z,
+        JointKind::Prismatic => f.z,
+    }
+}
+
+/// Forward dynamics: `q̈ = A⁻¹ (τ − b − g − τ_f)` (viscous friction `τ_f = B q̇` included),
+/// by CRBA and a Cholesky solve.
+///
+/// ```
+/// use sroc::{dynamics::{forward_dynamics, rnea}, model::robots};
+/// let puma = robots::puma560();
+/// let q = puma.joint_vector("q", &[0.1, -0.4, 0.2, 0.3, 0.9, -0.5]).unwrap();
+/// let qd = puma.joint_vector("qd", &[0.5, -0.2, 0.1, 0.0, 1.0, 0.3]).unwrap();
+/// let qdd = puma.joint_vector("qdd", &[1.0, 2.0, -1.0, 0.5, 0.0, 3.0]).unwrap();
+/// let tau = rnea(&puma, &q, &qd, &qdd);
+/// let back = forward_dynamics(&puma, &q, &qd, &tau).unwrap();
+/// assert!((back - qdd).norm() < 1e-9);
+/// ```
+pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+    let rhs = tau - nonlinear_effects(model, q, qd) - model.friction_torque(qd);
+    let chol = nalgebra::linalg::Cholesky::new(crba(model, q)).ok_or(DynamicsError::SingularInertia)?;
+    let qdd = chol.solve(&rhs);
+    if qdd.iter().all(|x| x.is_finite()) {
+        Ok(qdd)
+    } else {
+        Err(DynamicsError::NonFinite)
+    }
+}
+
+/// Kinetic energy `T = ½ q̇ᵀ A(q) q̇` (J), armature included.
+pub fn kinetic_energy(model: &Model, q: &JVec, qd: &JVec) -> f64 {
+    0.5 * qd.dot(&(crba(model, q) * qd))
+}
+
+/// Potential energy `U = −Σᵢ mᵢ gᵀ cᵢ` (J), `cᵢ` the world position of link `i`'s centre of mass
+/// (zero at the base origin; the convention of Pinocchio's `computePotentialEnergy`).
+pub fn potential_energy(model: &Model, q: &JVec) -> f64 {
+    let kin = crate::kinematics::forward_kinematics(model, q);
+    let g = model.gravity();
+    model
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(i, j)| {
+            let (r, p) = kin.joint_frame(i);
+            -j.mass * g.dot(&(p + r * j.com))
+        })
+        .sum()
+}
