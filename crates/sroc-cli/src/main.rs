@@ -1,1 +1,65 @@
-fn main(){}
+//! `sroc`: singularity-robust operational-space control from the command line.
+//!
+//! Exit codes: 0 success, 2 bad input (arguments, robot files, values), 1 any other failure.
+
+mod args;
+mod inspect;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Singularity-robust operational-space control of serial manipulators.
+#[derive(Parser)]
+#[command(name = "sroc", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Kinematics and dynamics of a robot at one state: pose, Jacobian, det J, singular values,
+    /// mass matrix, gravity and Coriolis torques.
+    Inspect(inspect::InspectArgs),
+}
+
+/// A failure, classified by who must fix it.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// The user's input is wrong (exit code 2).
+    #[error("{0}")]
+    Input(String),
+    /// Something else failed (exit code 1).
+    #[error("{0}")]
+    Other(String),
+}
+
+impl From<sroc::ModelError> for CliError {
+    fn from(e: sroc::ModelError) -> Self {
+        CliError::Input(e.to_string())
+    }
+}
+
+impl From<sroc_io::IoError> for CliError {
+    fn from(e: sroc_io::IoError) -> Self {
+        CliError::Input(e.to_string())
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Inspect(a) => inspect::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(CliError::Input(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+        Err(CliError::Other(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -10,7 +10,9 @@
 
 pub mod dynamics;
 pub mod kinematics;
+pub mod linalg;
 pub mod model;
+pub mod singularity;
 pub mod spatial;
 
 pub use model::{Model, ModelError};

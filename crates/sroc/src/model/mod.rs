@@ -21,7 +21,10 @@
 //! the *base frame* in user-facing output (it coincides with DH frame 0 when the base transform
 //! is the identity, as for every built-in robot).
 
+pub mod catalog;
 pub mod robots;
+
+pub use catalog::{LostDirection, Measure, SingularityDecl, SingularityType};
 
 use crate::spatial::{iso, rot_x, rot_z, rotation, Iso3, JVec, Mat3, Vec3, MAX_DOF};
 use nalgebra::Translation3;
@@ -344,6 +347,7 @@ pub struct Model {
     task_axes: TaskAxes,
     poses: Vec<NamedPose>,
     convention: Option<DhConvention>,
+    singularities: Vec<SingularityDecl>,
 }
 
 impl Model {
@@ -386,6 +390,10 @@ impl Model {
     /// DH convention, if the model was built from DH parameters.
     pub fn convention(&self) -> Option<DhConvention> {
         self.convention
+    }
+    /// The declared singularity catalog (empty: the SVD is used).
+    pub fn singularities(&self) -> &[SingularityDecl] {
+        &self.singularities
     }
     /// Looks up a named pose.
     pub fn pose(&self, name: &str) -> Result<JVec, ModelError> {
@@ -474,6 +482,7 @@ pub struct ModelBuilder {
     control_point: Option<ControlPoint>,
     task_axes: TaskAxes,
     poses: Vec<NamedPose>,
+    singularities: Vec<SingularityDecl>,
 }
 
 impl ModelBuilder {
@@ -489,7 +498,13 @@ impl ModelBuilder {
             control_point: None,
             task_axes: TaskAxes::ALL,
             poses: Vec::new(),
+            singularities: Vec::new(),
         }
+    }
+    /// Declares a named singularity (see [`catalog`]).
+    pub fn singularity(mut self, s: SingularityDecl) -> Self {
+        self.singularities.push(s);
+        self
     }
     /// Appends a joint (and the link it moves).
     pub fn joint(mut self, j: JointSpec) -> Self {
@@ -659,11 +674,63 @@ impl ModelBuilder {
             task_axes: self.task_axes,
             poses: Vec::new(),
             convention,
+            singularities: Vec::new(),
         };
         for p in &self.poses {
             model.joint_vector(&format!("pose '{}'", p.name), &p.q)?;
         }
-        Ok(Model { poses: self.poses, ..model })
+        for (k, d) in self.singularities.iter().enumerate() {
+            let f = |what: &str| format!("singularity '{}' {what}", if d.name.is_empty() { k.to_string() } else { d.name.clone() });
+            if d.name.is_empty() || self.singularities[..k].iter().any(|o| o.name == d.name) {
+                return Err(invalid(f("name"), "a unique, non-empty name"));
+            }
+            if !(d.threshold.is_finite() && d.threshold > 0.0) {
+                return Err(invalid(f("threshold"), format!("a finite threshold > 0, got {}", d.threshold)));
+            }
+            check_frame(&f("frame"), d.frame, n)?;
+            if d.associated_joint >= n {
+                return Err(invalid(f("associated joint"), format!("a joint in 1..={n}, got {}", d.associated_joint + 1)));
+            }
+            match d.measure {
+                Measure::JointSine { joint, offset, scale } => {
+                    if joint >= n {
+                        return Err(invalid(f("measure joint"), format!("a joint in 1..={n}, got {}", joint + 1)));
+                    }
+                    check_finite(&f("measure"), &[offset, scale])?;
+                }
+                Measure::PointCoordinate { frame, axis, scale } => {
+                    check_frame(&f("measure frame"), frame, n)?;
+                    if axis > 2 {
+                        return Err(invalid(f("measure axis"), "x, y or z"));
+                    }
+                    check_finite(&f("measure"), &[scale])?;
+                }
+                Measure::TaskDeterminant | Measure::SigmaMin => {}
+            }
+            match d.direction {
+                LostDirection::InFrame(v) => {
+                    check_finite(&f("direction"), v.as_slice())?;
+                    if (v.norm() - 1.0).abs() > 1e-9 {
+                        return Err(invalid(f("direction"), format!("a unit 6-vector, got norm {}", v.norm())));
+                    }
+                }
+                LostDirection::TowardControlPoint { from } => check_frame(&f("direction frame"), from, n)?,
+                LostDirection::LinearBlock { joints } => {
+                    if joints == 0 || joints > n || joints > 6 {
+                        return Err(invalid(f("direction joints"), format!("1..={}, got {joints}", n.min(6))));
+                    }
+                }
+                LostDirection::Svd => {}
+            }
+        }
+        Ok(Model { poses: self.poses, singularities: self.singularities, ..model })
+    }
+}
+
+fn check_frame(field: &str, f: FrameId, n: usize) -> Result<(), ModelError> {
+    match f {
+        FrameId::Link(k) if k == 0 || k > n => Err(invalid(field, format!("a link frame in 1..={n}, got {k}"))),
+        _ => Ok(()),
     }
 }
 

@@ -4,7 +4,7 @@
 //! |---|---|
 //! | `puma560` | PUMA 560, Armstrong–Khatib–Burdick (1986) modified-DH kinematic and inertial parameters, as transcribed by Corke (`mdl_puma560akb.m`), with rotor inertia; the paper's Table 3. Control point at the wrist centre, oriented as frame 6. |
 //! | `puma560-std` | roboticstoolbox-python's standard-DH `Puma560` (pedestal 0.67183 m, viscous friction), so that its documented test vectors can be checked. |
-//! | `planar2` | planar two-link arm moving in the base x–y plane under gravity `−y`: the type I (elbow) example of the paper's Fig. 1. |
+//! | `planar2` | planar two-link arm moving in the base x–y plane under gravity `−y`: the type I (elbow) example of the paper's Fig. 1; `s = a1 a2 sin q2 = det J`. |
 
 use super::*;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
@@ -73,6 +73,9 @@ pub fn puma560() -> Model {
                 .with_limits(Limits { torque: PUMA560_TORQUE_LIMITS[i], ..Limits::default() }),
         );
     }
+    for s in puma560_singularities(a[3], d[3]) {
+        b = b.singularity(s);
+    }
     b.control_point("wrist_centre", FrameId::Link(6), Iso3::identity())
         .pose("qz", &[0.0; 6])
         .pose("qr", &[0.0, -FRAC_PI_2, FRAC_PI_2, 0.0, 0.0, 0.0])
@@ -80,6 +83,66 @@ pub fn puma560() -> Model {
         .pose("qn", &[0.0, -3.0 * FRAC_PI_4, 0.0, 0.0, FRAC_PI_4, PI])
         .build()
         .expect("built-in puma560 is valid")
+}
+
+/// The PUMA 560's three singularities with the control point at the wrist centre (paper eq.
+/// 18–19 and §7; `det J = det J11 · det J22`):
+///
+/// | name | factor `s_k(q)` | `s0_k` | singular frame, lost direction | joint | type |
+/// |---|---|---|---|---|---|
+/// | `elbow` | `d4 c3 − a3 s3` (zero at `θ3 ≈ 92.68°`, `−87.32°`) | 0.02 m | frame 2; the translation joints 1–3 reach least (≈ shoulder → wrist centre) | 3 | I, boundary |
+/// | `head` | `d4 s23 + a2 c2 + a3 c23` = wrist-centre `x` in frame 1 | 0.05 m | frame 1, translation along `y1` | 1 | I, boundary (see below) |
+/// | `wrist` | `−s5` | 0.1 (≈ 5.7°) | frame 4, rotation about `x4` | 4 | II |
+///
+/// The paper draws the elbow's lost direction along the line from the origin of frame 1 to
+/// the wrist centre; with the shoulder offset `d2 + d3 = 0.15 m` that line is only near the
+/// exactly lost translation, so the catalog uses the latter ([`LostDirection::LinearBlock`]),
+/// which is what the SVD finds at elbow lock.
+///
+/// **Head lock is type I here, not type II as the paper says.** The paper's reasoning (null
+/// motion is a rotation about axis 1 that keeps the wrist centre on the axis and only turns the
+/// lost direction) holds for a PUMA without shoulder offset, and [`crate::singularity::classify`]
+/// confirms type II for such a variant (`d2 + d3 = 0`; see the tests). With the real offset
+/// `d2 + d3 = 0.1501 m` along `y1` the wrist centre can never come closer than 0.1501 m to axis
+/// 1: head lock (`x` in frame 1 `= 0`) is the inner boundary of the workspace, the lost direction
+/// `y1` is the radial one, and the null motion (joint 1 with joints 2–3 compensating) changes
+/// `s_head` at first order (escape rate 0.126 of the gradient), so the arm leaves the region by
+/// null motion: type I, on the (inner) workspace boundary.
+pub fn puma560_singularities(a3: f64, d4: f64) -> [SingularityDecl; 3] {
+    let r = (d4 * d4 + a3 * a3).sqrt();
+    let delta = a3.atan2(d4);
+    [
+        SingularityDecl {
+            name: "elbow".into(),
+            measure: Measure::JointSine { joint: 2, offset: delta + FRAC_PI_2, scale: r },
+            threshold: 0.02,
+            frame: FrameId::Link(2),
+            direction: LostDirection::LinearBlock { joints: 3 },
+            associated_joint: 2,
+            kind: SingularityType::I,
+            boundary: true,
+        },
+        SingularityDecl {
+            name: "head".into(),
+            measure: Measure::PointCoordinate { frame: FrameId::Link(1), axis: 0, scale: 1.0 },
+            threshold: 0.05,
+            frame: FrameId::Link(1),
+            direction: LostDirection::InFrame(crate::spatial::Vec6::new(0.0, 1.0, 0.0, 0.0, 0.0, 0.0)),
+            associated_joint: 0,
+            kind: SingularityType::I,
+            boundary: true,
+        },
+        SingularityDecl {
+            name: "wrist".into(),
+            measure: Measure::JointSine { joint: 4, offset: 0.0, scale: -1.0 },
+            threshold: 0.1,
+            frame: FrameId::Link(4),
+            direction: LostDirection::InFrame(crate::spatial::Vec6::new(0.0, 0.0, 0.0, 1.0, 0.0, 0.0)),
+            associated_joint: 3,
+            kind: SingularityType::II,
+            boundary: false,
+        },
+    ]
 }
 
 /// roboticstoolbox-python's standard-DH `Puma560` (`roboticstoolbox.models.DH.Puma560`, values
@@ -142,6 +205,16 @@ pub fn planar2() -> Model {
         .joint(link(0.5, 2.0).named("shoulder"))
         .joint(link(0.4, 1.5).named("elbow"))
         .gravity([0.0, -9.81, 0.0])
+        .singularity(SingularityDecl {
+            name: "elbow".into(),
+            measure: Measure::JointSine { joint: 1, offset: 0.0, scale: 0.5 * 0.4 },
+            threshold: 0.02,
+            frame: FrameId::Base,
+            direction: LostDirection::TowardControlPoint { from: FrameId::Base },
+            associated_joint: 1,
+            kind: SingularityType::I,
+            boundary: true,
+        })
         .control_point("tip", FrameId::Link(2), Iso3::identity())
         .task_axes(TaskAxes::PLANAR_XY)
         .pose("zero", &[0.0, 0.0])

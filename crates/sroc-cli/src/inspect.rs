@@ -1,0 +1,98 @@
+//! `sroc inspect`: one state of a robot, all in the base frame at the robot's control point.
+
+use crate::args::{self, fmt_row, rows};
+use crate::CliError;
+use clap::Args;
+use nalgebra::DMatrix;
+use serde_json::json;
+use sroc::dynamics::{coriolis_torque, crba, gravity_torque};
+use sroc::kinematics::{forward_kinematics, jacobian, Expressed, Point};
+
+/// Arguments of `sroc inspect`.
+#[derive(Args)]
+pub struct InspectArgs {
+    /// Built-in robot name (puma560, puma560-std, planar2) or a robot file (.toml, .urdf).
+    #[arg(long)]
+    robot: String,
+    /// Joint positions: comma-separated radians (e.g. 0,-0.5,1.2,0,0.3,0) or a pose name (qz).
+    #[arg(long, allow_hyphen_values = true)]
+    q: String,
+    /// Joint velocities, comma-separated rad/s (default zero).
+    #[arg(long, allow_hyphen_values = true)]
+    qd: Option<String>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs the command.
+pub fn run(a: &InspectArgs) -> Result<(), CliError> {
+    let model = args::robot(&a.robot)?;
+    let n = model.dof();
+    let q = args::joint_vector(&model, "--q", &a.q)?;
+    let qd = match &a.qd {
+        Some(t) => args::joint_vector(&model, "--qd", t)?,
+        None => sroc::JVec::zeros(),
+    };
+    let kin = forward_kinematics(&model, &q);
+    let pt = Point::control_point(&model);
+    let (r, p) = kin.point_frame(&model, &pt);
+    let j = jacobian(&model, &kin, &pt, Expressed::Base);
+    // The task Jacobian: the rows of the robot's controlled directions.
+    let axes = model.task_axes();
+    let task_rows: Vec<usize> = (0..6).filter(|k| axes.0[*k]).collect();
+    let jt = DMatrix::from_fn(task_rows.len(), n, |r, c| j[(task_rows[r], c)]);
+    let sv = jt.clone().svd(false, false).singular_values;
+    let manip = (&jt * jt.transpose()).determinant().max(0.0).sqrt();
+    let det_j = (jt.nrows() == n).then(|| jt.determinant());
+    let a_mat = crba(&model, &q);
+    let g = gravity_torque(&model, &q);
+    let b = coriolis_torque(&model, &q, &qd);
+    let head = |v: &sroc::JVec| v.as_slice()[..n].to_vec();
+    if a.json {
+        let mut o = json!({
+            "robot": model.name(),
+            "dof": n,
+            "control_point": model.control_point().name,
+            "q": head(&q),
+            "qd": head(&qd),
+            "position": p.as_slice(),
+            "rotation": rows(&r, 3, 3),
+            "jacobian": rows(&j, 6, n),
+            "task_rows": task_rows.iter().map(|k| ["vx", "vy", "vz", "wx", "wy", "wz"][*k]).collect::<Vec<_>>(),
+            "manipulability": manip,
+            "singular_values": sv.as_slice(),
+            "mass_matrix": rows(&a_mat, n, n),
+            "gravity": head(&g),
+            "coriolis": head(&b),
+        });
+        if let Some(d) = det_j {
+            o["det_j"] = json!(d);
+        }
+        return args::print_json(&o);
+    }
+    println!("robot {} ({} joints), control point '{}', base frame, SI units", model.name(), n, model.control_point().name);
+    println!("q  [rad]   {}", fmt_row(&head(&q)));
+    println!("qd [rad/s] {}", fmt_row(&head(&qd)));
+    println!("position [m] {}", fmt_row(p.as_slice()));
+    println!("rotation");
+    for row in rows(&r, 3, 3) {
+        println!("  {}", fmt_row(&row));
+    }
+    println!("jacobian (rows vx vy vz wx wy wz)");
+    for row in rows(&j, 6, n) {
+        println!("  {}", fmt_row(&row));
+    }
+    if let Some(d) = det_j {
+        println!("det J            {d:.6e}");
+    }
+    println!("manipulability   {manip:.6e}");
+    println!("singular values  {}", fmt_row(sv.as_slice()));
+    println!("mass matrix [kg m^2] (armature included)");
+    for row in rows(&a_mat, n, n) {
+        println!("  {}", fmt_row(&row));
+    }
+    println!("gravity torque g(q) [N m]     {}", fmt_row(&head(&g)));
+    println!("coriolis torque b(q,qd) [N m] {}", fmt_row(&head(&b)));
+    Ok(())
+}

@@ -1,0 +1,154 @@
+//! Small dense linear algebra on fixed-capacity matrices with runtime sizes (`m ≤ 6` task rows,
+//! `n ≤ MAX_DOF` joints), allocation-free.
+
+use crate::spatial::{Jac, JMat, Mat6, Vec6, MAX_DOF};
+use nalgebra::SMatrix;
+
+/// Singular value decomposition `J = U Σ Vᵀ` of an `m × n` matrix held in the top-left block of
+/// a [`Jac`], by one-sided (Hestenes) Jacobi rotations on `Jᵀ` (accurate for small singular
+/// values, unlike the eigenvalues of `J Jᵀ`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Svd {
+    /// Rows `m`.
+    pub m: usize,
+    /// Columns `n`.
+    pub n: usize,
+    /// Left singular vectors (columns `0..m` of the top-left `m × m` block), complete and
+    /// orthonormal even at a rank loss.
+    pub u: Mat6,
+    /// Singular values, descending; entries `≥ min(m, n)` are zero.
+    pub sigma: Vec6,
+    /// Right singular vectors: columns `0..n` (top-left `n × n` block), complete and
+    /// orthonormal; columns `≥ min(m, n)` (and those of zero `σ`) span the null space.
+    pub v: JMat,
+}
+
+/// Computes the SVD of the leading `m × n` block of `j`.
+///
+/// ```
+/// use sroc::{linalg::svd, spatial::Jac};
+/// let mut j = Jac::zeros();
+/// j[(0, 0)] = 3.0; j[(1, 1)] = -2.0; j[(0, 1)] = 1.0;
+/// let s = svd(&j, 2, 2);
+/// let u = s.u.fixed_view::<2, 2>(0, 0);
+/// let v = s.v.fixed_view::<2, 2>(0, 0);
+/// let sig = nalgebra::Matrix2::from_diagonal(&s.sigma.fixed_rows::<2>(0).into_owned());
+/// assert!((u * sig * v.transpose() - j.fixed_view::<2, 2>(0, 0)).norm() < 1e-12);
+/// ```
+pub fn svd(j: &Jac, m: usize, n: usize) -> Svd {
+    // B = Jᵀ (n × m); rotate its columns until orthogonal: Jᵀ U = V Σ.
+    let mut b: SMatrix<f64, MAX_DOF, 6> = SMatrix::zeros();
+    for r in 0..m {
+        for c in 0..n {
+            b[(c, r)] = j[(r, c)];
+        }
+    }
+    let mut u = Mat6::identity();
+    for _sweep in 0..40 {
+        let mut rotated = false;
+        for p in 0..m {
+            for q in p + 1..m {
+                let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
+                for k in 0..n {
+                    alpha += b[(k, p)] * b[(k, p)];
+                    beta += b[(k, q)] * b[(k, q)];
+                    gamma += b[(k, p)] * b[(k, q)];
+                }
+                if gamma.abs() <= 1e-15 * (alpha * beta).sqrt() || gamma == 0.0 {
+                    continue;
+                }
+                rotated = true;
+                let zeta = (beta - alpha) / (2.0 * gamma);
+                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = c * t;
+                for k in 0..n {
+                    let (bp, bq) = (b[(k, p)], b[(k, q)]);
+                    b[(k, p)] = c * bp - s * bq;
+                    b[(k, q)] = s * bp + c * bq;
+                }
+                for k in 0..m {
+                    let (up, uq) = (u[(k, p)], u[(k, q)]);
+                    u[(k, p)] = c * up - s * uq;
+                    u[(k, q)] = s * up + c * uq;
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    let mut sigma = Vec6::zeros();
+    for k in 0..m {
+        sigma[k] = b.column(k).norm();
+    }
+    // Sort descending (selection sort on ≤ 6 entries), permuting U and B alike.
+    for k in 0..m {
+        let mut best = k;
+        for l in k + 1..m {
+            if sigma[l] > sigma[best] {
+                best = l;
+            }
+        }
+        if best != k {
+            sigma.swap_rows(k, best);
+            u.swap_columns(k, best);
+            b.swap_columns(k, best);
+        }
+    }
+    let r = m.min(n);
+    let mut v = JMat::zeros();
+    let scale = sigma[0].max(f64::MIN_POSITIVE);
+    let mut filled = 0;
+    for k in 0..r {
+        if sigma[k] > 1e-13 * scale {
+            v.column_mut(k).copy_from(&(b.column(k) / sigma[k]));
+            filled = k + 1;
+        } else {
+            break;
+        }
+    }
+    complete_basis(&mut v, filled, n);
+    for k in n..MAX_DOF {
+        v[(k, k)] = 1.0;
+    }
+    Svd { m, n, u, sigma, v }
+}
+
+/// Fills columns `filled..n` of `v` (size `n` used) with an orthonormal completion of the
+/// first `filled` orthonormal columns (Gram–Schmidt on the unit vectors, twice for accuracy).
+fn complete_basis(v: &mut JMat, mut filled: usize, n: usize) {
+    for e in 0..n {
+        if filled >= n {
+            break;
+        }
+        let mut x = nalgebra::SVector::<f64, MAX_DOF>::zeros();
+        x[e] = 1.0;
+        for _ in 0..2 {
+            for k in 0..filled {
+                let c = v.column(k).dot(&x);
+                x -= v.column(k) * c;
+            }
+        }
+        let nx = x.norm();
+        if nx > 1e-6 {
+            v.column_mut(filled).copy_from(&(x / nx));
+            filled += 1;
+        }
+    }
+}
+
+impl Svd {
+    /// Smallest singular value of the `min(m, n)` (zero when `n < m`).
+    pub fn sigma_min(&self) -> f64 {
+        if self.n < self.m {
+            0.0
+        } else {
+            self.sigma[self.m.min(self.n) - 1]
+        }
+    }
+    /// Number of singular values below `tol` among the `m`: the rank loss `d` of the task.
+    pub fn rank_loss(&self, tol: f64) -> usize {
+        (0..self.m).filter(|k| self.sigma[*k] < tol).count()
+    }
+}

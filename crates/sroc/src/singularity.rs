@@ -1,0 +1,370 @@
+//! Singularity identification (paper §2 and §4; `algorithm.md` §1).
+//!
+//! * Generic measures of the task Jacobian `J_t` (the rows of [`crate::model::TaskAxes`]):
+//!   `s(q) = det J_t` (`m = n`) or `det(J_t J_tᵀ)` (`m < n`), Yoshikawa manipulability
+//!   `w = √det(J_t J_tᵀ)`, smallest singular value, condition number, and the SVD
+//!   `J_t = U Σ Vᵀ` with the degenerate task directions (columns of `U` whose `σ < tol`) and the
+//!   joint motions that produce no task motion (columns of `V`): [`measures`].
+//! * The robot's declared catalog ([`crate::model::catalog`]): each factor `s_k(q)`, its region
+//!   `|s_k| ≤ s0_k`, and its lost direction in the base frame: [`region_state`].
+//! * Type classification by a numerical test: [`classify`].
+//!
+//! Everything here is allocation-free.
+
+use crate::kinematics::{forward_kinematics, jacobian, Expressed, Kinematics, Point};
+use crate::linalg::{svd, Svd};
+use crate::model::{FrameId, JointKind, LostDirection, Measure, Model, SingularityDecl, SingularityType};
+use crate::spatial::{twist_rotation, JVec, Jac, Vec3, Vec6, MAX_DOF};
+
+/// Largest number of declared singularities a model may carry.
+pub const MAX_SINGULARITIES: usize = 8;
+
+/// The task Jacobian: the model's controlled rows of the control-point Jacobian (base frame),
+/// packed into the first `m` rows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskJacobian {
+    /// Number of task rows `m`.
+    pub m: usize,
+    /// Which of the six `[v; ω]` rows each packed row is.
+    pub rows: [usize; 6],
+    /// The packed `m × n` matrix (rows `≥ m` zero).
+    pub j: Jac,
+    /// The full 6-row Jacobian, base frame.
+    pub full: Jac,
+}
+
+/// Packs the task rows of the control-point Jacobian.
+pub fn task_jacobian(model: &Model, kin: &Kinematics) -> TaskJacobian {
+    let full = jacobian(model, kin, &Point::control_point(model), Expressed::Base);
+    let mut t = TaskJacobian { m: 0, rows: [0; 6], j: Jac::zeros(), full };
+    for r in 0..6 {
+        if model.task_axes().0[r] {
+            t.rows[t.m] = r;
+            t.j.row_mut(t.m).copy_from(&full.row(r));
+            t.m += 1;
+        }
+    }
+    t
+}
+
+impl TaskJacobian {
+    /// Embeds a packed task-space vector (first `m` entries) back into `[v; ω]` coordinates.
+    pub fn unpack(&self, x: &Vec6) -> Vec6 {
+        let mut out = Vec6::zeros();
+        for k in 0..self.m {
+            out[self.rows[k]] = x[k];
+        }
+        out
+    }
+}
+
+/// Generic singularity measures of the task Jacobian.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measures {
+    /// `s(q) = det J_t` if `m = n`, else `det(J_t J_tᵀ)` (paper eq. 1–2).
+    pub s: f64,
+    /// Yoshikawa manipulability `√det(J_t J_tᵀ) = Π σᵢ`.
+    pub manipulability: f64,
+    /// Smallest singular value `σ_min`.
+    pub sigma_min: f64,
+    /// Condition number `σ_max / σ_min` (`∞` at a singularity).
+    pub condition: f64,
+    /// The SVD `J_t = U Σ Vᵀ`.
+    pub svd: Svd,
+    /// Task rows, as in [`TaskJacobian`].
+    pub task: TaskJacobian,
+}
+
+/// Computes the generic measures at `kin`.
+///
+/// ```
+/// use sroc::{kinematics::forward_kinematics, model::robots, singularity::measures};
+/// let puma = robots::puma560();
+/// let m = measures(&puma, &forward_kinematics(&puma, &puma.pose("qz").unwrap()));
+/// assert!(m.s.abs() < 1e-12 && m.sigma_min < 1e-12); // q = 0 is in wrist lock
+/// assert_eq!(m.svd.rank_loss(1e-6), 1);
+/// ```
+pub fn measures(model: &Model, kin: &Kinematics) -> Measures {
+    let task = task_jacobian(model, kin);
+    let n = model.dof();
+    let s = svd(&task.j, task.m, n);
+    let prod: f64 = (0..task.m).map(|k| s.sigma[k]).product();
+    let det_sq = if n < task.m { 0.0 } else { prod * prod };
+    let value = if task.m == n { square_det(&task.j, n) } else { det_sq };
+    let sigma_min = s.sigma_min();
+    Measures {
+        s: value,
+        manipulability: det_sq.sqrt(),
+        sigma_min,
+        condition: if sigma_min > 0.0 { s.sigma[0] / sigma_min } else { f64::INFINITY },
+        svd: s,
+        task,
+    }
+}
+
+impl Measures {
+    /// The degenerate task directions for tolerance `tol`: base-frame unit `[v; ω]` 6-vectors,
+    /// the columns of `U` whose singular value is below `tol` (the first `count` entries).
+    pub fn degenerate_directions(&self, tol: f64) -> ([Vec6; 6], usize) {
+        let mut out = [Vec6::zeros(); 6];
+        let mut c = 0;
+        for k in 0..self.task.m {
+            if self.svd.sigma[k] < tol {
+                let mut u = Vec6::zeros();
+                for r in 0..self.task.m {
+                    u[r] = self.svd.u[(r, k)];
+                }
+                out[c] = self.task.unpack(&u);
+                c += 1;
+            }
+        }
+        (out, c)
+    }
+    /// Joint motions that produce no task motion at tolerance `tol`: columns of `V` for
+    /// `σ < tol` and the `n − m` redundant ones (first `count` entries, unit vectors).
+    pub fn null_motions(&self, tol: f64) -> ([JVec; MAX_DOF], usize) {
+        let n = self.svd.n;
+        let mut out = [JVec::zeros(); MAX_DOF];
+        let mut c = 0;
+        for k in 0..n {
+            let zero = k >= self.task.m.min(n) || self.svd.sigma[k] < tol;
+            if zero {
+                out[c] = self.svd.v.column(k).into_owned();
+                c += 1;
+            }
+        }
+        (out, c)
+    }
+}
+
+/// Determinant of the leading `n × n` block by LU with partial pivoting.
+fn square_det(j: &Jac, n: usize) -> f64 {
+    let mut a = nalgebra::Matrix6::<f64>::zeros();
+    for r in 0..n {
+        for c in 0..n {
+            a[(r, c)] = j[(r, c)];
+        }
+    }
+    let mut det = 1.0;
+    for k in 0..n {
+        let mut p = k;
+        for r in k + 1..n {
+            if a[(r, k)].abs() > a[(p, k)].abs() {
+                p = r;
+            }
+        }
+        if a[(p, k)] == 0.0 {
+            return 0.0;
+        }
+        if p != k {
+            a.swap_rows(p, k);
+            det = -det;
+        }
+        det *= a[(k, k)];
+        for r in k + 1..n {
+            let f = a[(r, k)] / a[(k, k)];
+            for c in k..n {
+                a[(r, c)] -= f * a[(k, c)];
+            }
+        }
+    }
+    det
+}
+
+/// Value of a declared factor `s_k(q)`.
+pub fn measure_value(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> f64 {
+    match d.measure {
+        Measure::JointSine { joint, offset, scale } => scale * (kin.q()[joint] + offset).sin(),
+        Measure::PointCoordinate { frame, axis, scale } => {
+            let (rf, of) = kin.frame(model, frame);
+            let (_, p) = kin.point_frame(model, &Point::control_point(model));
+            scale * (rf.transpose() * (p - of))[axis]
+        }
+        Measure::TaskDeterminant => measures(model, kin).s,
+        Measure::SigmaMin => measures(model, kin).sigma_min,
+    }
+}
+
+/// Gradient `∂s_k/∂q` of a declared factor (analytic for the closed forms, central differences
+/// for the SVD-based ones).
+///
+/// For `PointCoordinate` in frame `f`: joints up to `f`'s move the point and the frame rigidly
+/// together, so `∂s/∂qᵢ = scale · e_axisᵀ ᶠRᵀ (zᵢ × (p − oᵢ))` for revolute joints after `f`
+/// (`e_axisᵀ ᶠRᵀ zᵢ` if prismatic) and zero before.
+pub fn measure_gradient(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> JVec {
+    let mut g = JVec::zeros();
+    match d.measure {
+        Measure::JointSine { joint, offset, scale } => g[joint] = scale * (kin.q()[joint] + offset).cos(),
+        Measure::PointCoordinate { frame, axis, scale } => {
+            let (rf, _) = kin.frame(model, frame);
+            let (_, p) = kin.point_frame(model, &Point::control_point(model));
+            let first = match frame {
+                FrameId::Base => 0,
+                FrameId::Link(k) => k,
+                FrameId::Flange => model.dof(),
+            };
+            let e = rf.column(axis).into_owned() * scale;
+            for i in first..model.dof() {
+                let (r, o) = kin.joint_frame(i);
+                let z = r.column(2).into_owned();
+                g[i] = match model.joints()[i].kind {
+                    JointKind::Revolute => e.dot(&z.cross(&(p - o))),
+                    JointKind::Prismatic => e.dot(&z),
+                };
+            }
+        }
+        Measure::TaskDeterminant | Measure::SigmaMin => {
+            let h = 1e-7;
+            let q = *kin.q();
+            for i in 0..model.dof() {
+                let (mut qp, mut qm) = (q, q);
+                qp[i] += h;
+                qm[i] -= h;
+                let sp = measure_value(model, &forward_kinematics(model, &qp), d);
+                let sm = measure_value(model, &forward_kinematics(model, &qm), d);
+                g[i] = (sp - sm) / (2.0 * h);
+            }
+        }
+    }
+    g
+}
+
+/// The lost direction of a declared singularity as a unit `[v; ω]` 6-vector in the base frame.
+pub fn direction_base(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> Vec6 {
+    match d.direction {
+        LostDirection::InFrame(v) => twist_rotation(&kin.frame(model, d.frame).0) * v,
+        LostDirection::TowardControlPoint { from } => {
+            let (rf, of) = kin.frame(model, from);
+            let (_, p) = kin.point_frame(model, &Point::control_point(model));
+            let z = rf.column(2).into_owned();
+            let r = p - of;
+            let radial = r - z * z.dot(&r);
+            let u = if radial.norm() > 1e-12 { radial.normalize() } else { Vec3::x() };
+            Vec6::new(u.x, u.y, u.z, 0.0, 0.0, 0.0)
+        }
+        LostDirection::LinearBlock { joints } => {
+            let full = jacobian(model, kin, &Point::control_point(model), Expressed::Base);
+            let mut b = Jac::zeros();
+            b.fixed_view_mut::<3, MAX_DOF>(0, 0).copy_from(&full.fixed_rows::<3>(0));
+            let s = svd(&b, 3, joints);
+            // Column 2 of U: the smallest singular value of the 3-row block (zero if joints < 3).
+            let u = s.u.column(2);
+            Vec6::new(u[0], u[1], u[2], 0.0, 0.0, 0.0)
+        }
+        LostDirection::Svd => {
+            let m = measures(model, kin);
+            let k = m.task.m.min(model.dof()) - 1;
+            let mut u = Vec6::zeros();
+            for r in 0..m.task.m {
+                u[r] = m.svd.u[(r, k)];
+            }
+            m.task.unpack(&u)
+        }
+    }
+}
+
+/// State of one declared singularity at a configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SingularityState {
+    /// Index into [`Model::singularities`].
+    pub index: usize,
+    /// `s_k(q)`.
+    pub value: f64,
+    /// `|s_k| ≤ s0_k`.
+    pub active: bool,
+    /// Lost direction, base frame, unit `[v; ω]`.
+    pub direction_base: Vec6,
+}
+
+/// Region state: every declared singularity's value, activity and direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RegionState {
+    /// Number of declared singularities (entries used).
+    pub count: usize,
+    /// Per-singularity state (first `count`).
+    pub entries: [SingularityState; MAX_SINGULARITIES],
+}
+
+impl RegionState {
+    /// The used entries.
+    pub fn entries(&self) -> &[SingularityState] {
+        &self.entries[..self.count]
+    }
+    /// Whether any singularity is active.
+    pub fn any_active(&self) -> bool {
+        self.entries().iter().any(|e| e.active)
+    }
+    /// Number of active singularities.
+    pub fn active_count(&self) -> usize {
+        self.entries().iter().filter(|e| e.active).count()
+    }
+}
+
+/// Evaluates the catalog at `kin` (paper eq. 3: `D_k = { q : |s_k(q)| ≤ s0_k }`).
+///
+/// ```
+/// use sroc::{kinematics::forward_kinematics, model::robots, singularity::region_state};
+/// let puma = robots::puma560();
+/// let st = region_state(&puma, &forward_kinematics(&puma, &puma.pose("qz").unwrap()));
+/// let active: Vec<&str> = st.entries().iter().filter(|e| e.active)
+///     .map(|e| puma.singularities()[e.index].name.as_str()).collect();
+/// assert_eq!(active, ["wrist"]);
+/// ```
+pub fn region_state(model: &Model, kin: &Kinematics) -> RegionState {
+    let empty = SingularityState { index: 0, value: 0.0, active: false, direction_base: Vec6::zeros() };
+    let mut st = RegionState { count: 0, entries: [empty; MAX_SINGULARITIES] };
+    for (k, d) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
+        let value = measure_value(model, kin, d);
+        st.entries[k] = SingularityState {
+            index: k,
+            value,
+            active: value.abs() <= d.threshold,
+            direction_base: direction_base(model, kin, d),
+        };
+        st.count = k + 1;
+    }
+    st
+}
+
+/// Outcome of the numerical type test at a singular configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Classification {
+    /// Type found.
+    pub kind: SingularityType,
+    /// Largest `|∇s_k · δq| / |∇s_k|` over the unit null motions `δq` of `J_t` (0: every null
+    /// motion is tangent to the singular manifold; ≈ 1: some null motion crosses it).
+    pub escape_rate: f64,
+    /// Largest rate (rad per rad of null motion) at which the lost direction turns.
+    pub turn_rate: f64,
+    /// Number of null motions tested.
+    pub null_motions: usize,
+}
+
+/// Classifies a singularity numerically at a configuration `q` where it holds: does null motion
+/// (joint motion producing no task motion, from the SVD) carry the arm *out* of the singular
+/// manifold `s_k = 0` (type I: the end effector can move through the singular direction), or
+/// only along it, turning the lost direction (type II)?
+///
+/// `tol` is the singular-value tolerance for the null space. A null motion `δq` escapes when
+/// `|∇s_k · δq| > 0.05 |∇s_k|`.
+pub fn classify(model: &Model, q: &JVec, d: &SingularityDecl, tol: f64) -> Classification {
+    let kin = forward_kinematics(model, q);
+    let m = measures(model, &kin);
+    let (null, count) = m.null_motions(tol);
+    let grad = measure_gradient(model, &kin, d);
+    let gn = grad.norm().max(f64::MIN_POSITIVE);
+    let (mut escape, mut turn) = (0.0f64, 0.0f64);
+    let h = 1e-5;
+    for dq in null.iter().take(count) {
+        escape = escape.max(grad.dot(dq).abs() / gn);
+        let up = direction_base(model, &forward_kinematics(model, &(q + dq * h)), d);
+        let um = direction_base(model, &forward_kinematics(model, &(q - dq * h)), d);
+        turn = turn.max((up - um).norm() / (2.0 * h));
+    }
+    Classification {
+        kind: if escape > 0.05 { SingularityType::I } else { SingularityType::II },
+        escape_rate: escape,
+        turn_rate: turn,
+        null_motions: count,
+    }
+}

@@ -1,0 +1,222 @@
+//! Singularity identification on the PUMA 560 and the planar arm (issue 3, item 6).
+
+use sroc::kinematics::*;
+use sroc::model::{robots, SingularityType};
+use sroc::singularity::*;
+use sroc::spatial::{JVec, Mat3, Vec6};
+
+fn lcg(seed: &mut u64) -> f64 {
+    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    ((*seed >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+}
+
+fn index(model: &sroc::Model, name: &str) -> usize {
+    model.singularities().iter().position(|s| s.name == name).unwrap()
+}
+
+/// Eq. 18: det J = det J11 · det J22 = −a2 · s_elbow · s_head · s_wrist at random q, for both
+/// the generic measure and the catalog's factors.
+#[test]
+fn catalog_factors_multiply_to_det_j() {
+    let p = robots::puma560();
+    let mut seed = 11;
+    for _ in 0..200 {
+        let q = p.joint_vector("q", &(0..6).map(|_| 3.0 * lcg(&mut seed)).collect::<Vec<_>>()).unwrap();
+        let kin = forward_kinematics(&p, &q);
+        let m = measures(&p, &kin);
+        let st = region_state(&p, &kin);
+        let prod: f64 = -0.4318 * st.entries().iter().map(|e| e.value).product::<f64>();
+        assert!((m.s - prod).abs() < 1e-12, "det J {} vs product {prod}", m.s);
+        // Yoshikawa manipulability = |det J| for a square task, and σ_min · cond = σ_max.
+        assert!((m.manipulability - m.s.abs()).abs() < 1e-12);
+        assert!((m.sigma_min * m.condition - m.svd.sigma[0]).abs() < 1e-9 * m.svd.sigma[0]);
+        // SVD reconstructs J.
+        let u = m.svd.u;
+        let s = nalgebra::Matrix6::from_diagonal(&m.svd.sigma);
+        let v = m.svd.v.fixed_view::<6, 6>(0, 0).into_owned();
+        let j = m.task.j.fixed_view::<6, 6>(0, 0).into_owned();
+        assert!((u * s * v.transpose() - j).norm() < 1e-12);
+        assert!((u.transpose() * u - nalgebra::Matrix6::identity()).norm() < 1e-12);
+    }
+}
+
+#[test]
+fn elbow_lock_at_92_68_degrees() {
+    let p = robots::puma560();
+    let e = &p.singularities()[index(&p, "elbow")];
+    // Bisect the elbow factor in θ3 ∈ [80°, 100°].
+    let at = |t3: f64| {
+        let q = p.joint_vector("q", &[0.2, -0.5, t3, 0.3, 0.8, 0.1]).unwrap();
+        measure_value(&p, &forward_kinematics(&p, &q), e)
+    };
+    let (mut lo, mut hi) = (80f64.to_radians(), 100f64.to_radians());
+    assert!(at(lo).signum() != at(hi).signum());
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if at(mid).signum() == at(lo).signum() {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    let deg = lo.to_degrees();
+    assert!((deg - 92.68).abs() < 0.005, "elbow lock at {deg}°");
+    let q = p.joint_vector("q", &[0.2, -0.5, lo, 0.3, 0.8, 0.1]).unwrap();
+    let m = measures(&p, &forward_kinematics(&p, &q));
+    assert_eq!(m.svd.rank_loss(1e-9), 1);
+    assert!(m.s.abs() < 1e-12);
+}
+
+#[test]
+fn at_zero_only_the_wrist_is_active_about_base_x() {
+    let p = robots::puma560();
+    let kin = forward_kinematics(&p, &p.pose("qz").unwrap());
+    let st = region_state(&p, &kin);
+    for e in st.entries() {
+        let name = &p.singularities()[e.index].name;
+        assert_eq!(e.active, name == "wrist", "{name} active = {}", e.active);
+    }
+    let w = st.entries()[index(&p, "wrist")].direction_base;
+    assert!((w.abs() - Vec6::new(0.0, 0.0, 0.0, 1.0, 0.0, 0.0)).norm() < 1e-12, "wrist direction {w}");
+}
+
+#[test]
+fn head_direction_is_translation_along_y1() {
+    let p = robots::puma560();
+    let h = &p.singularities()[index(&p, "head")];
+    let mut seed = 5;
+    for _ in 0..20 {
+        let q = p.joint_vector("q", &(0..6).map(|_| 3.0 * lcg(&mut seed)).collect::<Vec<_>>()).unwrap();
+        let kin = forward_kinematics(&p, &q);
+        let (r1, _): (Mat3, _) = kin.frame(&p, sroc::model::FrameId::Link(1));
+        let d = direction_base(&p, &kin, h);
+        let y1 = r1.column(1);
+        assert!((d.fixed_rows::<3>(0) - y1).norm() < 1e-12 && d.fixed_rows::<3>(3).norm() == 0.0);
+    }
+}
+
+/// Exact single singularities of each kind for the PUMA: `[q]` with the factor zero.
+fn exact_singular_configs() -> Vec<(&'static str, [f64; 6])> {
+    let p = robots::puma560();
+    let (a2, a3, d4) = (0.4318f64, -0.0203f64, 0.4331f64);
+    let elbow = -(a3.atan2(d4)) + std::f64::consts::FRAC_PI_2; // d4 c3 − a3 s3 = 0
+    // Head: choose q2, solve d4 s23 + a2 c2 + a3 c23 = 0 for q3 by bisection.
+    let q2 = -1.2f64;
+    let f = |q3: f64| d4 * (q2 + q3).sin() + a2 * q2.cos() + a3 * (q2 + q3).cos();
+    let (mut lo, mut hi) = (0.0f64, 3.0f64);
+    assert!(f(lo).signum() != f(hi).signum());
+    for _ in 0..80 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid).signum() == f(lo).signum() {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    let _ = p;
+    vec![
+        ("elbow", [0.4, -0.6, elbow, 0.5, 1.0, -0.3]),
+        ("head", [0.4, q2, lo, 0.5, 1.0, -0.3]),
+        ("wrist", [0.4, -0.6, 0.9, 0.5, 0.0, -0.3]),
+    ]
+}
+
+#[test]
+fn svd_and_catalog_agree_at_exact_singularities_and_collapse_restores_rank() {
+    let p = robots::puma560();
+    for (name, qv) in exact_singular_configs() {
+        let q = p.joint_vector("q", &qv).unwrap();
+        let kin = forward_kinematics(&p, &q);
+        let m = measures(&p, &kin);
+        let st = region_state(&p, &kin);
+        let active: Vec<&str> = st.entries().iter().filter(|e| e.value.abs() < 1e-9).map(|e| p.singularities()[e.index].name.as_str()).collect();
+        assert_eq!(active, [name], "exactly {name} should vanish");
+        assert_eq!(m.svd.rank_loss(1e-9), 1, "{name}: SVD rank loss");
+        let (dirs, count) = m.degenerate_directions(1e-9);
+        assert_eq!(count, 1);
+        // Removing the catalog direction leaves a full-rank 5-row task: its direction has a
+        // substantial component along the SVD's left null vector.
+        let d = st.entries()[index(&p, name)].direction_base;
+        let overlap = d.dot(&dirs[0]).abs();
+        assert!(overlap > 0.5, "{name}: catalog direction {d} vs SVD {}", dirs[0]);
+        if name != "wrist" {
+            // Translational lost directions are exact.
+            assert!(overlap > 1.0 - 1e-9, "{name}: overlap {overlap}");
+        }
+        // Null motions produce no task motion.
+        let (null, nc) = m.null_motions(1e-9);
+        assert_eq!(nc, 1);
+        assert!((m.task.j * null[0]).norm() < 1e-9);
+    }
+}
+
+#[test]
+fn numerical_classification_agrees_with_catalog_types() {
+    let p = robots::puma560();
+    for (name, qv) in exact_singular_configs() {
+        let q = p.joint_vector("q", &qv).unwrap();
+        let d = &p.singularities()[index(&p, name)];
+        let c = classify(&p, &q, d, 1e-9);
+        assert_eq!(c.kind, d.kind, "{name}: escape rate {} turn rate {}", c.escape_rate, c.turn_rate);
+        if c.kind == SingularityType::II {
+            assert!(c.escape_rate < 1e-6, "{name}: null motion must stay on the manifold");
+            assert!(c.turn_rate > 1e-3, "{name}: null motion must turn the lost direction, {}", c.turn_rate);
+        } else {
+            assert!(c.escape_rate > 0.1, "{name}: escape rate {}", c.escape_rate);
+        }
+    }
+    // The paper's type II head lock holds for a PUMA without shoulder offset (d2 + d3 = 0).
+    let p0 = puma_without_shoulder_offset();
+    let (_, qv) = exact_singular_configs()[1];
+    let c = classify(&p0, &p0.joint_vector("q", &qv).unwrap(), &p0.singularities()[index(&p0, "head")], 1e-9);
+    assert_eq!(c.kind, SingularityType::II, "{c:?}");
+    assert!(c.turn_rate > 0.1);
+    // Planar arm, stretched: type I.
+    let a = robots::planar2();
+    let c = classify(&a, &a.pose("zero").unwrap(), &a.singularities()[0], 1e-9);
+    assert_eq!(c.kind, SingularityType::I);
+}
+
+#[test]
+fn double_singularity_reports_both() {
+    let p = robots::puma560();
+    let (_, head) = exact_singular_configs()[1];
+    let mut qv = head;
+    qv[4] = 0.0; // and wrist lock
+    let kin = forward_kinematics(&p, &p.joint_vector("q", &qv).unwrap());
+    let st = region_state(&p, &kin);
+    let active: Vec<&str> = st.entries().iter().filter(|e| e.active).map(|e| p.singularities()[e.index].name.as_str()).collect();
+    assert_eq!(active, ["head", "wrist"]);
+    // Both factors vanish (det J = 0), yet J loses only one rank here: J = [[J11, 0], [J21, J22]]
+    // with rank J11 = rank J22 = 2 can still have rank 5.
+    assert!(measures(&p, &kin).s.abs() < 1e-12);
+    assert_eq!(measures(&p, &kin).svd.rank_loss(1e-9), 1);
+}
+
+#[test]
+fn planar_arm_generic_measures() {
+    let a = robots::planar2();
+    let q = a.joint_vector("q", &[0.3, 1.2]).unwrap();
+    let m = measures(&a, &forward_kinematics(&a, &q));
+    assert_eq!(m.task.m, 2);
+    assert!((m.s - 0.5 * 0.4 * 1.2f64.sin()).abs() < 1e-12, "det J = a1 a2 sin q2, got {}", m.s);
+    let st = region_state(&a, &forward_kinematics(&a, &q));
+    assert!((st.entries()[0].value - m.s).abs() < 1e-12);
+    let _ = JVec::zeros();
+}
+
+fn puma_without_shoulder_offset() -> sroc::Model {
+    use sroc::model::*;
+    use std::f64::consts::FRAC_PI_2;
+    let alpha = [0.0, -FRAC_PI_2, 0.0, FRAC_PI_2, -FRAC_PI_2, FRAC_PI_2];
+    let a = [0.0, 0.0, 0.4318, -0.0203, 0.0, 0.0];
+    let d = [0.0, 0.0934, -0.0934, 0.4331, 0.0, 0.0];
+    let mut b = ModelBuilder::new("puma-no-offset");
+    for i in 0..6 {
+        b = b.joint(JointSpec::revolute(DhConvention::Modified, Dh { a: a[i], alpha: alpha[i], d: d[i], theta: 0.0 }));
+    }
+    for s in robots::puma560_singularities(a[3], d[3]) {
+        b = b.singularity(s);
+    }
+    b.control_point("wc", FrameId::Link(6), sroc::spatial::Iso3::identity()).build().unwrap()
+}
