@@ -8,6 +8,7 @@
 //! [`model::Model::joint_vector`].
 #![warn(missing_docs)]
 
+pub mod control;
 pub mod dynamics;
 pub mod kinematics;
 pub mod linalg;

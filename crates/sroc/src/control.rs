@@ -1,0 +1,1061 @@
+//! Task-space controllers: Khatib's operational space formulation (`osc`), its damped variant
+//! (`osc-dls`), the paper's singularity-robust algorithm (`sr-osc`, `sr-osc-svd`) and two
+//! velocity-level (resolved-rate) controllers for position-controlled arms (`sr-rmrc`,
+//! `dls-rmrc`). `algorithm.md` §2–§4.
+//!
+//! # The control law (all controllers)
+//!
+//! Task error `e = [p_d − p; δΦ]` with `δΦ = ½ (n × n_d + o × o_d + a × a_d)` (eq. 25), task
+//! velocity `ẋ = J q̇`, and the commanded task acceleration
+//! `ẍ* = ẍ_d + K_v (ẋ_d − ẋ) + K_p e` (per-axis diagonal gains, base-frame axes). Only the
+//! model's task rows ([`crate::model::TaskAxes`]) are controlled.
+//!
+//! # Operational space formulation (eq. 9–12), with a collapsed task
+//!
+//! With an orthonormal basis `S` of the retained task directions (all of them outside a
+//! singular region; the complement of the lost directions inside), `J_C = Sᵀ J`:
+//! `Λ_C = (J_C A⁻¹ J_Cᵀ)⁻¹`, `J̄_C = A⁻¹ J_Cᵀ Λ_C`, `N_Cᵀ = I − J_Cᵀ J̄_Cᵀ`, and
+//!
+//! `τ = J_Cᵀ Λ_C Sᵀ(ẍ* − J̇ q̇) + b + g + N_Cᵀ τ₀`.
+//!
+//! This equals the paper's `J_Cᵀ (Λ_C ẍ*_C + μ_C + p_C) + N_Cᵀ τ₀'` with
+//! `μ_C = J̄_Cᵀ b − Λ_C J̇_C q̇`, `p_C = J̄_Cᵀ g` and `τ₀' = τ₀ + b + g`: the null-space share of
+//! `b + g` is compensated too, so that self-motion is governed by `τ₀` alone rather than by
+//! gravity (otherwise the arm sags along its self-motion inside the region).
+//!
+//! # Null-space torque (eq. 13–15)
+//!
+//! `τ₀ = −A (∇v₀ + D q̇)` (joint damping `D` included, §5), summed over the active
+//! singularities:
+//! * type I: `v₀ = ½ k_N ((s − s_t)/s₀)²`, `s_t = sign(s) s₀`: drives `s` to the region boundary
+//!   (for a boundary singularity this realises the software workspace limit `|s| ≥ s₀`, eq. 16);
+//! * type II: `v₀ = ½ k_N (φ − π/2)²`, `φ ∈ [0, π/2]` the angle between the lost direction
+//!   `d_S` and the commanded motion `f = ẋ_d + (K_p/K_v) e` (its angular part for a rotational
+//!   lost direction, linear otherwise), gradient through the associated joint `q_S` only:
+//!   `∂φ/∂q_S = −(f̂ · ∂d_S/∂q_S)/sin φ`. At `φ = 0` (the paper's experiment, where the gradient of
+//!   `½ (fᵀ d_S)²` vanishes) the rule is `∂φ/∂q_S = |(∂d_S/∂q_S)⊥f̂|`: turn in the positive sense
+//!   of `q_S`.
+//!
+//! # The region boundary ([`Transition`])
+//!
+//! * `Switch`: the paper's hard switch at `|s_k| = s0_k`.
+//! * `Blend { inner }`: continuous by construction. With `β_k = smoothstep((|s_k| − inner·s0_k)
+//!   / ((1 − inner) s0_k))` (`β = 1` outside the region, `0` deep inside), the torque is the
+//!   multilinear blend over the subsets `R` of blending singularities,
+//!   `τ = Σ_R Π_{k∈R}(1−β_k) Π_{k∉R} β_k · τ(R removed)`, and `τ₀` of singularity `k` is weighted by
+//!   `1 − β_k`. Every term is finite in the band (`|s_k| ≥ inner·s0_k > 0`) and the weights are
+//!   C¹ in `q`, so `τ(q)` is continuous across the region boundary.
+
+use crate::dynamics::{crba, nonlinear_effects};
+use crate::kinematics::{bias_acceleration, forward_kinematics, Kinematics, Point};
+use crate::linalg::svd;
+use crate::model::{LostDirection, Model, SingularityType};
+use crate::singularity::{direction_base, measure_gradient, task_jacobian, TaskJacobian, MAX_SINGULARITIES};
+use crate::spatial::{orientation_error, JMat, JVec, Jac, Mat3, Mat6, Vec3, Vec6, MAX_DOF};
+use nalgebra::{linalg::Cholesky, SMatrix};
+
+/// `n × 6` matrix (e.g. `A⁻¹ J_Cᵀ`).
+pub type JacT = SMatrix<f64, MAX_DOF, 6>;
+
+/// Measured joint state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointState {
+    /// Positions (rad, m).
+    pub q: JVec,
+    /// Velocities (rad/s, m/s).
+    pub qd: JVec,
+}
+
+/// Desired motion of the control point, base frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskReference {
+    /// Desired position `p_d` (m).
+    pub position: Vec3,
+    /// Desired orientation `R_d`.
+    pub rotation: Mat3,
+    /// Desired twist `ẋ_d = [v; ω]` (m/s, rad/s).
+    pub twist: Vec6,
+    /// Desired acceleration `ẍ_d` (m/s², rad/s²).
+    pub accel: Vec6,
+}
+
+impl TaskReference {
+    /// Hold the current pose of the control point (zero twist and acceleration).
+    pub fn hold(model: &Model, q: &JVec) -> Self {
+        let (r, p) = forward_kinematics(model, q).point_frame(model, &Point::control_point(model));
+        TaskReference { position: p, rotation: r, twist: Vec6::zeros(), accel: Vec6::zeros() }
+    }
+}
+
+/// Per-axis task gains (base-frame axes, `[linear; angular]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gains {
+    /// Stiffness `K_p` (1/s²).
+    pub kp: Vec6,
+    /// Damping `K_v` (1/s).
+    pub kv: Vec6,
+}
+
+impl Default for Gains {
+    /// `K_p = 400 /s²`, `K_v = 40 /s` on every axis (critically damped, 20 rad/s bandwidth).
+    fn default() -> Self {
+        Gains { kp: Vec6::repeat(400.0), kv: Vec6::repeat(40.0) }
+    }
+}
+
+/// What a controller's command is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CommandKind {
+    /// Joint torques (N·m).
+    Torque,
+    /// Joint velocities (rad/s), for position-controlled arms.
+    Velocity,
+}
+
+/// Health of a tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Health {
+    /// Well conditioned.
+    Ok,
+    /// `Λ⁻¹` (or `J Jᵀ`) is ill-conditioned (condition number above 1e8): the command is large
+    /// and unreliable.
+    IllConditioned,
+    /// `Λ⁻¹` could not be factorised: the command falls back to `b + g` (or zero velocity).
+    Singular,
+}
+
+/// Diagnostics of one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Diagnostics {
+    /// Which declared singularities are active (`|s_k| ≤ s0_k`), by catalog index.
+    pub active: [bool; MAX_SINGULARITIES],
+    /// Number of task directions removed (largest weight term).
+    pub removed: usize,
+    /// Task rank used (`m − removed`).
+    pub task_rank: usize,
+    /// Null-space torque `N_Cᵀ τ₀` applied (N·m; or null-space velocity for velocity control).
+    pub null_torque: JVec,
+    /// Condition number estimate of `Λ⁻¹` (or `J Jᵀ`).
+    pub lambda_condition: f64,
+    /// Smallest singular value of the task Jacobian (computed by controllers that need it,
+    /// else `NaN`).
+    pub sigma_min: f64,
+    /// Blend weight of the fully controlled term (1 outside every region).
+    pub blend: f64,
+    /// Position error `p_d − p` (m).
+    pub position_error: Vec3,
+    /// Orientation error `δΦ` (eq. 25).
+    pub orientation_error: Vec3,
+    /// Health.
+    pub health: Health,
+}
+
+/// Output of one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Output {
+    /// Torque or velocity.
+    pub kind: CommandKind,
+    /// The command, one entry per joint (entries `≥ n` zero). Always finite.
+    pub command: JVec,
+    /// Diagnostics.
+    pub diagnostics: Diagnostics,
+}
+
+/// A task-space controller. One `tick` per control period; implementations never allocate and
+/// never return non-finite commands for finite inputs.
+pub trait Controller {
+    /// Name as used by the CLI and scenario files.
+    fn name(&self) -> &'static str;
+    /// Computes the command for the measured state and the reference.
+    fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output;
+}
+
+/// Quantities every controller needs at a state, computed once per tick.
+#[derive(Debug, Clone, Copy)]
+pub struct TickData {
+    /// Forward kinematics.
+    pub kin: Kinematics,
+    /// Task Jacobian (packed task rows).
+    pub task: TaskJacobian,
+    /// `J̇ q̇` in packed task coordinates.
+    pub jdot_qd: Vec6,
+    /// Joint-space inertia `A` (padded with identity).
+    pub a: JMat,
+    /// `b + g`.
+    pub nle: JVec,
+    /// Pose error `[p_d − p; δΦ]` (base frame, all six rows).
+    pub error: Vec6,
+    /// `ẍ*` in packed task coordinates.
+    pub xdd_star: Vec6,
+    /// Commanded velocity `ẋ_d + (K_p/K_v) e` (base frame, all six rows).
+    pub velocity_command: Vec6,
+}
+
+/// Computes [`TickData`].
+pub fn tick_data(model: &Model, state: &JointState, reference: &TaskReference, gains: &Gains) -> TickData {
+    let kin = forward_kinematics(model, &state.q);
+    let pt = Point::control_point(model);
+    let (r, p) = kin.point_frame(model, &pt);
+    let task = task_jacobian(model, &kin);
+    let xd = task.full * state.qd;
+    let dphi = orientation_error(&r, &reference.rotation);
+    let dp = reference.position - p;
+    let error = Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z);
+    let xdd = reference.accel + gains.kv.component_mul(&(reference.twist - xd)) + gains.kp.component_mul(&error);
+    let bias = bias_acceleration(model, &kin, &state.qd, &pt);
+    let mut xdd_star = Vec6::zeros();
+    let mut jdot_qd = Vec6::zeros();
+    for k in 0..task.m {
+        xdd_star[k] = xdd[task.rows[k]];
+        jdot_qd[k] = bias[task.rows[k]];
+    }
+    let mut vel = reference.twist;
+    for k in 0..6 {
+        vel[k] += gains.kp[k] / gains.kv[k].max(1e-9) * error[k];
+    }
+    TickData {
+        kin,
+        task,
+        jdot_qd,
+        a: crba(model, &state.q),
+        nle: nonlinear_effects(model, &state.q, &state.qd),
+        error,
+        xdd_star,
+        velocity_command: vel,
+    }
+}
+
+/// Operational-space quantities of a (possibly collapsed) task: `J_C = Sᵀ J`, `Λ_C`, `A⁻¹ J_Cᵀ`.
+#[derive(Debug, Clone, Copy)]
+pub struct OperationalSpace {
+    /// Retained task rank `r`.
+    pub r: usize,
+    /// Retained basis `S` (first `r` columns, packed task coordinates).
+    pub s: Mat6,
+    /// `J_C` (first `r` rows).
+    pub jc: Jac,
+    /// `A⁻¹ J_Cᵀ` (first `r` columns).
+    pub a_inv_jct: JacT,
+    /// `Λ_C` (top-left `r × r`; identity beyond).
+    pub lambda: Mat6,
+    /// Condition estimate of `Λ_C⁻¹`.
+    pub condition: f64,
+    /// Whether `Λ_C⁻¹ + λ² I` was factorised.
+    pub ok: bool,
+}
+
+impl OperationalSpace {
+    /// `J̄_C = A⁻¹ J_Cᵀ Λ_C`, the dynamically consistent generalised inverse.
+    pub fn jbar(&self) -> JacT {
+        self.a_inv_jct * self.lambda
+    }
+    /// `N_Cᵀ τ₀ = τ₀ − J_Cᵀ Λ_C (A⁻¹ J_Cᵀ)ᵀ τ₀`.
+    pub fn project_null(&self, tau0: &JVec) -> JVec {
+        let f = self.lambda * (self.a_inv_jct.transpose() * tau0);
+        tau0 - self.jc.transpose() * self.mask(&f)
+    }
+    /// The full `N_Cᵀ` matrix (for tests and diagnostics).
+    pub fn null_projector_t(&self) -> JMat {
+        JMat::identity() - self.jc.transpose() * self.jbar().transpose()
+    }
+    fn mask(&self, f: &Vec6) -> Vec6 {
+        let mut out = *f;
+        for k in self.r..6 {
+            out[k] = 0.0;
+        }
+        out
+    }
+}
+
+/// Orthonormal basis of the task directions retained after removing `removed` (packed task
+/// coordinates, `m` used): Gram–Schmidt of the removed directions, then of the unit vectors.
+/// Returns `(S, r)`.
+pub fn retained_basis(m: usize, removed: &[Vec6]) -> (Mat6, usize) {
+    let mut q = [Vec6::zeros(); 12];
+    let mut nq = 0;
+    let push = |v: Vec6, q: &mut [Vec6; 12], nq: &mut usize| -> bool {
+        let mut x = v;
+        for _ in 0..2 {
+            for b in q.iter().take(*nq) {
+                x -= b * b.dot(&x);
+            }
+        }
+        let nx = x.norm();
+        if nx > 1e-6 && *nq < 12 {
+            q[*nq] = x / nx;
+            *nq += 1;
+            true
+        } else {
+            false
+        }
+    };
+    for d in removed {
+        push(*d, &mut q, &mut nq);
+    }
+    let first_kept = nq;
+    for e in 0..m {
+        let mut u = Vec6::zeros();
+        u[e] = 1.0;
+        push(u, &mut q, &mut nq);
+    }
+    let mut s = Mat6::zeros();
+    let r = nq - first_kept;
+    for k in 0..r {
+        s.set_column(k, &q[first_kept + k]);
+    }
+    (s, r)
+}
+
+/// Builds the operational space of the task retained by basis `s` (`r` columns), with damping
+/// `λ²` added to `Λ_C⁻¹` (0 for the exact formulation).
+pub fn operational_space(td: &TickData, chol_a: &Cholesky<f64, nalgebra::Const<MAX_DOF>>, s: &Mat6, r: usize, damping_sq: f64) -> OperationalSpace {
+    let m = td.task.m;
+    let mut jc = Jac::zeros();
+    for k in 0..r {
+        let mut row = nalgebra::RowSVector::<f64, MAX_DOF>::zeros();
+        for t in 0..m {
+            row += td.task.j.row(t) * s[(t, k)];
+        }
+        jc.set_row(k, &row);
+    }
+    let a_inv_jct = chol_a.solve(&jc.transpose());
+    let mut linv = jc * a_inv_jct;
+    for k in 0..6 {
+        if k < r {
+            linv[(k, k)] += damping_sq;
+        } else {
+            for l in 0..6 {
+                linv[(k, l)] = 0.0;
+                linv[(l, k)] = 0.0;
+            }
+            linv[(k, k)] = 1.0;
+        }
+    }
+    let (lambda, condition, ok) = match Cholesky::new(linv) {
+        Some(c) => {
+            let l = c.l_dirty();
+            let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+            for k in 0..r {
+                lo = lo.min(l[(k, k)].abs());
+                hi = hi.max(l[(k, k)].abs());
+            }
+            let cond = if r == 0 { 1.0 } else { (hi / lo).powi(2) };
+            (c.inverse(), cond, true)
+        }
+        None => (Mat6::zeros(), f64::INFINITY, false),
+    };
+    OperationalSpace { r, s: *s, jc, a_inv_jct, lambda, condition, ok }
+}
+
+fn factor_a(a: &JMat) -> Option<Cholesky<f64, nalgebra::Const<MAX_DOF>>> {
+    Cholesky::new(*a)
+}
+
+/// `J_Cᵀ Λ_C Sᵀ (ẍ* − J̇q̇)`: the task torque of an operational space.
+fn task_torque(td: &TickData, os: &OperationalSpace) -> JVec {
+    let mut xc = Vec6::zeros();
+    let w = td.xdd_star - td.jdot_qd;
+    for k in 0..os.r {
+        let mut acc = 0.0;
+        for t in 0..td.task.m {
+            acc += os.s[(t, k)] * w[t];
+        }
+        xc[k] = acc;
+    }
+    td.jc_t_f(os, &(os.lambda * xc))
+}
+
+impl TickData {
+    fn jc_t_f(&self, os: &OperationalSpace, f: &Vec6) -> JVec {
+        os.jc.transpose() * os.mask(f)
+    }
+    /// A base-frame 6-vector in packed task coordinates.
+    pub fn pack(&self, v: &Vec6) -> Vec6 {
+        let mut out = Vec6::zeros();
+        for k in 0..self.task.m {
+            out[k] = v[self.task.rows[k]];
+        }
+        out
+    }
+}
+
+fn base_diagnostics(td: &TickData) -> Diagnostics {
+    Diagnostics {
+        active: [false; MAX_SINGULARITIES],
+        removed: 0,
+        task_rank: td.task.m,
+        null_torque: JVec::zeros(),
+        lambda_condition: f64::NAN,
+        sigma_min: f64::NAN,
+        blend: 1.0,
+        position_error: td.error.fixed_rows::<3>(0).into_owned(),
+        orientation_error: td.error.fixed_rows::<3>(3).into_owned(),
+        health: Health::Ok,
+    }
+}
+
+fn health_of(ok: bool, cond: f64) -> Health {
+    if !ok {
+        Health::Singular
+    } else if !(cond < 1e8) {
+        Health::IllConditioned
+    } else {
+        Health::Ok
+    }
+}
+
+/// Replaces a non-finite command by the fallback and marks the tick singular.
+fn finite_or(cmd: JVec, fallback: JVec, d: &mut Diagnostics) -> JVec {
+    if cmd.iter().all(|x| x.is_finite()) {
+        cmd
+    } else {
+        d.health = Health::Singular;
+        if fallback.iter().all(|x| x.is_finite()) {
+            fallback
+        } else {
+            JVec::zeros()
+        }
+    }
+}
+
+fn torque_output(cmd: JVec, d: Diagnostics) -> Output {
+    Output { kind: CommandKind::Torque, command: cmd, diagnostics: d }
+}
+
+fn smallest_sigma(td: &TickData, n: usize) -> f64 {
+    svd(&td.task.j, td.task.m, n).sigma_min()
+}
+
+// ---------------------------------------------------------------------------------------------
+// osc
+
+/// Options of [`Osc`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct OscOptions {
+    /// Task gains.
+    pub gains: Gains,
+}
+
+/// `osc`: Khatib's operational space formulation with the full task Jacobian. Near a
+/// singularity `Λ` blows up: the diagnostics report `IllConditioned` (condition > 1e8) and, if
+/// `Λ⁻¹` cannot be factorised, `Singular` with the command falling back to `b + g`.
+#[derive(Debug, Clone, Default)]
+pub struct Osc {
+    /// Options.
+    pub options: OscOptions,
+}
+
+impl Controller for Osc {
+    fn name(&self) -> &'static str {
+        "osc"
+    }
+    fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
+        let td = tick_data(model, state, reference, &self.options.gains);
+        let mut d = base_diagnostics(&td);
+        let Some(chol) = factor_a(&td.a) else {
+            d.health = Health::Singular;
+            return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
+        };
+        let (s, r) = retained_basis(td.task.m, &[]);
+        let os = operational_space(&td, &chol, &s, r, 0.0);
+        d.lambda_condition = os.condition;
+        d.health = health_of(os.ok, os.condition);
+        let cmd = if os.ok { task_torque(&td, &os) + td.nle } else { td.nle };
+        let cmd = finite_or(cmd, td.nle, &mut d);
+        torque_output(cmd, d)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// osc-dls
+
+/// Damping schedule of [`OscDls`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Damping {
+    /// Constant `λ` (units of `σ`).
+    Constant(f64),
+    /// `λ² = λ_max² (1 − (σ_min/ε)²)` for `σ_min < ε`, else 0 (Nakamura–Hanafusa / Maciejewski).
+    Adaptive {
+        /// Largest damping `λ_max`.
+        lambda_max: f64,
+        /// Threshold `ε` on the smallest singular value.
+        epsilon: f64,
+    },
+}
+
+/// Options of [`OscDls`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OscDlsOptions {
+    /// Task gains.
+    pub gains: Gains,
+    /// Damping schedule (default adaptive, `λ_max = 0.05`, `ε = 0.05`).
+    pub damping: Damping,
+}
+
+impl Default for OscDlsOptions {
+    fn default() -> Self {
+        OscDlsOptions { gains: Gains::default(), damping: Damping::Adaptive { lambda_max: 0.05, epsilon: 0.05 } }
+    }
+}
+
+/// `osc-dls`: operational space with a damped inverse `Λ = (J A⁻¹ Jᵀ + λ² I)⁻¹`.
+#[derive(Debug, Clone, Default)]
+pub struct OscDls {
+    /// Options.
+    pub options: OscDlsOptions,
+}
+
+fn damping_sq(d: &Damping, sigma_min: f64) -> f64 {
+    match *d {
+        Damping::Constant(l) => l * l,
+        Damping::Adaptive { lambda_max, epsilon } => {
+            if sigma_min < epsilon {
+                lambda_max * lambda_max * (1.0 - (sigma_min / epsilon).powi(2))
+            } else {
+                0.0
+            }
+        }
+    }
+}
+
+impl Controller for OscDls {
+    fn name(&self) -> &'static str {
+        "osc-dls"
+    }
+    fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
+        let td = tick_data(model, state, reference, &self.options.gains);
+        let mut d = base_diagnostics(&td);
+        let Some(chol) = factor_a(&td.a) else {
+            d.health = Health::Singular;
+            return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
+        };
+        let sig = smallest_sigma(&td, model.dof());
+        d.sigma_min = sig;
+        let (s, r) = retained_basis(td.task.m, &[]);
+        let os = operational_space(&td, &chol, &s, r, damping_sq(&self.options.damping, sig));
+        d.lambda_condition = os.condition;
+        d.health = health_of(os.ok, os.condition);
+        let cmd = if os.ok { task_torque(&td, &os) + td.nle } else { td.nle };
+        let cmd = finite_or(cmd, td.nle, &mut d);
+        torque_output(cmd, d)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// sr-osc
+
+/// Null-space motion inside a region.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NullMotion {
+    /// No null-space torque (the paper's comparison run).
+    Off,
+    /// Potential-driven null motion with joint damping.
+    On {
+        /// Potential gain `k_N` (1/s²).
+        gain: f64,
+        /// Joint damping `D` (1/s).
+        damping: f64,
+    },
+}
+
+impl Default for NullMotion {
+    /// `On { gain: 25, damping: 10 }` (torque level).
+    fn default() -> Self {
+        NullMotion::On { gain: 25.0, damping: 10.0 }
+    }
+}
+
+/// Behaviour at the region boundary.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Transition {
+    /// The paper's hard switch at `|s| = s0`.
+    Switch,
+    /// Continuous blend between `inner · s0` and `s0` (see the module docs).
+    Blend {
+        /// Inner fraction of the threshold where the task is fully collapsed (0 < inner < 1).
+        inner: f64,
+    },
+}
+
+impl Default for Transition {
+    /// `Blend { inner: 0.5 }`.
+    fn default() -> Self {
+        Transition::Blend { inner: 0.5 }
+    }
+}
+
+/// Where the lost directions come from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DirectionSource {
+    /// The robot's declared catalog (DH singular frames); falls back to the SVD if empty.
+    Catalog,
+    /// The SVD alone: directions of `U` with `σ < sigma0` (region `σ_min ≤ sigma0`).
+    Svd {
+        /// Region threshold on the singular values.
+        sigma0: f64,
+    },
+}
+
+/// Options of [`SrOsc`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SrOscOptions {
+    /// Task gains.
+    pub gains: Gains,
+    /// Null motion (default on).
+    pub null_motion: NullMotion,
+    /// Boundary transition (default `Blend { inner: 0.5 }`).
+    pub transition: Transition,
+    /// Direction source (default catalog).
+    pub source: DirectionSource,
+}
+
+impl Default for SrOscOptions {
+    fn default() -> Self {
+        SrOscOptions { gains: Gains::default(), null_motion: NullMotion::default(), transition: Transition::default(), source: DirectionSource::Catalog }
+    }
+}
+
+/// `sr-osc` / `sr-osc-svd`: the paper's singularity-robust operational space controller.
+#[derive(Debug, Clone, Default)]
+pub struct SrOsc {
+    /// Options.
+    pub options: SrOscOptions,
+}
+
+impl SrOsc {
+    /// `sr-osc-svd`: lost directions from the SVD (generic robots).
+    pub fn svd(sigma0: f64) -> Self {
+        SrOsc { options: SrOscOptions { source: DirectionSource::Svd { sigma0 }, ..SrOscOptions::default() } }
+    }
+}
+
+/// One singularity taking part in a tick: its direction (packed task coordinates) and weight.
+#[derive(Debug, Clone, Copy)]
+struct Lost {
+    dir: Vec6,
+    beta: f64,
+    catalog: Option<usize>,
+}
+
+fn smoothstep(x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
+/// Collects the lost directions and their weights `β` (1 = fully controlled).
+fn lost_directions(model: &Model, td: &TickData, opts: &SrOscOptions, d: &mut Diagnostics) -> ([Lost; MAX_SINGULARITIES], usize) {
+    let empty = Lost { dir: Vec6::zeros(), beta: 1.0, catalog: None };
+    let mut out = [empty; MAX_SINGULARITIES];
+    let mut c = 0;
+    let weight = |abs_s: f64, s0: f64| match opts.transition {
+        Transition::Switch => {
+            if abs_s <= s0 {
+                0.0
+            } else {
+                1.0
+            }
+        }
+        Transition::Blend { inner } => {
+            let inner = inner.clamp(0.0, 0.999);
+            smoothstep((abs_s - inner * s0) / ((1.0 - inner) * s0))
+        }
+    };
+    let use_catalog = matches!(opts.source, DirectionSource::Catalog) && !model.singularities().is_empty();
+    if use_catalog {
+        for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
+            let s = crate::singularity::measure_value(model, &td.kin, decl);
+            d.active[k] = s.abs() <= decl.threshold;
+            let beta = weight(s.abs(), decl.threshold);
+            if beta < 1.0 {
+                let dir = td.pack(&direction_base(model, &td.kin, decl));
+                if dir.norm() > 1e-9 {
+                    out[c] = Lost { dir: dir.normalize(), beta, catalog: Some(k) };
+                    c += 1;
+                }
+            }
+        }
+    } else {
+        let sigma0 = match opts.source {
+            DirectionSource::Svd { sigma0 } => sigma0,
+            DirectionSource::Catalog => 0.02,
+        };
+        let sv = svd(&td.task.j, td.task.m, model.dof());
+        d.sigma_min = sv.sigma_min();
+        for k in 0..td.task.m.min(model.dof()) {
+            let beta = weight(sv.sigma[k], sigma0);
+            if beta < 1.0 && c < MAX_SINGULARITIES {
+                let mut u = Vec6::zeros();
+                for t in 0..td.task.m {
+                    u[t] = sv.u[(t, k)];
+                }
+                out[c] = Lost { dir: u, beta, catalog: None };
+                c += 1;
+            }
+        }
+        if td.task.m > model.dof() {
+            // More task rows than joints: never full rank; those directions are always lost.
+            for k in model.dof()..td.task.m {
+                if c < MAX_SINGULARITIES {
+                    let mut u = Vec6::zeros();
+                    for t in 0..td.task.m {
+                        u[t] = sv.u[(t, k)];
+                    }
+                    out[c] = Lost { dir: u, beta: 0.0, catalog: None };
+                    c += 1;
+                }
+            }
+        }
+    }
+    (out, c)
+}
+
+/// Gradient `∇v₀` of one catalog singularity's null potential (see the module docs).
+fn potential_gradient(model: &Model, td: &TickData, k: usize, gain: f64) -> JVec {
+    let decl = &model.singularities()[k];
+    match decl.kind {
+        SingularityType::I => {
+            let s = crate::singularity::measure_value(model, &td.kin, decl);
+            let s0 = decl.threshold;
+            let target = if s >= 0.0 { s0 } else { -s0 };
+            measure_gradient(model, &td.kin, decl) * (gain * (s - target) / (s0 * s0))
+        }
+        SingularityType::II => {
+            let d6 = direction_base(model, &td.kin, decl);
+            let rotational = d6.fixed_rows::<3>(3).norm() > d6.fixed_rows::<3>(0).norm();
+            let pick = |v: &Vec6| -> Vec3 {
+                if rotational {
+                    v.fixed_rows::<3>(3).into_owned()
+                } else {
+                    v.fixed_rows::<3>(0).into_owned()
+                }
+            };
+            let f = pick(&td.velocity_command);
+            let fnorm = f.norm();
+            if fnorm < 1e-9 {
+                return JVec::zeros();
+            }
+            let fh = f / fnorm;
+            let d = pick(&d6);
+            let js = decl.associated_joint;
+            // ∂d/∂q_S: analytic for a direction fixed in a frame that joint S moves.
+            let dd = match decl.direction {
+                LostDirection::InFrame(_) => {
+                    let (r, _) = td.kin.joint_frame(js);
+                    r.column(2).cross(&d)
+                }
+                _ => {
+                    let h = 1e-6;
+                    let mut qp = *td.kin.q();
+                    qp[js] += h;
+                    let dp = pick(&direction_base(model, &forward_kinematics(model, &qp), decl));
+                    (dp - d) / h
+                }
+            };
+            let sign = if d.dot(&fh) < 0.0 { -1.0 } else { 1.0 };
+            let (d, dd) = (d * sign, dd * sign);
+            let c = d.dot(&fh).clamp(0.0, 1.0);
+            let phi = c.acos();
+            let sphi = phi.sin();
+            let dphi = if sphi > 1e-6 { -fh.dot(&dd) / sphi } else { (dd - fh * fh.dot(&dd)).norm() };
+            // Fade in with the commanded motion's magnitude (φ is meaningless when f ≈ 0).
+            let w = (fnorm / 1e-3).min(1.0);
+            let mut g = JVec::zeros();
+            g[js] = w * gain * (phi - std::f64::consts::FRAC_PI_2) * dphi;
+            g
+        }
+    }
+}
+
+impl Controller for SrOsc {
+    fn name(&self) -> &'static str {
+        match self.options.source {
+            DirectionSource::Catalog => "sr-osc",
+            DirectionSource::Svd { .. } => "sr-osc-svd",
+        }
+    }
+    fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
+        let o = self.options;
+        let td = tick_data(model, state, reference, &o.gains);
+        let mut d = base_diagnostics(&td);
+        let Some(chol) = factor_a(&td.a) else {
+            d.health = Health::Singular;
+            return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
+        };
+        let (lost, nl) = lost_directions(model, &td, &o, &mut d);
+        // τ₀ = −A (Σ (1−β_k) ∇v₀_k + D q̇), only when some direction is (partly) removed.
+        let mut tau0 = JVec::zeros();
+        if let NullMotion::On { gain, damping } = o.null_motion {
+            if nl > 0 {
+                let mut grad = JVec::zeros();
+                let mut wmax = 0.0f64;
+                for l in lost.iter().take(nl) {
+                    let w = 1.0 - l.beta;
+                    wmax = wmax.max(w);
+                    if let Some(k) = l.catalog {
+                        grad += potential_gradient(model, &td, k, gain) * w;
+                    }
+                }
+                tau0 = -(td.a * (grad + state.qd * (damping * wmax)));
+            }
+        }
+        // Always removed (β = 0) and blending (0 < β < 1) directions.
+        let mut always = [Vec6::zeros(); MAX_SINGULARITIES];
+        let mut na = 0;
+        let mut blending = [(Vec6::zeros(), 0.0); 2];
+        let mut nb = 0;
+        for l in lost.iter().take(nl) {
+            if l.beta <= 0.0 || nb == 2 {
+                always[na] = l.dir;
+                na += 1;
+            } else {
+                blending[nb] = (l.dir, l.beta);
+                nb += 1;
+            }
+        }
+        let mut cmd = JVec::zeros();
+        let mut null_applied = JVec::zeros();
+        let (mut worst_cond, mut all_ok) = (1.0f64, true);
+        let mut top_weight = -1.0;
+        for subset in 0..(1usize << nb) {
+            let mut w = 1.0;
+            let mut dirs = [Vec6::zeros(); MAX_SINGULARITIES + 2];
+            dirs[..na].copy_from_slice(&always[..na]);
+            let mut nd = na;
+            for (b, (dir, beta)) in blending.iter().take(nb).enumerate() {
+                if subset & (1 << b) != 0 {
+                    w *= 1.0 - beta;
+                    dirs[nd] = *dir;
+                    nd += 1;
+                } else {
+                    w *= beta;
+                }
+            }
+            if w <= 0.0 {
+                continue;
+            }
+            let (s, r) = retained_basis(td.task.m, &dirs[..nd]);
+            let os = operational_space(&td, &chol, &s, r, 0.0);
+            all_ok &= os.ok;
+            worst_cond = worst_cond.max(os.condition);
+            if w > top_weight {
+                top_weight = w;
+                d.removed = td.task.m - r;
+                d.task_rank = r;
+            }
+            if !os.ok {
+                continue;
+            }
+            let nt = os.project_null(&tau0);
+            null_applied += nt * w;
+            cmd += (task_torque(&td, &os) + nt) * w;
+        }
+        cmd += td.nle;
+        d.blend = lost.iter().take(nl).map(|l| l.beta).fold(1.0, f64::min);
+        d.lambda_condition = worst_cond;
+        d.health = health_of(all_ok, worst_cond);
+        d.null_torque = null_applied;
+        let cmd = finite_or(cmd, td.nle, &mut d);
+        torque_output(cmd, d)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Velocity level
+
+/// Options of [`SrRmrc`] and [`DlsRmrc`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RmrcOptions {
+    /// Task gains: the velocity command is `ẋ* = ẋ_d + (K_p/K_v) e`.
+    pub gains: Gains,
+    /// Null motion (`sr-rmrc`): `q̇₀ = −Σ(1−β_k)∇v₀_k` with the potential gain `k_N` in 1/s
+    /// (default `On { gain: 2, damping: 0 }`; `damping` is unused at velocity level).
+    pub null_motion: NullMotion,
+    /// Boundary transition (`sr-rmrc`).
+    pub transition: Transition,
+    /// Damping (`dls-rmrc`).
+    pub damping: Damping,
+}
+
+impl Default for RmrcOptions {
+    fn default() -> Self {
+        RmrcOptions {
+            gains: Gains::default(),
+            null_motion: NullMotion::On { gain: 2.0, damping: 0.0 },
+            transition: Transition::default(),
+            damping: Damping::Adaptive { lambda_max: 0.05, epsilon: 0.05 },
+        }
+    }
+}
+
+/// `sr-rmrc`: resolved-rate control with the same region logic:
+/// `q̇ = J_C⁺ ẋ*_C + (I − J_C⁺ J_C) q̇₀`, `J_C⁺ = J_Cᵀ (J_C J_Cᵀ)⁻¹`, `q̇₀ = −Σ(1−β_k)∇v₀_k`.
+#[derive(Debug, Clone, Default)]
+pub struct SrRmrc {
+    /// Options.
+    pub options: RmrcOptions,
+}
+
+/// `dls-rmrc`: damped least squares `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ*`.
+#[derive(Debug, Clone, Default)]
+pub struct DlsRmrc {
+    /// Options.
+    pub options: RmrcOptions,
+}
+
+/// `q̇ = J_Cᵀ (J_C J_Cᵀ + λ²I)⁻¹ x` for the retained basis; returns `(q̇, J_C⁺ J_C applied to v0)`.
+fn rmrc_solve(td: &TickData, s: &Mat6, r: usize, damping_sq: f64, x: &Vec6, v0: &JVec) -> (JVec, JVec, f64, bool) {
+    let m = td.task.m;
+    let mut jc = Jac::zeros();
+    for k in 0..r {
+        let mut row = nalgebra::RowSVector::<f64, MAX_DOF>::zeros();
+        for t in 0..m {
+            row += td.task.j.row(t) * s[(t, k)];
+        }
+        jc.set_row(k, &row);
+    }
+    let mut g = jc * jc.transpose();
+    for k in 0..6 {
+        if k < r {
+            g[(k, k)] += damping_sq;
+        } else {
+            for l in 0..6 {
+                g[(k, l)] = 0.0;
+                g[(l, k)] = 0.0;
+            }
+            g[(k, k)] = 1.0;
+        }
+    }
+    let mut xc = Vec6::zeros();
+    for k in 0..r {
+        for t in 0..m {
+            xc[k] += s[(t, k)] * x[t];
+        }
+    }
+    match Cholesky::new(g) {
+        Some(c) => {
+            let l = c.l_dirty();
+            let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+            for k in 0..r {
+                lo = lo.min(l[(k, k)].abs());
+                hi = hi.max(l[(k, k)].abs());
+            }
+            let cond = if r == 0 { 1.0 } else { (hi / lo).powi(2) };
+            let qd = jc.transpose() * c.solve(&xc);
+            let pv = jc.transpose() * c.solve(&(jc * v0));
+            (qd, v0 - pv, cond, true)
+        }
+        None => (JVec::zeros(), JVec::zeros(), f64::INFINITY, false),
+    }
+}
+
+fn velocity_output(cmd: JVec, d: Diagnostics) -> Output {
+    Output { kind: CommandKind::Velocity, command: cmd, diagnostics: d }
+}
+
+impl Controller for SrRmrc {
+    fn name(&self) -> &'static str {
+        "sr-rmrc"
+    }
+    fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
+        let o = self.options;
+        let td = tick_data(model, state, reference, &o.gains);
+        let mut d = base_diagnostics(&td);
+        let sro = SrOscOptions { gains: o.gains, null_motion: o.null_motion, transition: o.transition, source: DirectionSource::Catalog };
+        let (lost, nl) = lost_directions(model, &td, &sro, &mut d);
+        let mut v0 = JVec::zeros();
+        if let NullMotion::On { gain, .. } = o.null_motion {
+            for l in lost.iter().take(nl) {
+                if let Some(k) = l.catalog {
+                    v0 -= potential_gradient(model, &td, k, gain) * (1.0 - l.beta);
+                }
+            }
+        }
+        let x = td.pack(&td.velocity_command);
+        let mut always = [Vec6::zeros(); MAX_SINGULARITIES];
+        let mut na = 0;
+        let mut blend = None;
+        for l in lost.iter().take(nl) {
+            if l.beta <= 0.0 || blend.is_some() {
+                always[na] = l.dir;
+                na += 1;
+            } else {
+                blend = Some((l.dir, l.beta));
+            }
+        }
+        let mut cmd = JVec::zeros();
+        let mut nullv = JVec::zeros();
+        let (mut worst, mut ok_all) = (1.0f64, true);
+        let variants = if blend.is_some() { 2 } else { 1 };
+        for v in 0..variants {
+            let mut dirs = [Vec6::zeros(); MAX_SINGULARITIES + 1];
+            dirs[..na].copy_from_slice(&always[..na]);
+            let mut nd = na;
+            let w = match (v, blend) {
+                (0, Some((_, beta))) => beta,
+                (1, Some((dir, beta))) => {
+                    dirs[nd] = dir;
+                    nd += 1;
+                    1.0 - beta
+                }
+                _ => 1.0,
+            };
+            let (s, r) = retained_basis(td.task.m, &dirs[..nd]);
+            let (qd, nv, cond, ok) = rmrc_solve(&td, &s, r, 0.0, &x, &v0);
+            worst = worst.max(cond);
+            ok_all &= ok;
+            if w >= 0.5 {
+                d.removed = td.task.m - r;
+                d.task_rank = r;
+            }
+            cmd += (qd + nv) * w;
+            nullv += nv * w;
+        }
+        d.lambda_condition = worst;
+        d.health = health_of(ok_all, worst);
+        d.null_torque = nullv;
+        d.blend = lost.iter().take(nl).map(|l| l.beta).fold(1.0, f64::min);
+        let cmd = finite_or(cmd, JVec::zeros(), &mut d);
+        velocity_output(cmd, d)
+    }
+}
+
+impl Controller for DlsRmrc {
+    fn name(&self) -> &'static str {
+        "dls-rmrc"
+    }
+    fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
+        let td = tick_data(model, state, reference, &self.options.gains);
+        let mut d = base_diagnostics(&td);
+        let sig = smallest_sigma(&td, model.dof());
+        d.sigma_min = sig;
+        let (s, r) = retained_basis(td.task.m, &[]);
+        let x = td.pack(&td.velocity_command);
+        let (qd, _, cond, ok) = rmrc_solve(&td, &s, r, damping_sq(&self.options.damping, sig), &x, &JVec::zeros());
+        d.lambda_condition = cond;
+        d.health = health_of(ok, cond);
+        let cmd = finite_or(qd, JVec::zeros(), &mut d);
+        velocity_output(cmd, d)
+    }
+}
+
+/// Names of all controllers, as accepted by [`by_name`].
+pub const NAMES: [&str; 6] = ["osc", "osc-dls", "sr-osc", "sr-osc-svd", "sr-rmrc", "dls-rmrc"];
+
+/// A controller with default options, by name.
+///
+/// ```
+/// let c = sroc::control::by_name("sr-osc").unwrap();
+/// assert_eq!(c.name(), "sr-osc");
+/// assert!(sroc::control::by_name("pid").is_err());
+/// ```
+pub fn by_name(name: &str) -> Result<Box<dyn Controller + Send>, crate::ModelError> {
+    Ok(match name {
+        "osc" => Box::new(Osc::default()),
+        "osc-dls" => Box::new(OscDls::default()),
+        "sr-osc" => Box::new(SrOsc::default()),
+        "sr-osc-svd" => Box::new(SrOsc::svd(0.02)),
+        "sr-rmrc" => Box::new(SrRmrc::default()),
+        "dls-rmrc" => Box::new(DlsRmrc::default()),
+        _ => return Err(crate::ModelError::Unknown { kind: "controller", name: name.into(), known: NAMES.join(", ") }),
+    })
+}

@@ -1,0 +1,223 @@
+//! Controller properties (issue 4, item 3).
+
+use sroc::control::*;
+use sroc::dynamics::forward_dynamics;
+use sroc::kinematics::*;
+use sroc::model::robots;
+use sroc::singularity::*;
+use sroc::spatial::{rot_x, JVec, Vec6};
+use sroc::Model;
+
+fn lcg(seed: &mut u64) -> f64 {
+    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    ((*seed >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+}
+
+fn state(m: &Model, q: &[f64], qd: &[f64]) -> JointState {
+    JointState { q: m.joint_vector("q", q).unwrap(), qd: m.joint_vector("qd", qd).unwrap() }
+}
+
+/// A reference near the current pose, moving.
+fn reference(m: &Model, st: &JointState) -> TaskReference {
+    let mut r = TaskReference::hold(m, &st.q);
+    r.position += sroc::spatial::Vec3::new(0.01, -0.02, 0.015);
+    r.rotation = r.rotation * rot_x(0.05);
+    r.twist = Vec6::new(0.05, 0.0, -0.03, 0.2, 0.1, -0.1);
+    r.accel = Vec6::new(0.1, 0.2, 0.0, 0.5, -0.3, 0.2);
+    r
+}
+
+fn singular_configs() -> Vec<(&'static str, [f64; 6])> {
+    let (a2, a3, d4) = (0.4318f64, -0.0203f64, 0.4331f64);
+    let elbow = -(a3.atan2(d4)) + std::f64::consts::FRAC_PI_2;
+    let q2 = -1.2f64;
+    let f = |q3: f64| d4 * (q2 + q3).sin() + a2 * q2.cos() + a3 * (q2 + q3).cos();
+    let (mut lo, mut hi) = (0.0f64, 3.0f64);
+    for _ in 0..80 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid).signum() == f(lo).signum() {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    vec![
+        ("elbow", [0.4, -0.6, elbow, 0.5, 1.0, -0.3]),
+        ("head", [0.4, q2, lo, 0.5, 1.0, -0.3]),
+        ("wrist", [0.4, -0.6, 0.9, 0.5, 0.0, -0.3]),
+        ("wrist-at-zero", [0.0; 6]),
+        ("head+wrist", [0.4, q2, lo, 0.5, 0.0, -0.3]),
+        ("elbow+wrist", [0.4, -0.6, elbow, 0.5, 0.0, -0.3]),
+    ]
+}
+
+/// `J_C A⁻¹ N_Cᵀ = 0` with the catalog's directions removed, at random and singular states.
+#[test]
+fn dynamic_consistency_of_the_collapsed_task() {
+    let p = robots::puma560();
+    let mut seed = 1;
+    let mut configs: Vec<[f64; 6]> = singular_configs().into_iter().map(|(_, q)| q).collect();
+    for _ in 0..50 {
+        let mut q = [0.0; 6];
+        q.iter_mut().for_each(|x| *x = 3.0 * lcg(&mut seed));
+        configs.push(q);
+    }
+    let mut worst = 0.0f64;
+    for (ci, q) in configs.into_iter().enumerate() {
+        let st = state(&p, &q, &[0.0; 6]);
+        let td = tick_data(&p, &st, &TaskReference::hold(&p, &st.q), &Gains::default());
+        let chol = nalgebra::linalg::Cholesky::new(td.a).unwrap();
+        // Remove every declared direction (the strongest collapse) and each one singly.
+        let dirs: Vec<Vec6> = p.singularities().iter().map(|d| td.pack(&direction_base(&p, &td.kin, d))).collect();
+        // At a singular state: the active set (removing a direction that is not lost would leave
+        // a singular task); at random states any subset.
+        let active: Vec<Vec6> = region_state(&p, &td.kin).entries().iter().filter(|e| e.active).map(|e| td.pack(&e.direction_base)).collect();
+        let sets = if ci < 6 { vec![active] } else { vec![dirs.clone(), vec![dirs[0]], vec![dirs[1]], vec![dirs[2]]] };
+        for removed in sets {
+            let (s, r) = retained_basis(td.task.m, &removed);
+            assert_eq!(r, 6 - removed.len());
+            let os = operational_space(&td, &chol, &s, r, 0.0);
+            assert!(os.ok);
+            let a_inv = td.a.try_inverse().unwrap();
+            let res = os.jc * a_inv * os.null_projector_t();
+            let scale = (os.jc * a_inv).norm();
+            worst = worst.max(res.norm() / scale);
+        }
+    }
+    println!("largest dynamic-consistency residual |J_C A⁻¹ N_Cᵀ| / |J_C A⁻¹| = {worst:.2e}");
+    assert!(worst < 1e-10, "residual {worst}");
+}
+
+fn task_accel(m: &Model, st: &JointState, tau: &JVec) -> Vec6 {
+    let qdd = forward_dynamics(m, &st.q, &st.qd, tau).unwrap();
+    let kin = forward_kinematics(m, &st.q);
+    let pt = Point::control_point(m);
+    jacobian(m, &kin, &pt, Expressed::Base) * qdd + bias_acceleration(m, &kin, &st.qd, &pt)
+}
+
+/// Outside every region the commanded task acceleration is achieved exactly (nominal model).
+#[test]
+fn outside_regions_the_commanded_acceleration_is_achieved() {
+    let p = robots::puma560();
+    let st = state(&p, &[0.3, -0.5, 0.4, 0.7, 1.1, -0.4], &[0.2, -0.3, 0.4, 0.5, -0.6, 0.7]);
+    let r = reference(&p, &st);
+    let kin = forward_kinematics(&p, &st.q);
+    assert!(!region_state(&p, &kin).any_active());
+    let td = tick_data(&p, &st, &r, &Gains::default());
+    let cs: Vec<Box<dyn Controller>> = vec![
+        Box::new(Osc::default()),
+        Box::new(SrOsc::default()),
+        Box::new(SrOsc { options: SrOscOptions { transition: Transition::Switch, ..Default::default() } }),
+    ];
+    for mut c in cs {
+        let out = c.tick(&p, &st, &r);
+        assert_eq!(out.diagnostics.removed, 0, "{}", c.name());
+        let a = task_accel(&p, &st, &out.command);
+        assert!((a - td.xdd_star).norm() < 1e-9 * td.xdd_star.norm(), "{}: {a} vs {}", c.name(), td.xdd_star);
+    }
+}
+
+/// Inside a region the retained directions get exactly the commanded acceleration, with or
+/// without null motion (the null-space torque changes none of them).
+#[test]
+fn inside_regions_retained_directions_are_exact_and_null_torque_is_invisible() {
+    let p = robots::puma560();
+    for (name, q) in singular_configs() {
+        // Slightly off the exact singularity, deep inside the region.
+        let mut q = q;
+        q[0] += 0.01;
+        let st = state(&p, &q, &[0.1, -0.2, 0.1, 0.3, 0.2, -0.1]);
+        let r = reference(&p, &st);
+        let td = tick_data(&p, &st, &r, &Gains::default());
+        let with = SrOsc { options: SrOscOptions { transition: Transition::Switch, ..Default::default() } }.tick(&p, &st, &r);
+        let without =
+            SrOsc { options: SrOscOptions { transition: Transition::Switch, null_motion: NullMotion::Off, ..Default::default() } }.tick(&p, &st, &r);
+        assert!(with.diagnostics.removed >= 1, "{name}: nothing removed");
+        assert!(with.diagnostics.null_torque.norm() > 1e-6, "{name}: null torque should act");
+        let kin = forward_kinematics(&p, &st.q);
+        let removed: Vec<Vec6> = region_state(&p, &kin)
+            .entries()
+            .iter()
+            .filter(|e| e.active)
+            .map(|e| td.pack(&e.direction_base))
+            .collect();
+        let (s, rr) = retained_basis(td.task.m, &removed);
+        let st6 = s.fixed_view::<6, 6>(0, 0).transpose();
+        for out in [&with, &without] {
+            let a = task_accel(&p, &st, &out.command);
+            let got = (st6 * a).rows(0, rr).into_owned();
+            let want = (st6 * td.xdd_star).rows(0, rr).into_owned();
+            assert!((&got - &want).norm() < 1e-8 * (1.0 + want.norm()), "{name}: retained {got} vs {want}");
+        }
+        let diff = (with.command - without.command).norm();
+        assert!(diff > 1e-6, "{name}: null motion changed nothing");
+    }
+}
+
+/// Finite, bounded torques at exact single and double singularities (all but `osc`), and
+/// `osc` reports the ill-conditioning instead of returning NaN.
+#[test]
+fn finite_bounded_commands_at_exact_singularities() {
+    let p = robots::puma560();
+    for (name, q) in singular_configs() {
+        let st = state(&p, &q, &[0.1, 0.1, -0.1, 0.2, 0.1, 0.1]);
+        let r = reference(&p, &st);
+        for cname in NAMES {
+            let mut c = by_name(cname).unwrap();
+            let out = c.tick(&p, &st, &r);
+            assert!(out.command.iter().all(|x| x.is_finite()), "{cname} at {name}: non-finite");
+            if cname == "osc" {
+                assert_ne!(out.diagnostics.health, Health::Ok, "osc at {name} must report ill-conditioning");
+                continue;
+            }
+            let bound = if out.kind == CommandKind::Torque { 2000.0 } else { 50.0 };
+            assert!(out.command.amax() < bound, "{cname} at {name}: |command| = {}", out.command.amax());
+        }
+    }
+}
+
+/// The blend mode is continuous across the region boundary; the switch is not.
+#[test]
+fn blend_transition_is_continuous_across_the_boundary() {
+    let p = robots::puma560();
+    let base = [0.3, -0.9, 0.4, 0.7, 0.0, -0.4];
+    let s0 = p.singularities()[2].threshold; // wrist: |sin q5| ≤ s0
+    let sweep = |t: Transition| -> f64 {
+        let mut worst = 0.0f64;
+        let mut prev: Option<JVec> = None;
+        let steps = 400;
+        for k in 0..=steps {
+            let q5 = (0.2 * s0) + (2.0 * s0 - 0.2 * s0) * k as f64 / steps as f64;
+            let mut q = base;
+            q[4] = q5.asin();
+            let st = state(&p, &q, &[0.0, 0.1, 0.0, 0.2, 0.3, 0.0]);
+            let mut r = TaskReference::hold(&p, &state(&p, &base, &[0.0; 6]).q);
+            r.twist = Vec6::new(0.0, 0.0, 0.0, 0.3, 0.0, 0.0);
+            let out = SrOsc { options: SrOscOptions { transition: t, ..Default::default() } }.tick(&p, &st, &r);
+            if let Some(pv) = prev {
+                worst = worst.max((out.command - pv).amax());
+            }
+            prev = Some(out.command);
+        }
+        worst
+    };
+    let blend = sweep(Transition::Blend { inner: 0.5 });
+    let switch = sweep(Transition::Switch);
+    println!("largest torque step over a 0.45% threshold sweep: blend {blend:.3} N m, switch {switch:.3} N m");
+    assert!(blend < 0.5, "blend step {blend}");
+    assert!(switch > 5.0 * blend, "the hard switch should jump: {switch} vs blend {blend}");
+}
+
+/// The type II null motion starts from the exactly aligned configuration (the pitfall of
+/// algorithm.md §3): wrist lock at q = 0 with rotation commanded about x4.
+#[test]
+fn type_ii_null_motion_starts_from_exact_alignment() {
+    let p = robots::puma560();
+    let st = state(&p, &[0.0; 6], &[0.0; 6]);
+    let mut r = TaskReference::hold(&p, &st.q);
+    r.twist = Vec6::new(0.0, 0.0, 0.0, 0.3, 0.0, 0.0); // about base x = x4
+    let out = SrOsc::default().tick(&p, &st, &r);
+    assert!(out.diagnostics.active[2]);
+    let qdd = forward_dynamics(&p, &st.q, &st.qd, &out.command).unwrap();
+    assert!(qdd[3].abs() > 1.0, "q4 must start turning, q̈4 = {}", qdd[3]);
+}
