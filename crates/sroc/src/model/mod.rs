@@ -571,6 +571,9 @@ impl ModelBuilder {
             let (pre, post, offset) = match s.placement {
                 Placement::Dh(conv, dh) => {
                     check_finite(&f("DH parameters"), &[dh.a, dh.alpha, dh.d, dh.theta])?;
+                    if i > 0 && convention.is_none() {
+                        return Err(invalid(f("placement"), "a general transform like the previous joints (DH and transform placements mixed)"));
+                    }
                     match convention {
                         None => convention = Some(conv),
                         Some(c) if c != conv => {

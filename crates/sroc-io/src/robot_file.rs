@@ -1,0 +1,517 @@
+//! Robot files: a serial chain described by Denavit–Hartenberg parameters in TOML.
+//!
+//! [`load_robot`] reads a file, [`parse_robot_toml`] parses text; both return a validated
+//! [`sroc::Model`] built with [`sroc::model::ModelBuilder`]. The shipped examples are
+//! `robots/puma560.toml` (the AKB PUMA 560, identical to the built-in `puma560`) and
+//! `robots/planar3.toml` (a planar three-link arm); `robots/README.md` repeats this reference.
+//!
+//! # Format
+//!
+//! SI units (m, kg, kg·m², N·m, s) and radians throughout. Integers are accepted wherever a
+//! number is expected (`xyz = [0, 0, 0]`). Every table rejects unknown keys, so a misspelt key
+//! is an error that names it, never silently ignored.
+//!
+//! ```toml
+//! name = "my-arm"                 # required
+//! convention = "modified"         # required: "modified" (Craig, proximal) or "standard" (distal)
+//! gravity = [0.0, 0.0, -9.81]     # optional, m/s² in the base frame; this is the default
+//! base = { xyz = [0, 0, 0], rpy = [0, 0, 0] }    # optional: world ← DH frame 0
+//! tool = { xyz = [0, 0, 0.1], rpy = [0, 0, 0] }  # optional: link frame n → flange
+//! task_axes = ["vx", "vy", "vz", "wx", "wy", "wz"]  # optional, default all six
+//!
+//! [control_point]                 # optional; default: the flange, named "flange"
+//! name = "wrist_centre"           # optional (default "flange", "base" or "link<k>")
+//! frame = 6                       # 1-based link frame, 0 = base, or "flange" (default)
+//! xyz = [0, 0, 0]                 # optional offset in that frame
+//! rpy = [0, 0, 0]                 # optional
+//!
+//! [[joints]]                      # one table per joint, base to tip (at least one)
+//! name = "joint1"                 # optional, default "joint<i>" (1-based)
+//! type = "revolute"               # required: "revolute" or "prismatic"
+//! a = 0.0                         # required, m: a_{i-1} (modified) or a_i (standard)
+//! alpha = 0.0                     # required, rad: α_{i-1} (modified) or α_i (standard)
+//! d = 0.0                         # required, m: link offset (added to q for a prismatic joint)
+//! theta = 0.0                     # optional, rad, default 0: joint-angle offset (revolute),
+//!                                 #   constant angle (prismatic)
+//! mass = 0.0                      # required, kg, ≥ 0
+//! com = [0, 0, 0]                 # required, m: centre of mass in the link frame
+//! inertia = [0, 0, 0.35, 0, 0, 0] # required, kg·m²: [Ixx, Iyy, Izz, Ixy, Iyz, Ixz] about the
+//!                                 #   centre of mass, link-frame axes; positive semi-definite
+//! rotor_inertia = 291e-6          # optional, kg·m² (motor side), default 0, ≥ 0
+//! gear_ratio = -62.6111           # optional, default 0; armature G² J_m is added to A(q)
+//! viscous = 0.0                   # optional, N·m·s/rad (link side), default 0, ≥ 0
+//! limits = { lower = -2.8, upper = 2.8, velocity = 2.0, torque = 97.6 }
+//!                                 # optional, each key optional (default: none = infinite);
+//!                                 #   lower ≤ upper, velocity > 0, torque > 0; inf allowed
+//!
+//! [[poses]]                       # optional named configurations
+//! name = "qz"
+//! q = [0, 0, 0, 0, 0, 0]          # one entry per joint, rad (m for prismatic joints)
+//! ```
+//!
+//! * `rpy` is roll–pitch–yaw in the URDF convention: `R = Rz(yaw) · Ry(pitch) · Rx(roll)`.
+//! * Link frames are DH frames: with `convention = "modified"` link frame `i` lies on joint axis
+//!   `i` and `T_{i−1,i} = Rx(α_{i−1}) Tx(a_{i−1}) Rz(θ_i) Tz(d_i)`; with `"standard"` it sits at
+//!   the distal end of link `i` and `T_{i−1,i} = Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i)`. The joint
+//!   variable `q_i` is added to `θ_i` (revolute) or `d_i` (prismatic).
+//! * `task_axes` lists the controlled rows of the task Jacobian `[vx vy vz wx wy wz]` (linear
+//!   then angular velocity, base frame), each at most once.
+//! * Every number must be finite (TOML's `nan` and `inf` are errors), except that position,
+//!   velocity and torque limits may be `inf` / `-inf`.
+//!
+//! # Errors
+//!
+//! Every error names the file and the key, with 0-based array indices as in the file's
+//! `[[joints]]` order (`joints[0]` is joint 1):
+//!
+//! ```
+//! let text = r#"
+//! name = "bad"
+//! convention = "standard"
+//! [[joints]]
+//! type = "revolute"
+//! a = 1.0
+//! alpha = 0.0
+//! d = 0.0
+//! mass = -1
+//! com = [0, 0, 0]
+//! inertia = [0, 0, 0, 0, 0, 0]
+//! "#;
+//! let e = sroc_io::parse_robot_toml(text, "arm.toml").unwrap_err();
+//! assert_eq!(e.to_string(), "arm.toml: joints[0].mass: expected a mass ≥ 0 kg, got -1");
+//! ```
+
+use crate::error::{line_column, IoError};
+use serde::de::{self, Deserializer, Visitor};
+use serde::Deserialize;
+use sroc::model::{Dh, DhConvention, Drive, FrameId, Inertial, JointSpec, Limits, ModelBuilder, TaskAxes};
+use sroc::spatial::{iso, Iso3, Mat3, Vec3};
+use sroc::{Model, ModelError};
+use std::fmt;
+use std::path::Path;
+
+/// Reads a TOML robot file (format in the [module documentation](self)).
+///
+/// Errors name `path` and the offending key.
+///
+/// ```
+/// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/planar3.toml");
+/// let arm = sroc_io::load_robot(&path).unwrap();
+/// assert_eq!(arm.dof(), 3);
+/// ```
+pub fn load_robot(path: &Path) -> Result<Model, IoError> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| IoError::Read { path: origin.clone(), source })?;
+    parse_robot_toml(&text, &origin)
+}
+
+/// Parses the text of a TOML robot file (format in the [module documentation](self)).
+///
+/// `origin` (usually the file name) starts every error message.
+///
+/// ```
+/// let text = r#"
+/// name = "slider"
+/// convention = "standard"
+/// task_axes = ["vz"]
+/// [[joints]]
+/// type = "prismatic"
+/// a = 0
+/// alpha = 0
+/// d = 0
+/// mass = 1.0
+/// com = [0, 0, 0]
+/// inertia = [1e-3, 1e-3, 1e-3, 0, 0, 0]
+/// limits = { lower = 0.0, upper = 0.5 }
+/// "#;
+/// let m = sroc_io::parse_robot_toml(text, "slider.toml").unwrap();
+/// assert_eq!(m.dof(), 1);
+/// assert_eq!(m.joints()[0].limits.upper, 0.5);
+/// assert!(m.joints()[0].limits.torque.is_infinite());
+/// ```
+pub fn parse_robot_toml(text: &str, origin: &str) -> Result<Model, IoError> {
+    let file: RobotFile = toml::from_str(text).map_err(|e| {
+        let (line, column) = match e.span() {
+            Some(span) => {
+                let (l, c) = line_column(text, span.start);
+                (Some(l), Some(c))
+            }
+            None => (None, None),
+        };
+        IoError::Syntax { origin: origin.to_string(), message: e.to_string().trim_end().to_string(), line, column }
+    })?;
+    file.into_model(origin)
+}
+
+// ---------------------------------------------------------------------------------------------
+// The file's schema.
+
+fn default_gravity() -> [f64; 3] {
+    [0.0, 0.0, -9.81]
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotFile {
+    name: String,
+    convention: Convention,
+    #[serde(default = "default_gravity")]
+    gravity: [f64; 3],
+    base: Option<PoseFile>,
+    tool: Option<PoseFile>,
+    task_axes: Option<Vec<Axis>>,
+    control_point: Option<ControlPointFile>,
+    joints: Vec<JointFile>,
+    #[serde(default)]
+    poses: Vec<NamedPoseFile>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum Convention {
+    Standard,
+    Modified,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq, Debug)]
+#[serde(rename_all = "lowercase")]
+enum Axis {
+    Vx,
+    Vy,
+    Vz,
+    Wx,
+    Wy,
+    Wz,
+}
+
+/// `{ xyz, rpy }`, both optional.
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct PoseFile {
+    #[serde(default)]
+    xyz: [f64; 3],
+    #[serde(default)]
+    rpy: [f64; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ControlPointFile {
+    name: Option<String>,
+    #[serde(default)]
+    frame: FrameRef,
+    #[serde(default)]
+    xyz: [f64; 3],
+    #[serde(default)]
+    rpy: [f64; 3],
+}
+
+/// `frame = k` (1-based link frame, 0 = base), `"flange"` or `"base"`.
+#[derive(Default, Clone, Copy)]
+enum FrameRef {
+    Base,
+    Link(usize),
+    #[default]
+    Flange,
+}
+
+impl<'de> Deserialize<'de> for FrameRef {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = FrameRef;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a link frame number (1-based; 0 = base) or \"flange\" or \"base\"")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<FrameRef, E> {
+                match usize::try_from(v) {
+                    Ok(0) => Ok(FrameRef::Base),
+                    Ok(k) => Ok(FrameRef::Link(k)),
+                    Err(_) => Err(E::invalid_value(de::Unexpected::Signed(v), &self)),
+                }
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<FrameRef, E> {
+                self.visit_i64(i64::try_from(v).unwrap_or(-1))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<FrameRef, E> {
+                match v {
+                    "flange" => Ok(FrameRef::Flange),
+                    "base" => Ok(FrameRef::Base),
+                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum Kind {
+    Revolute,
+    Prismatic,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JointFile {
+    name: Option<String>,
+    #[serde(rename = "type")]
+    kind: Kind,
+    a: f64,
+    alpha: f64,
+    d: f64,
+    #[serde(default)]
+    theta: f64,
+    mass: f64,
+    com: [f64; 3],
+    inertia: [f64; 6],
+    #[serde(default)]
+    rotor_inertia: f64,
+    #[serde(default)]
+    gear_ratio: f64,
+    #[serde(default)]
+    viscous: f64,
+    #[serde(default)]
+    limits: LimitsFile,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct LimitsFile {
+    lower: Option<f64>,
+    upper: Option<f64>,
+    velocity: Option<f64>,
+    torque: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NamedPoseFile {
+    name: String,
+    q: Vec<f64>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Conversion and validation.
+
+/// Formats a number as TOML spells it (`nan`, `inf`, `-inf`).
+pub(crate) fn fmt_num(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        }
+    } else {
+        x.to_string()
+    }
+}
+
+/// Rotation `Rz(yaw) · Ry(pitch) · Rx(roll)` (URDF roll–pitch–yaw).
+pub(crate) fn rpy_matrix(rpy: [f64; 3]) -> Mat3 {
+    let [r, p, y] = rpy;
+    let (sy, cy) = p.sin_cos();
+    let ry = Mat3::new(cy, 0.0, sy, 0.0, 1.0, 0.0, -sy, 0.0, cy);
+    sroc::spatial::rot_z(y) * ry * sroc::spatial::rot_x(r)
+}
+
+/// The rigid transform `(xyz, rpy)`.
+pub(crate) fn xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Iso3 {
+    iso(&rpy_matrix(rpy), &Vec3::from(xyz))
+}
+
+struct Checker<'a> {
+    origin: &'a str,
+}
+
+impl Checker<'_> {
+    fn err(&self, key: impl Into<String>, message: impl Into<String>) -> IoError {
+        IoError::invalid(self.origin, key, message)
+    }
+
+    /// Every entry finite; an array entry is reported as `key[i]`.
+    fn finite(&self, key: &str, values: &[f64]) -> Result<(), IoError> {
+        self.check(key, values, "a finite number", |x| x.is_finite())
+    }
+
+    /// Every entry a number (`±inf` allowed).
+    fn not_nan(&self, key: &str, values: &[f64]) -> Result<(), IoError> {
+        self.check(key, values, "a number (inf and -inf allowed)", |x| !x.is_nan())
+    }
+
+    fn check(&self, key: &str, values: &[f64], expected: &str, ok: impl Fn(f64) -> bool) -> Result<(), IoError> {
+        match values.iter().position(|x| !ok(*x)) {
+            None => Ok(()),
+            Some(i) => {
+                let key = if values.len() > 1 { format!("{key}[{i}]") } else { key.to_string() };
+                Err(self.err(key, format!("expected {expected}, got {}", fmt_num(values[i]))))
+            }
+        }
+    }
+
+    fn transform(&self, key: &str, p: &PoseFile) -> Result<Iso3, IoError> {
+        self.finite(&format!("{key}.xyz"), &p.xyz)?;
+        self.finite(&format!("{key}.rpy"), &p.rpy)?;
+        Ok(xyz_rpy(p.xyz, p.rpy))
+    }
+}
+
+impl RobotFile {
+    fn into_model(self, origin: &str) -> Result<Model, IoError> {
+        let c = Checker { origin };
+        let convention = match self.convention {
+            Convention::Standard => DhConvention::Standard,
+            Convention::Modified => DhConvention::Modified,
+        };
+        let n = self.joints.len();
+        c.finite("gravity", &self.gravity)?;
+        let mut b = ModelBuilder::new(self.name).gravity(self.gravity);
+        if let Some(p) = &self.base {
+            b = b.base(c.transform("base", p)?);
+        }
+        if let Some(p) = &self.tool {
+            b = b.tool(c.transform("tool", p)?);
+        }
+        if let Some(axes) = &self.task_axes {
+            let mut sel = [false; 6];
+            for (i, a) in axes.iter().enumerate() {
+                let k = *a as usize;
+                if sel[k] {
+                    return Err(c.err(format!("task_axes[{i}]"), format!("expected each axis at most once, got '{}' again", axis_name(*a))));
+                }
+                sel[k] = true;
+            }
+            b = b.task_axes(TaskAxes(sel));
+        }
+        if let Some(cp) = &self.control_point {
+            c.finite("control_point.xyz", &cp.xyz)?;
+            c.finite("control_point.rpy", &cp.rpy)?;
+            let (frame, default_name) = match cp.frame {
+                FrameRef::Base => (FrameId::Base, "base".to_string()),
+                FrameRef::Link(k) => (FrameId::Link(k), format!("link{k}")),
+                FrameRef::Flange => (FrameId::Flange, "flange".to_string()),
+            };
+            let name = cp.name.clone().unwrap_or(default_name);
+            b = b.control_point(name, frame, xyz_rpy(cp.xyz, cp.rpy));
+        }
+        for (i, j) in self.joints.iter().enumerate() {
+            b = b.joint(joint_spec(&c, i, j, convention)?);
+        }
+        for (i, p) in self.poses.iter().enumerate() {
+            if let Some(k) = self.poses[..i].iter().position(|o| o.name == p.name) {
+                return Err(c.err(format!("poses[{i}].name"), format!("expected a unique pose name, got '{}' (also poses[{k}])", p.name)));
+            }
+            if p.q.len() != n {
+                return Err(c.err(format!("poses[{i}].q"), format!("expected {n} entries (one per joint), got {}", p.q.len())));
+            }
+            c.finite(&format!("poses[{i}].q"), &p.q)?;
+            b = b.pose(p.name.clone(), &p.q);
+        }
+        b.build().map_err(|e| map_model_error(origin, e))
+    }
+}
+
+fn axis_name(a: Axis) -> &'static str {
+    ["vx", "vy", "vz", "wx", "wy", "wz"][a as usize]
+}
+
+fn joint_spec(c: &Checker, i: usize, j: &JointFile, convention: DhConvention) -> Result<JointSpec, IoError> {
+    let k = |key: &str| format!("joints[{i}].{key}");
+    for (key, v) in [("a", j.a), ("alpha", j.alpha), ("d", j.d), ("theta", j.theta), ("mass", j.mass)] {
+        c.finite(&k(key), &[v])?;
+    }
+    c.finite(&k("com"), &j.com)?;
+    c.finite(&k("inertia"), &j.inertia)?;
+    for (key, v) in [("rotor_inertia", j.rotor_inertia), ("gear_ratio", j.gear_ratio), ("viscous", j.viscous)] {
+        c.finite(&k(key), &[v])?;
+    }
+    let l = &j.limits;
+    let d = Limits::default();
+    let limits = Limits {
+        lower: l.lower.unwrap_or(d.lower),
+        upper: l.upper.unwrap_or(d.upper),
+        velocity: l.velocity.unwrap_or(d.velocity),
+        torque: l.torque.unwrap_or(d.torque),
+    };
+    for (key, v) in [("lower", limits.lower), ("upper", limits.upper), ("velocity", limits.velocity), ("torque", limits.torque)] {
+        c.not_nan(&k(&format!("limits.{key}")), &[v])?;
+    }
+    let dh = Dh { a: j.a, alpha: j.alpha, d: j.d, theta: j.theta };
+    let spec = match j.kind {
+        Kind::Revolute => JointSpec::revolute(convention, dh),
+        Kind::Prismatic => JointSpec::prismatic(convention, dh),
+    };
+    let spec = spec
+        .with_inertial(Inertial::from_components(j.mass, j.com, j.inertia))
+        .with_drive(Drive { rotor_inertia: j.rotor_inertia, gear_ratio: j.gear_ratio })
+        .with_viscous(j.viscous)
+        .with_limits(limits);
+    Ok(match &j.name {
+        Some(name) => spec.named(name.clone()),
+        None => spec,
+    })
+}
+
+/// Translates a [`ModelError`] from [`ModelBuilder::build`] into the key of the robot file
+/// (`joint 3 mass` → `joints[2].mass`).
+fn map_model_error(origin: &str, e: ModelError) -> IoError {
+    match e {
+        ModelError::Invalid { field, reason } => IoError::invalid(origin, toml_key(&field), format!("expected {reason}")),
+        other => IoError::invalid(origin, "robot", other.to_string()),
+    }
+}
+
+/// The robot-file key of a [`ModelError::Invalid`] field name.
+fn toml_key(field: &str) -> String {
+    if let Some((num, what)) = field.strip_prefix("joint ").and_then(|r| r.split_once(' ')) {
+        if let Ok(k) = num.parse::<usize>() {
+            let key = match what {
+                "mass" => "mass",
+                "centre of mass" => "com",
+                "inertia" => "inertia",
+                "rotor inertia" => "rotor_inertia",
+                "viscous friction" => "viscous",
+                "position limits" => "limits",
+                "velocity limit" => "limits.velocity",
+                "torque limit" => "limits.torque",
+                "DH convention" => return "convention".into(),
+                other => other,
+            };
+            return format!("joints[{}].{key}", k.saturating_sub(1));
+        }
+    }
+    match field {
+        "base transform" => "base",
+        "tool transform" => "tool",
+        "control point offset" => "control_point",
+        "control point frame" => "control_point.frame",
+        "task axes" => "task_axes",
+        other => other,
+    }
+    .to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rpy_is_urdf_convention() {
+        let r = rpy_matrix([0.1, 0.2, 0.3]);
+        let expect = nalgebra::Rotation3::from_euler_angles(0.1, 0.2, 0.3);
+        assert!((r - expect.matrix()).norm() < 1e-15);
+        // yaw alone rotates x onto y
+        assert!((rpy_matrix([0.0, 0.0, std::f64::consts::FRAC_PI_2]) * Vec3::x() - Vec3::y()).norm() < 1e-15);
+    }
+
+    #[test]
+    fn model_error_fields_map_to_keys() {
+        assert_eq!(toml_key("joint 3 mass"), "joints[2].mass");
+        assert_eq!(toml_key("joint 1 torque limit"), "joints[0].limits.torque");
+        assert_eq!(toml_key("control point frame"), "control_point.frame");
+        assert_eq!(toml_key("joints"), "joints");
+    }
+}
