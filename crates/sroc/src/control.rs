@@ -616,16 +616,24 @@ impl Default for SrOscOptions {
 }
 
 /// `sr-osc` / `sr-osc-svd`: the paper's singularity-robust operational space controller.
+///
+/// It keeps one piece of state: the turning sense chosen for each type II singularity while it
+/// is active (so that the choice made near alignment is kept, not re-decided each tick).
 #[derive(Debug, Clone, Default)]
 pub struct SrOsc {
     /// Options.
     pub options: SrOscOptions,
+    sense: [f64; MAX_SINGULARITIES],
 }
 
 impl SrOsc {
+    /// A controller with the given options.
+    pub fn new(options: SrOscOptions) -> Self {
+        SrOsc { options, sense: [0.0; MAX_SINGULARITIES] }
+    }
     /// `sr-osc-svd`: lost directions from the SVD (generic robots).
     pub fn svd(sigma0: f64) -> Self {
-        SrOsc { options: SrOscOptions { source: DirectionSource::Svd { sigma0 }, ..SrOscOptions::default() } }
+        SrOsc::new(SrOscOptions { source: DirectionSource::Svd { sigma0 }, ..SrOscOptions::default() })
     }
 }
 
@@ -709,8 +717,30 @@ fn lost_directions(model: &Model, td: &TickData, opts: &SrOscOptions, d: &mut Di
     (out, c)
 }
 
-/// Gradient `∇v₀` of one catalog singularity's null potential (see the module docs).
-fn potential_gradient(model: &Model, td: &TickData, k: usize, gain: f64) -> JVec {
+/// Angle (rad) between the lost direction and the commanded motion below which a type II null
+/// motion turns in its chosen sense rather than by the local gradient.
+const PHI_DECIDED: f64 = 0.05;
+
+/// Chooses the sense in which a type II null motion turns the lost direction `d`: the one in
+/// which the null motion itself moves the control point along the commanded motion.
+///
+/// `dq` is the joint motion that a positive push on the associated joint produces in the null
+/// space of the collapsed task; `J dq` then lies along the lost direction (it is all the null
+/// motion can do to the task) and `sign((J dq)·d · f·d)` is the helpful sense. Returns `None`
+/// when undecidable (exactly singular, or no commanded motion along `d`).
+fn turning_sense(td: &TickData, d6: &Vec6, dq: &JVec) -> Option<f64> {
+    let along = d6.dot(&(td.task.full * dq));
+    let command = d6.dot(&td.velocity_command);
+    if along.abs() > 1e-9 * (1.0 + dq.norm()) && command.abs() > 1e-9 {
+        Some((along * command).signum())
+    } else {
+        None
+    }
+}
+
+/// Gradient `∇v₀` of one catalog singularity's null potential (see the module docs); `sense`
+/// (±1) is the turning sense of a type II null motion near alignment.
+fn potential_gradient(model: &Model, td: &TickData, k: usize, gain: f64, sense: f64) -> JVec {
     let decl = &model.singularities()[k];
     match decl.kind {
         SingularityType::I => {
@@ -756,7 +786,9 @@ fn potential_gradient(model: &Model, td: &TickData, k: usize, gain: f64) -> JVec
             let c = d.dot(&fh).clamp(0.0, 1.0);
             let phi = c.acos();
             let sphi = phi.sin();
-            let dphi = if sphi > 1e-6 { -fh.dot(&dd) / sphi } else { (dd - fh * fh.dot(&dd)).norm() };
+            // Near alignment the geometric sign of ∂φ/∂q_S is meaningless (φ has a cone point at
+            // 0): turn in the sense chosen by the controller (see `turning_sense`).
+            let dphi = if phi > PHI_DECIDED { -fh.dot(&dd) / sphi } else { sense * (dd - fh * fh.dot(&dd)).norm() };
             // Fade in with the commanded motion's magnitude (φ is meaningless when f ≈ 0).
             let w = (fnorm / 1e-3).min(1.0);
             let mut g = JVec::zeros();
@@ -782,17 +814,39 @@ impl Controller for SrOsc {
             return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
         };
         let (lost, nl) = lost_directions(model, &td, &o, &mut d);
+        // Forget the turning sense of singularities no longer taking part.
+        for k in 0..MAX_SINGULARITIES {
+            if !lost.iter().take(nl).any(|l| l.catalog == Some(k)) {
+                self.sense[k] = 0.0;
+            }
+        }
         // τ₀ = −A (Σ (1−β_k) ∇v₀_k + D q̇), only when some direction is (partly) removed.
         let mut tau0 = JVec::zeros();
         if let NullMotion::On { gain, damping } = o.null_motion {
             if nl > 0 {
+                let mut all = [Vec6::zeros(); MAX_SINGULARITIES];
+                for (i, l) in lost.iter().take(nl).enumerate() {
+                    all[i] = l.dir;
+                }
+                let (s_all, r_all) = retained_basis(td.task.m, &all[..nl]);
+                let os_all = operational_space(&td, &chol, &s_all, r_all, 0.0);
                 let mut grad = JVec::zeros();
                 let mut wmax = 0.0f64;
                 for l in lost.iter().take(nl) {
                     let w = 1.0 - l.beta;
                     wmax = wmax.max(w);
                     if let Some(k) = l.catalog {
-                        grad += potential_gradient(model, &td, k, gain) * w;
+                        let decl = &model.singularities()[k];
+                        if decl.kind == SingularityType::II && self.sense[k] == 0.0 && os_all.ok {
+                            let mut push = JVec::zeros();
+                            push[decl.associated_joint] = 1.0;
+                            let dq = chol.solve(&os_all.project_null(&(td.a * push)));
+                            if let Some(sense) = turning_sense(&td, &direction_base(model, &td.kin, decl), &dq) {
+                                self.sense[k] = sense;
+                            }
+                        }
+                        let sense = if self.sense[k] == 0.0 { 1.0 } else { self.sense[k] };
+                        grad += potential_gradient(model, &td, k, gain, sense) * w;
                     }
                 }
                 tau0 = -(td.a * (grad + state.qd * (damping * wmax)));
@@ -893,6 +947,14 @@ impl Default for RmrcOptions {
 pub struct SrRmrc {
     /// Options.
     pub options: RmrcOptions,
+    sense: [f64; MAX_SINGULARITIES],
+}
+
+impl SrRmrc {
+    /// A controller with the given options.
+    pub fn new(options: RmrcOptions) -> Self {
+        SrRmrc { options, sense: [0.0; MAX_SINGULARITIES] }
+    }
 }
 
 /// `dls-rmrc`: damped least squares `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ*`.
@@ -962,11 +1024,33 @@ impl Controller for SrRmrc {
         let mut d = base_diagnostics(&td);
         let sro = SrOscOptions { gains: o.gains, null_motion: o.null_motion, transition: o.transition, source: DirectionSource::Catalog };
         let (lost, nl) = lost_directions(model, &td, &sro, &mut d);
+        for k in 0..MAX_SINGULARITIES {
+            if !lost.iter().take(nl).any(|l| l.catalog == Some(k)) {
+                self.sense[k] = 0.0;
+            }
+        }
         let mut v0 = JVec::zeros();
         if let NullMotion::On { gain, .. } = o.null_motion {
+            let mut all = [Vec6::zeros(); MAX_SINGULARITIES];
+            for (i, l) in lost.iter().take(nl).enumerate() {
+                all[i] = l.dir;
+            }
+            let (s_all, r_all) = retained_basis(td.task.m, &all[..nl]);
             for l in lost.iter().take(nl) {
                 if let Some(k) = l.catalog {
-                    v0 -= potential_gradient(model, &td, k, gain) * (1.0 - l.beta);
+                    let decl = &model.singularities()[k];
+                    if decl.kind == SingularityType::II && self.sense[k] == 0.0 {
+                        let mut push = JVec::zeros();
+                        push[decl.associated_joint] = 1.0;
+                        let (_, dq, _, ok) = rmrc_solve(&td, &s_all, r_all, 0.0, &Vec6::zeros(), &push);
+                        if ok {
+                            if let Some(sense) = turning_sense(&td, &direction_base(model, &td.kin, decl), &dq) {
+                                self.sense[k] = sense;
+                            }
+                        }
+                    }
+                    let sense = if self.sense[k] == 0.0 { 1.0 } else { self.sense[k] };
+                    v0 -= potential_gradient(model, &td, k, gain, sense) * (1.0 - l.beta);
                 }
             }
         }

@@ -107,7 +107,7 @@ fn outside_regions_the_commanded_acceleration_is_achieved() {
     let cs: Vec<Box<dyn Controller>> = vec![
         Box::new(Osc::default()),
         Box::new(SrOsc::default()),
-        Box::new(SrOsc { options: SrOscOptions { transition: Transition::Switch, ..Default::default() } }),
+        Box::new(SrOsc::new(SrOscOptions { transition: Transition::Switch, ..Default::default() })),
     ];
     for mut c in cs {
         let out = c.tick(&p, &st, &r);
@@ -129,9 +129,9 @@ fn inside_regions_retained_directions_are_exact_and_null_torque_is_invisible() {
         let st = state(&p, &q, &[0.1, -0.2, 0.1, 0.3, 0.2, -0.1]);
         let r = reference(&p, &st);
         let td = tick_data(&p, &st, &r, &Gains::default());
-        let with = SrOsc { options: SrOscOptions { transition: Transition::Switch, ..Default::default() } }.tick(&p, &st, &r);
+        let with = SrOsc::new(SrOscOptions { transition: Transition::Switch, ..Default::default() }).tick(&p, &st, &r);
         let without =
-            SrOsc { options: SrOscOptions { transition: Transition::Switch, null_motion: NullMotion::Off, ..Default::default() } }.tick(&p, &st, &r);
+            SrOsc::new(SrOscOptions { transition: Transition::Switch, null_motion: NullMotion::Off, ..Default::default() }).tick(&p, &st, &r);
         assert!(with.diagnostics.removed >= 1, "{name}: nothing removed");
         assert!(with.diagnostics.null_torque.norm() > 1e-6, "{name}: null torque should act");
         let kin = forward_kinematics(&p, &st.q);
@@ -193,7 +193,7 @@ fn blend_transition_is_continuous_across_the_boundary() {
             let st = state(&p, &q, &[0.0, 0.1, 0.0, 0.2, 0.3, 0.0]);
             let mut r = TaskReference::hold(&p, &state(&p, &base, &[0.0; 6]).q);
             r.twist = Vec6::new(0.0, 0.0, 0.0, 0.3, 0.0, 0.0);
-            let out = SrOsc { options: SrOscOptions { transition: t, ..Default::default() } }.tick(&p, &st, &r);
+            let out = SrOsc::new(SrOscOptions { transition: t, ..Default::default() }).tick(&p, &st, &r);
             if let Some(pv) = prev {
                 worst = worst.max((out.command - pv).amax());
             }

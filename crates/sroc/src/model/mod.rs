@@ -443,6 +443,44 @@ impl Model {
         }
     }
 
+    /// A copy with changed dynamic parameters: `f(i, inertial, viscous)` may edit joint `i`'s
+    /// link inertial parameters (link frame) and viscous friction; the result is re-validated.
+    /// Kinematics, drives and limits are kept. Used to build a plant that differs from the
+    /// controller's model.
+    ///
+    /// ```
+    /// let p = sroc::model::robots::puma560();
+    /// let heavy = p.with_dynamics(|_, inl, _| inl.mass *= 1.2).unwrap();
+    /// assert!((heavy.joints()[1].mass - 1.2 * 17.4).abs() < 1e-12);
+    /// ```
+    pub fn with_dynamics(&self, mut f: impl FnMut(usize, &mut Inertial, &mut f64)) -> Result<Model, ModelError> {
+        let mut out = self.clone();
+        for (i, j) in out.joints.iter_mut().enumerate() {
+            let (mut inl, mut b) = (j.inertial, j.viscous);
+            f(i, &mut inl, &mut b);
+            let fld = |w: &str| format!("joint {} {w}", i + 1);
+            check_finite(&fld("mass"), &[inl.mass])?;
+            if inl.mass < 0.0 {
+                return Err(invalid(fld("mass"), format!("a mass ≥ 0 kg, got {}", inl.mass)));
+            }
+            check_finite(&fld("centre of mass"), inl.com.as_slice())?;
+            check_finite(&fld("inertia"), inl.inertia.as_slice())?;
+            check_inertia(&fld("inertia"), &inl.inertia)?;
+            check_finite(&fld("viscous friction"), &[b])?;
+            if b < 0.0 {
+                return Err(invalid(fld("viscous friction"), format!("≥ 0, got {b}")));
+            }
+            let post = j.joint_to_link;
+            let rp = rotation(&post);
+            j.inertial = inl;
+            j.mass = inl.mass;
+            j.com = post * nalgebra::Point3::from(inl.com) - nalgebra::Point3::origin();
+            j.inertia_com = rp * inl.inertia * rp.transpose();
+            j.viscous = b;
+        }
+        Ok(out)
+    }
+
     /// Viscous friction torque the motors must supply at `q̇`: `τ_f,i = B_i q̇_i` (so that the
     /// plant obeys `A q̈ + b + g + τ_f = τ`).
     pub fn friction_torque(&self, qd: &JVec) -> JVec {

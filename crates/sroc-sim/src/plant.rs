@@ -1,0 +1,89 @@
+//! The simulated robot: forward dynamics of a (possibly perturbed) model, integrated with RK4
+//! or semi-implicit Euler.
+
+use sroc::dynamics::{forward_dynamics, DynamicsError};
+use sroc::model::{Model, ModelError};
+use sroc::spatial::{JVec, Vec3};
+
+/// Numerical integrator of the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Integrator {
+    /// Classical 4th-order Runge–Kutta (4 forward-dynamics evaluations per step).
+    Rk4,
+    /// Semi-implicit (symplectic) Euler: `q̇ ← q̇ + h q̈(q, q̇)`, `q ← q + h q̇` (1 evaluation).
+    SemiImplicitEuler,
+}
+
+/// How the plant differs from the controller's model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Perturbation {
+    /// Factor on every link mass.
+    pub mass_scale: f64,
+    /// Factor on every link inertia tensor.
+    pub inertia_scale: f64,
+    /// Offset added to the centre of mass of every link with mass (link frame, m).
+    pub com_offset: Vec3,
+    /// Extra link-side viscous friction per joint (N·m·s/rad), added to the model's.
+    pub extra_viscous: Vec<f64>,
+}
+
+impl Default for Perturbation {
+    fn default() -> Self {
+        Perturbation { mass_scale: 1.0, inertia_scale: 1.0, com_offset: Vec3::zeros(), extra_viscous: Vec::new() }
+    }
+}
+
+impl Perturbation {
+    /// The plant model: `model` with this perturbation applied (validated).
+    pub fn apply(&self, model: &Model) -> Result<Model, ModelError> {
+        model.with_dynamics(|i, inl, b| {
+            inl.mass *= self.mass_scale;
+            inl.inertia *= self.inertia_scale;
+            if inl.mass > 0.0 {
+                inl.com += self.com_offset;
+            }
+            *b += self.extra_viscous.get(i).copied().unwrap_or(0.0);
+        })
+    }
+}
+
+/// Plant state and model.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    /// The plant's model.
+    pub model: Model,
+    /// Joint positions.
+    pub q: JVec,
+    /// Joint velocities.
+    pub qd: JVec,
+    /// Integrator.
+    pub integrator: Integrator,
+}
+
+impl Plant {
+    /// Advances by `h` seconds under constant torque `tau`; returns `q̈` at the start of the
+    /// step.
+    pub fn step(&mut self, tau: &JVec, h: f64) -> Result<JVec, DynamicsError> {
+        let m = &self.model;
+        let f = |q: &JVec, qd: &JVec| forward_dynamics(m, q, qd, tau);
+        let (q, qd) = (self.q, self.qd);
+        let a1 = f(&q, &qd)?;
+        match self.integrator {
+            Integrator::SemiImplicitEuler => {
+                self.qd = qd + a1 * h;
+                self.q = q + self.qd * h;
+            }
+            Integrator::Rk4 => {
+                let (q2, v2) = (q + qd * (h / 2.0), qd + a1 * (h / 2.0));
+                let a2 = f(&q2, &v2)?;
+                let (q3, v3) = (q + v2 * (h / 2.0), qd + a2 * (h / 2.0));
+                let a3 = f(&q3, &v3)?;
+                let (q4, v4) = (q + v3 * h, qd + a3 * h);
+                let a4 = f(&q4, &v4)?;
+                self.q = q + (qd + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0);
+                self.qd = qd + (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
+            }
+        }
+        Ok(a1)
+    }
+}

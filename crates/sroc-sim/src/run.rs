@@ -1,0 +1,375 @@
+//! The closed loop: controller at the control period with zero-order hold, plant sub-steps,
+//! torque saturation, measurement noise, an optional tick of delay, divergence detection, and the
+//! metrics of the run.
+
+use crate::plant::{Integrator, Plant};
+use crate::trajectory::Trajectory;
+use sroc::control::{CommandKind, Controller, Health, JointState};
+use sroc::dynamics::{crba, nonlinear_effects};
+use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
+use sroc::model::Model;
+use sroc::singularity::{region_state, MAX_SINGULARITIES};
+use sroc::spatial::{rotation_angle, JVec, Mat3, Vec3};
+use thiserror::Error;
+
+/// Setup errors (a run that diverges is not an error: see [`Summary::diverged`]).
+#[derive(Debug, Error)]
+pub enum SimError {
+    /// An option is out of range.
+    #[error("{key}: {message}")]
+    Invalid {
+        /// The option.
+        key: String,
+        /// What was expected.
+        message: String,
+    },
+}
+
+/// Measurement noise on the controller's inputs (seeded, Gaussian).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Noise {
+    /// Standard deviation on `q` (rad).
+    pub q_std: f64,
+    /// Standard deviation on `q̇` (rad/s).
+    pub qd_std: f64,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for Noise {
+    fn default() -> Self {
+        Noise { q_std: 0.0, qd_std: 0.0, seed: 1 }
+    }
+}
+
+/// Torque saturation at the robot's limits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Saturation {
+    /// Clamp `|τᵢ| ≤ τ_max,i`.
+    AtLimits,
+    /// No clamping.
+    None,
+}
+
+/// A closed-loop simulation set-up.
+pub struct Simulation {
+    /// The controller's model.
+    pub model: Model,
+    /// The plant (its model may differ).
+    pub plant: Plant,
+    /// The controller.
+    pub controller: Box<dyn Controller + Send>,
+    /// The reference trajectory.
+    pub trajectory: Trajectory,
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Control period (s).
+    pub control_dt: f64,
+    /// Plant step (s), dividing the control period.
+    pub plant_dt: f64,
+    /// Saturation.
+    pub saturation: Saturation,
+    /// Measurement noise.
+    pub noise: Noise,
+    /// Ticks of delay between measurement and actuation (0 or 1).
+    pub delay_ticks: usize,
+    /// Inner joint loop for velocity-commanding controllers: `τ = A(K_p (q_ref − q) + K_d (q̇_cmd
+    /// − q̇)) + b + g` with `q_ref` the integrated command (1/s², 1/s).
+    pub inner_gains: (f64, f64),
+}
+
+/// One control tick of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Record {
+    /// Time (s).
+    pub t: f64,
+    /// Joint positions (plant).
+    pub q: JVec,
+    /// Joint velocities (plant).
+    pub qd: JVec,
+    /// Applied torque (after saturation).
+    pub tau: JVec,
+    /// Control-point position.
+    pub position: Vec3,
+    /// Desired position.
+    pub position_desired: Vec3,
+    /// Control-point orientation.
+    pub rotation: Mat3,
+    /// Desired orientation.
+    pub rotation_desired: Mat3,
+    /// `|p_d − p|` (m).
+    pub position_error: f64,
+    /// Rotation angle between actual and desired orientation (rad).
+    pub orientation_error: f64,
+    /// Active declared singularities (plant configuration).
+    pub active: [bool; MAX_SINGULARITIES],
+    /// Any singularity active.
+    pub in_region: bool,
+    /// Controller health.
+    pub health: Health,
+    /// Task rank the controller used.
+    pub task_rank: usize,
+    /// Control-point linear acceleration norm (m/s²).
+    pub linear_accel: f64,
+    /// Control-point angular acceleration norm (rad/s²).
+    pub angular_accel: f64,
+}
+
+/// Summary of a run (the fields of `summary.json`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// Controller name.
+    pub controller: String,
+    /// Whether the run diverged.
+    pub diverged: bool,
+    /// Why it diverged.
+    pub diagnosis: Option<String>,
+    /// Simulated time reached (s).
+    pub duration_s: f64,
+    /// Largest position error (m).
+    pub max_position_error_m: f64,
+    /// RMS position error (m).
+    pub rms_position_error_m: f64,
+    /// Largest orientation error (rad).
+    pub max_orientation_error_rad: f64,
+    /// RMS orientation error (rad).
+    pub rms_orientation_error_rad: f64,
+    /// Largest |τ| per joint (N·m).
+    pub max_abs_torque_nm: Vec<f64>,
+    /// Fraction of ticks with a saturated joint.
+    pub saturated_fraction: f64,
+    /// Largest |q̇| over the joints (rad/s).
+    pub max_joint_speed_rad_s: f64,
+    /// Time spent in a singular region (s).
+    pub time_in_region_s: f64,
+    /// Number of region exits.
+    pub region_exits: usize,
+    /// Position error when leaving a region (largest over exits; `None` if it never left one).
+    pub exit_error_m: Option<f64>,
+    /// Orientation error when leaving a region.
+    pub exit_error_rad: Option<f64>,
+    /// Peak control-point linear acceleration in the 100 ms after leaving a region.
+    pub exit_peak_accel_m_s2: Option<f64>,
+    /// Peak angular acceleration in the 100 ms after leaving a region.
+    pub exit_peak_angular_accel_rad_s2: Option<f64>,
+    /// Largest joint displacement during the final hold (rad).
+    pub hold_drift_rad: Option<f64>,
+    /// Position error at the end (m).
+    pub final_position_error_m: f64,
+    /// Orientation error at the end (rad).
+    pub final_orientation_error_rad: f64,
+    /// Ticks whose health was not `Ok`.
+    pub unhealthy_ticks: usize,
+}
+
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        // xorshift64*: uniform in (0, 1).
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        ((self.0.wrapping_mul(0x2545F4914F6CDD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn gauss(&mut self) -> f64 {
+        let (u, v) = (self.next(), self.next());
+        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    }
+}
+
+/// Runs the simulation; returns the per-tick records and the summary.
+pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError> {
+    let invalid = |key: &str, message: String| SimError::Invalid { key: key.into(), message };
+    if !(sim.control_dt > 0.0 && sim.plant_dt > 0.0 && sim.plant_dt <= sim.control_dt) {
+        return Err(invalid("rates", format!("0 < plant_dt ≤ control_dt, got {} and {}", sim.plant_dt, sim.control_dt)));
+    }
+    let substeps = (sim.control_dt / sim.plant_dt).round() as usize;
+    if ((substeps as f64) * sim.plant_dt - sim.control_dt).abs() > 1e-9 * sim.control_dt {
+        return Err(invalid("rates.plant_dt", "plant_dt must divide control_dt".into()));
+    }
+    if !(sim.duration > 0.0 && sim.duration.is_finite()) {
+        return Err(invalid("duration", format!("a positive number of seconds, got {}", sim.duration)));
+    }
+    if sim.delay_ticks > 1 {
+        return Err(invalid("plant.delay_ticks", format!("0 or 1, got {}", sim.delay_ticks)));
+    }
+    let n = sim.model.dof();
+    let ticks = (sim.duration / sim.control_dt).round() as usize;
+    let cp = Point::control_point(&sim.model);
+    let mut rng = Rng(sim.noise.seed.max(1).wrapping_mul(0x9E3779B97F4A7C15) | 1);
+    let mut records = Vec::with_capacity(ticks + 1);
+    let mut pending = JVec::zeros();
+    let mut q_ref = sim.plant.q;
+    let mut diagnosis = None;
+    let tau_max: Vec<f64> = sim.model.joints().iter().map(|j| j.limits.torque).collect();
+    let mut saturated_ticks = 0usize;
+    for k in 0..=ticks {
+        let t = k as f64 * sim.control_dt;
+        let mut meas = JointState { q: sim.plant.q, qd: sim.plant.qd };
+        if sim.noise.q_std > 0.0 || sim.noise.qd_std > 0.0 {
+            for i in 0..n {
+                meas.q[i] += sim.noise.q_std * rng.gauss();
+                meas.qd[i] += sim.noise.qd_std * rng.gauss();
+            }
+        }
+        let reference = sim.trajectory.reference(&sim.model, t);
+        let out = sim.controller.tick(&sim.model, &meas, &reference);
+        let mut tau = match out.kind {
+            CommandKind::Torque => out.command,
+            CommandKind::Velocity => {
+                q_ref += out.command * sim.control_dt;
+                let (kp, kd) = sim.inner_gains;
+                crba(&sim.model, &meas.q) * ((q_ref - meas.q) * kp + (out.command - meas.qd) * kd) + nonlinear_effects(&sim.model, &meas.q, &meas.qd)
+            }
+        };
+        if sim.delay_ticks == 1 {
+            std::mem::swap(&mut tau, &mut pending);
+        }
+        let mut saturated = false;
+        if sim.saturation == Saturation::AtLimits {
+            for i in 0..n {
+                let c = tau[i].clamp(-tau_max[i], tau_max[i]);
+                saturated |= c != tau[i];
+                tau[i] = c;
+            }
+        }
+        saturated_ticks += saturated as usize;
+        // Record the plant state at this tick.
+        let kin = forward_kinematics(&sim.plant.model, &sim.plant.q);
+        let (r, p) = kin.point_frame(&sim.plant.model, &cp);
+        let st = region_state(&sim.model, &kin);
+        let mut active = [false; MAX_SINGULARITIES];
+        for e in st.entries() {
+            active[e.index] = e.active;
+        }
+        let qd_now = sim.plant.qd;
+        let q_now = sim.plant.q;
+        // Plant sub-steps with the torque held (zero-order hold).
+        let mut accel = (0.0, 0.0);
+        let mut failed = None;
+        if k < ticks {
+            for s in 0..substeps {
+                match sim.plant.step(&tau, sim.plant_dt) {
+                    Ok(qdd) => {
+                        if s == 0 {
+                            let j = jacobian(&sim.plant.model, &kin, &cp, Expressed::Base);
+                            let a = j * qdd + bias_acceleration(&sim.plant.model, &kin, &qd_now, &cp);
+                            accel = (a.fixed_rows::<3>(0).norm(), a.fixed_rows::<3>(3).norm());
+                        }
+                    }
+                    Err(e) => {
+                        failed = Some(format!("forward dynamics failed at t = {t:.4} s: {e}"));
+                        break;
+                    }
+                }
+            }
+        }
+        records.push(Record {
+            t,
+            q: q_now,
+            qd: qd_now,
+            tau,
+            position: p,
+            position_desired: reference.position,
+            rotation: r,
+            rotation_desired: reference.rotation,
+            position_error: (reference.position - p).norm(),
+            orientation_error: rotation_angle(&r, &reference.rotation),
+            active,
+            in_region: st.any_active(),
+            health: out.diagnostics.health,
+            task_rank: out.diagnostics.task_rank,
+            linear_accel: accel.0,
+            angular_accel: accel.1,
+        });
+        let speed = sim.plant.qd.amax();
+        if failed.is_some() {
+            diagnosis = failed;
+        } else if !(sim.plant.q.iter().chain(sim.plant.qd.iter()).all(|x| x.is_finite())) {
+            diagnosis = Some(format!("state became non-finite at t = {t:.4} s"));
+        } else if speed > 50.0 {
+            diagnosis = Some(format!("joint speed {speed:.1} rad/s exceeded 50 rad/s at t = {t:.4} s"));
+        }
+        if diagnosis.is_some() {
+            break;
+        }
+    }
+    let summary = summarise(sim, &records, diagnosis, saturated_ticks);
+    Ok((records, summary))
+}
+
+fn summarise(sim: &Simulation, rec: &[Record], diagnosis: Option<String>, saturated_ticks: usize) -> Summary {
+    let n = sim.model.dof();
+    let count = rec.len().max(1) as f64;
+    let fold = |f: &dyn Fn(&Record) -> f64| rec.iter().map(f).fold(0.0, f64::max);
+    let rms = |f: &dyn Fn(&Record) -> f64| (rec.iter().map(|r| f(r).powi(2)).sum::<f64>() / count).sqrt();
+    let mut exit_err: Option<(f64, f64)> = None;
+    let mut exit_acc: Option<(f64, f64)> = None;
+    let mut exits = 0;
+    let window = (0.1 / sim.control_dt).round() as usize;
+    for i in 1..rec.len() {
+        if rec[i - 1].in_region && !rec[i].in_region {
+            exits += 1;
+            let e = exit_err.unwrap_or((0.0, 0.0));
+            exit_err = Some((e.0.max(rec[i].position_error), e.1.max(rec[i].orientation_error)));
+            let mut a = exit_acc.unwrap_or((0.0, 0.0));
+            for r in rec.iter().skip(i).take(window) {
+                a = (a.0.max(r.linear_accel), a.1.max(r.angular_accel));
+            }
+            exit_acc = Some(a);
+        }
+    }
+    let hold_drift = sim.trajectory.holds().last().map(|(t0, t1)| {
+        let inside: Vec<&Record> = rec.iter().filter(|r| r.t >= *t0 + 0.5 * (t1 - t0) - 1e-12 && r.t <= *t1 + 1e-12).collect();
+        match inside.first() {
+            Some(first) => inside.iter().map(|r| (r.q - first.q).amax()).fold(0.0, f64::max),
+            None => 0.0,
+        }
+    });
+    let last = rec.last();
+    Summary {
+        controller: sim.controller.name().to_string(),
+        diverged: diagnosis.is_some(),
+        diagnosis,
+        duration_s: last.map_or(0.0, |r| r.t),
+        max_position_error_m: fold(&|r| r.position_error),
+        rms_position_error_m: rms(&|r| r.position_error),
+        max_orientation_error_rad: fold(&|r| r.orientation_error),
+        rms_orientation_error_rad: rms(&|r| r.orientation_error),
+        max_abs_torque_nm: (0..n).map(|i| rec.iter().map(|r| r.tau[i].abs()).fold(0.0, f64::max)).collect(),
+        saturated_fraction: saturated_ticks as f64 / count,
+        max_joint_speed_rad_s: fold(&|r| r.qd.amax()),
+        time_in_region_s: rec.iter().filter(|r| r.in_region).count() as f64 * sim.control_dt,
+        region_exits: exits,
+        exit_error_m: exit_err.map(|e| e.0),
+        exit_error_rad: exit_err.map(|e| e.1),
+        exit_peak_accel_m_s2: exit_acc.map(|a| a.0),
+        exit_peak_angular_accel_rad_s2: exit_acc.map(|a| a.1),
+        hold_drift_rad: hold_drift,
+        final_position_error_m: last.map_or(0.0, |r| r.position_error),
+        final_orientation_error_rad: last.map_or(0.0, |r| r.orientation_error),
+        unhealthy_ticks: rec.iter().filter(|r| r.health != Health::Ok).count(),
+    }
+}
+
+impl Simulation {
+    /// A simulation with common defaults: RK4 plant identical to the model, 1 kHz control,
+    /// 0.2 ms plant step, saturation at the limits, no noise, no delay.
+    pub fn new(model: Model, q0: JVec, controller: Box<dyn Controller + Send>, trajectory: Trajectory) -> Self {
+        let duration = trajectory.duration();
+        Simulation {
+            plant: Plant { model: model.clone(), q: q0, qd: JVec::zeros(), integrator: Integrator::Rk4 },
+            model,
+            controller,
+            trajectory,
+            duration,
+            control_dt: 1e-3,
+            plant_dt: 2e-4,
+            saturation: Saturation::AtLimits,
+            noise: Noise::default(),
+            delay_ticks: 0,
+            inner_gains: (400.0, 40.0),
+        }
+    }
+}

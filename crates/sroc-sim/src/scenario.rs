@@ -1,0 +1,1 @@
+//! Scenario files (TOML): robot, initial configuration, trajectory, controller, plant, rates.
