@@ -4,6 +4,8 @@
 
 mod args;
 mod inspect;
+mod map;
+mod singularities;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -21,6 +23,12 @@ enum Command {
     /// Kinematics and dynamics of a robot at one state: pose, Jacobian, det J, singular values,
     /// mass matrix, gravity and Coriolis torques.
     Inspect(inspect::InspectArgs),
+    /// Singularity measures at one state: det J / manipulability / SVD, lost directions, null
+    /// motions, and the declared catalog's regions, directions and numerical type test.
+    Singularities(singularities::SingularitiesArgs),
+    /// Heat map (PNG) of log10 |s| over two joints, with each declared singularity's exact locus
+    /// and region boundary drawn over it; optional CSV of the samples.
+    Map(map::MapArgs),
 }
 
 /// A failure, classified by who must fix it.
@@ -50,6 +58,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect(a) => inspect::run(&a),
+        Command::Singularities(a) => singularities::run(&a),
+        Command::Map(a) => map::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
