@@ -5,8 +5,10 @@
 
 pub mod plant;
 pub mod run;
+pub mod scenario;
 
 pub mod trajectory;
 
 pub use run::{simulate, Record, SimError, Simulation, Summary};
+pub use scenario::{Scenario, ScenarioError};
 

@@ -7,7 +7,7 @@ use crate::trajectory::Trajectory;
 use sroc::control::{CommandKind, Controller, Health, JointState};
 use sroc::dynamics::{crba, nonlinear_effects};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
-use sroc::model::Model;
+use sroc::model::{Model, TaskAxes};
 use sroc::singularity::{region_state, MAX_SINGULARITIES};
 use sroc::spatial::{rotation_angle, JVec, Mat3, Vec3};
 use thiserror::Error;
@@ -97,9 +97,9 @@ pub struct Record {
     pub rotation: Mat3,
     /// Desired orientation.
     pub rotation_desired: Mat3,
-    /// `|p_d − p|` (m).
+    /// `|p_d − p|` over the controlled linear axes (m).
     pub position_error: f64,
-    /// Rotation angle between actual and desired orientation (rad).
+    /// Orientation error over the controlled angular axes (rad), see [`task_orientation_error`].
     pub orientation_error: f64,
     /// Active declared singularities (plant configuration).
     pub active: [bool; MAX_SINGULARITIES],
@@ -115,8 +115,8 @@ pub struct Record {
     pub angular_accel: f64,
 }
 
-/// Summary of a run (the fields of `summary.json`).
-#[derive(Debug, Clone, PartialEq)]
+/// Summary of a run (the fields of `summary.json`; `None` is written as `null`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Summary {
     /// Controller name.
     pub controller: String,
@@ -197,6 +197,7 @@ pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError
     let n = sim.model.dof();
     let ticks = (sim.duration / sim.control_dt).round() as usize;
     let cp = Point::control_point(&sim.model);
+    let axes = sim.model.task_axes();
     let mut rng = Rng(sim.noise.seed.max(1).wrapping_mul(0x9E3779B97F4A7C15) | 1);
     let mut records = Vec::with_capacity(ticks + 1);
     let mut pending = JVec::zeros();
@@ -274,8 +275,8 @@ pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError
             position_desired: reference.position,
             rotation: r,
             rotation_desired: reference.rotation,
-            position_error: (reference.position - p).norm(),
-            orientation_error: rotation_angle(&r, &reference.rotation),
+            position_error: task_position_error(&axes, &(reference.position - p)),
+            orientation_error: task_orientation_error(&axes, &r, &reference.rotation),
             active,
             in_region: st.any_active(),
             health: out.diagnostics.health,
@@ -297,6 +298,26 @@ pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError
     }
     let summary = summarise(sim, &records, diagnosis, saturated_ticks);
     Ok((records, summary))
+}
+
+/// Position error over the controlled linear axes only (m).
+pub fn task_position_error(axes: &TaskAxes, e: &Vec3) -> f64 {
+    (0..3).filter(|k| axes.0[*k]).map(|k| e[k] * e[k]).sum::<f64>().sqrt()
+}
+
+/// Orientation error over the controlled angular axes (rad): the rotation angle between `r` and
+/// `r_d` when all three are controlled, `asin` of the controlled components of `δΦ` (eq. 25)
+/// when only some are (a planar arm's `ωz`), 0 when none are.
+pub fn task_orientation_error(axes: &TaskAxes, r: &Mat3, r_d: &Mat3) -> f64 {
+    let controlled = (3..6).filter(|k| axes.0[*k]).count();
+    match controlled {
+        0 => 0.0,
+        3 => rotation_angle(r, r_d),
+        _ => {
+            let e = sroc::spatial::orientation_error(r, r_d);
+            (3..6).filter(|k| axes.0[*k]).map(|k| e[k - 3] * e[k - 3]).sum::<f64>().sqrt().min(1.0).asin()
+        }
+    }
 }
 
 fn summarise(sim: &Simulation, rec: &[Record], diagnosis: Option<String>, saturated_ticks: usize) -> Summary {

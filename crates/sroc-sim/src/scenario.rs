@@ -1,1 +1,516 @@
-//! Scenario files (TOML): robot, initial configuration, trajectory, controller, plant, rates.
+//! Scenario files (TOML): robot, initial configuration, trajectory, controller and its options,
+//! plant perturbations, rates and duration. Unknown keys, missing fields and out-of-range values
+//! are errors naming the key (`segments[1].duration: expected > 0 s, got -1`).
+//!
+//! ```toml
+//! name = "wrist-escape"
+//! description = "The paper's §8 experiment"
+//! robot = "puma560"             # built-in name, or a robot file relative to this file
+//! duration = 4.5                # optional; default: the trajectory's length
+//!
+//! [initial]
+//! pose = "qz"                   # or: q = [0, 0, 0, 0, 0, 0]
+//!
+//! [rates]                       # optional
+//! control_dt = 0.001            # s
+//! plant_dt = 0.0002             # s, divides control_dt
+//! integrator = "rk4"            # or "semi-implicit-euler"
+//!
+//! [controller]
+//! name = "sr-osc"               # osc, osc-dls, sr-osc, sr-osc-svd, sr-rmrc, dls-rmrc
+//! kp = 400.0                    # 1/s², scalar or 6 per-axis values [x y z rx ry rz]
+//! kv = 40.0                     # 1/s
+//! null_motion = "on"            # or "off"   (sr-*)
+//! null_gain = 25.0              # sr-osc: 1/s²; sr-rmrc: 1/s
+//! null_damping = 10.0           # 1/s (sr-osc)
+//! transition = "blend"          # or "switch" (sr-*)
+//! blend_inner = 0.5             # fraction of s0 fully collapsed (blend)
+//! damping = "adaptive"          # or "constant" (osc-dls, dls-rmrc)
+//! lambda = 0.05                 # damping λ (constant) or λ_max (adaptive)
+//! epsilon = 0.05                # adaptive threshold on σ_min
+//! sigma0 = 0.02                 # sr-osc-svd region threshold on σ
+//! workspace_limit = "on"        # or "off": |s| ≥ s0 at boundary singularities (sr-osc, sr-rmrc)
+//! workspace_margin = 4.0        # slowing band above s0, as a multiple of s0
+//!
+//! [plant]                       # optional: how the simulated robot differs from the model
+//! mass_scale = 1.0
+//! inertia_scale = 1.0
+//! com_offset = [0.0, 0.0, 0.0]  # m, link frame, every link with mass
+//! extra_viscous = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # N m s/rad
+//! saturation = "limits"         # or "none"
+//! noise_q = 0.0                 # rad (std. dev.)
+//! noise_qd = 0.0                # rad/s
+//! seed = 1
+//! delay_ticks = 0               # 0 or 1
+//!
+//! [[segments]]
+//! type = "cartesian"            # relative move with quintic timing
+//! duration = 3.0
+//! translate = [-0.15, 0.0, 0.0] # m, in `frame`
+//! axis = [1.0, 0.0, 0.0]        # rotation axis, in `frame`
+//! angle_deg = 15.0
+//! frame = "start:4"             # "base", or "start:K": DH frame K at the segment's start
+//!
+//! [[segments]]
+//! type = "hold"                 # every scenario ends with a hold of at least 1 s
+//! duration = 1.5
+//! ```
+//! A `type = "joint"` segment takes `duration` and `q = [...]` or `pose = "..."`; joint segments
+//! must come before Cartesian ones.
+
+use crate::plant::{Integrator, Perturbation, Plant};
+use crate::run::{Noise, Saturation, Simulation};
+use crate::trajectory::{MoveFrame, Segment, Trajectory};
+use serde::Deserialize;
+use sroc::control::{self, Controller, Damping, DirectionSource, Gains, NullMotion, OscDlsOptions, OscOptions, RmrcOptions, SrOscOptions, Transition, WorkspaceLimit};
+use sroc::model::{FrameId, Model};
+use sroc::spatial::{Vec3, Vec6};
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Errors reading or validating a scenario; each names the file and key.
+#[derive(Debug, Error)]
+pub enum ScenarioError {
+    /// The file cannot be read.
+    #[error("{path}: cannot read the file: {source}")]
+    Read {
+        /// Path.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// TOML syntax, unknown key, missing field or wrong type.
+    #[error("{origin}: {message}")]
+    Parse {
+        /// File.
+        origin: String,
+        /// toml's message (with line and column).
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("{origin}: {key}: {message}")]
+    Invalid {
+        /// File.
+        origin: String,
+        /// Key.
+        key: String,
+        /// What was expected.
+        message: String,
+    },
+    /// The robot could not be loaded.
+    #[error("{origin}: robot: {source}")]
+    Robot {
+        /// File.
+        origin: String,
+        /// Cause.
+        source: sroc_io::IoError,
+    },
+}
+
+/// One number or six (per task axis).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum PerAxis {
+    /// The same value on every axis.
+    Scalar(f64),
+    /// Per axis `[x, y, z, rx, ry, rz]`.
+    Axes([f64; 6]),
+}
+
+impl PerAxis {
+    fn vec(&self) -> Vec6 {
+        match self {
+            PerAxis::Scalar(x) => Vec6::repeat(*x),
+            PerAxis::Axes(a) => Vec6::from_column_slice(a),
+        }
+    }
+}
+
+/// `[initial]`.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Initial {
+    /// A named pose of the robot.
+    pub pose: Option<String>,
+    /// Joint positions.
+    pub q: Option<Vec<f64>>,
+}
+
+/// `[rates]`.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Rates {
+    /// Control period (s).
+    pub control_dt: f64,
+    /// Plant step (s).
+    pub plant_dt: f64,
+    /// `rk4` or `semi-implicit-euler`.
+    pub integrator: String,
+}
+
+impl Default for Rates {
+    fn default() -> Self {
+        Rates { control_dt: 1e-3, plant_dt: 2e-4, integrator: "rk4".into() }
+    }
+}
+
+/// `[controller]`.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// Controller name.
+    pub name: String,
+    /// Stiffness.
+    pub kp: Option<PerAxis>,
+    /// Damping.
+    pub kv: Option<PerAxis>,
+    /// `on` / `off`.
+    pub null_motion: Option<String>,
+    /// Null potential gain.
+    pub null_gain: Option<f64>,
+    /// Null joint damping.
+    pub null_damping: Option<f64>,
+    /// `blend` / `switch`.
+    pub transition: Option<String>,
+    /// Blend inner fraction.
+    pub blend_inner: Option<f64>,
+    /// `adaptive` / `constant`.
+    pub damping: Option<String>,
+    /// λ.
+    pub lambda: Option<f64>,
+    /// ε.
+    pub epsilon: Option<f64>,
+    /// σ₀ for `sr-osc-svd`.
+    pub sigma0: Option<f64>,
+    /// `on` / `off`: software workspace limit at boundary singularities.
+    pub workspace_limit: Option<String>,
+    /// Its margin (fraction of s0).
+    pub workspace_margin: Option<f64>,
+}
+
+/// `[plant]`.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantSpec {
+    /// Mass factor.
+    pub mass_scale: f64,
+    /// Inertia factor.
+    pub inertia_scale: f64,
+    /// COM offset (m).
+    pub com_offset: [f64; 3],
+    /// Extra viscous friction per joint.
+    pub extra_viscous: Vec<f64>,
+    /// `limits` / `none`.
+    pub saturation: String,
+    /// Noise on q.
+    pub noise_q: f64,
+    /// Noise on q̇.
+    pub noise_qd: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Delay ticks.
+    pub delay_ticks: usize,
+}
+
+impl Default for PlantSpec {
+    fn default() -> Self {
+        PlantSpec {
+            mass_scale: 1.0,
+            inertia_scale: 1.0,
+            com_offset: [0.0; 3],
+            extra_viscous: Vec::new(),
+            saturation: "limits".into(),
+            noise_q: 0.0,
+            noise_qd: 0.0,
+            seed: 1,
+            delay_ticks: 0,
+        }
+    }
+}
+
+/// `[[segments]]`.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, tag = "type", rename_all = "kebab-case")]
+pub enum SegmentSpec {
+    /// Relative Cartesian move.
+    Cartesian {
+        /// s.
+        duration: f64,
+        /// m.
+        #[serde(default)]
+        translate: [f64; 3],
+        /// Rotation axis.
+        #[serde(default = "default_axis")]
+        axis: [f64; 3],
+        /// Degrees.
+        #[serde(default)]
+        angle_deg: f64,
+        /// `base` or `start:K`.
+        #[serde(default = "default_frame")]
+        frame: String,
+    },
+    /// Joint-space move.
+    Joint {
+        /// s.
+        duration: f64,
+        /// Target.
+        q: Option<Vec<f64>>,
+        /// Target pose name.
+        pose: Option<String>,
+    },
+    /// Stand still.
+    Hold {
+        /// s.
+        duration: f64,
+    },
+}
+
+fn default_axis() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+fn default_frame() -> String {
+    "base".into()
+}
+
+/// A scenario file, parsed (not yet validated against its robot; see [`Scenario::build`]).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Robot (built-in name or file).
+    pub robot: String,
+    /// Simulated time (s).
+    pub duration: Option<f64>,
+    /// Initial configuration.
+    pub initial: Initial,
+    /// Rates.
+    #[serde(default)]
+    pub rates: Rates,
+    /// Controller.
+    pub controller: ControllerSpec,
+    /// Plant.
+    #[serde(default)]
+    pub plant: PlantSpec,
+    /// Trajectory.
+    pub segments: Vec<SegmentSpec>,
+    /// Where the file was read from (for errors and relative paths).
+    #[serde(skip)]
+    pub origin: String,
+    #[serde(skip)]
+    dir: Option<PathBuf>,
+}
+
+impl Scenario {
+    /// Reads a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read { path: path.display().to_string(), source })?;
+        let mut s = Scenario::parse(&text, &path.display().to_string())?;
+        s.dir = path.parent().map(|p| p.to_path_buf());
+        Ok(s)
+    }
+
+    /// Parses scenario text; `origin` names it in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        let mut s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse { origin: origin.into(), message: e.to_string().trim_end().to_string() })?;
+        s.origin = origin.into();
+        Ok(s)
+    }
+
+    fn invalid(&self, key: impl Into<String>, message: impl Into<String>) -> ScenarioError {
+        ScenarioError::Invalid { origin: self.origin.clone(), key: key.into(), message: message.into() }
+    }
+
+    /// Loads the robot named by the scenario.
+    pub fn robot(&self) -> Result<Model, ScenarioError> {
+        let name = &self.robot;
+        let resolved = match (&self.dir, name.ends_with(".toml") || name.ends_with(".urdf")) {
+            (Some(d), true) if !Path::new(name).is_absolute() => d.join(name).display().to_string(),
+            _ => name.clone(),
+        };
+        sroc_io::resolve_robot(&resolved).map_err(|source| ScenarioError::Robot { origin: self.origin.clone(), source })
+    }
+
+    /// The controller of the scenario (or `name_override`), with the scenario's options.
+    pub fn controller(&self, name_override: Option<&str>) -> Result<Box<dyn Controller + Send>, ScenarioError> {
+        let c = &self.controller;
+        let name = name_override.unwrap_or(&c.name);
+        let mut gains = Gains::default();
+        if let Some(kp) = &c.kp {
+            gains.kp = kp.vec();
+        }
+        if let Some(kv) = &c.kv {
+            gains.kv = kv.vec();
+        }
+        if gains.kp.iter().chain(gains.kv.iter()).any(|x| !(x.is_finite() && *x > 0.0)) {
+            return Err(self.invalid("controller.kp/kv", "finite gains > 0"));
+        }
+        let positive = |key: &str, v: Option<f64>, default: f64| -> Result<f64, ScenarioError> {
+            match v {
+                None => Ok(default),
+                Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
+                Some(x) => Err(self.invalid(format!("controller.{key}"), format!("a finite value ≥ 0, got {x}"))),
+            }
+        };
+        let torque_level = matches!(name, "sr-osc" | "sr-osc-svd");
+        let (ng, nd) = if torque_level { (25.0, 10.0) } else { (2.0, 0.0) };
+        let null_motion = match c.null_motion.as_deref().unwrap_or("on") {
+            "on" => NullMotion::On { gain: positive("null_gain", c.null_gain, ng)?, damping: positive("null_damping", c.null_damping, nd)? },
+            "off" => NullMotion::Off,
+            x => return Err(self.invalid("controller.null_motion", format!("\"on\" or \"off\", got \"{x}\""))),
+        };
+        let transition = match c.transition.as_deref().unwrap_or("blend") {
+            "switch" => Transition::Switch,
+            "blend" => {
+                let inner = positive("blend_inner", c.blend_inner, 0.5)?;
+                if !(inner > 0.0 && inner < 1.0) {
+                    return Err(self.invalid("controller.blend_inner", format!("0 < blend_inner < 1, got {inner}")));
+                }
+                Transition::Blend { inner }
+            }
+            x => return Err(self.invalid("controller.transition", format!("\"blend\" or \"switch\", got \"{x}\""))),
+        };
+        let lambda = positive("lambda", c.lambda, 0.05)?;
+        let damping = match c.damping.as_deref().unwrap_or("adaptive") {
+            "adaptive" => Damping::Adaptive { lambda_max: lambda, epsilon: positive("epsilon", c.epsilon, 0.05)? },
+            "constant" => Damping::Constant(lambda),
+            x => return Err(self.invalid("controller.damping", format!("\"adaptive\" or \"constant\", got \"{x}\""))),
+        };
+        let sigma0 = positive("sigma0", c.sigma0, 0.02)?;
+        let workspace_limit = match c.workspace_limit.as_deref().unwrap_or("on") {
+            "on" => WorkspaceLimit::On { margin: positive("workspace_margin", c.workspace_margin, 4.0)? },
+            "off" => WorkspaceLimit::Off,
+            x => return Err(self.invalid("controller.workspace_limit", format!("\"on\" or \"off\", got \"{x}\""))),
+        };
+        let sr = |source| SrOscOptions { gains, null_motion, transition, source, workspace_limit };
+        Ok(match name {
+            "osc" => Box::new(control::Osc { options: OscOptions { gains } }),
+            "osc-dls" => Box::new(control::OscDls { options: OscDlsOptions { gains, damping } }),
+            "sr-osc" => Box::new(control::SrOsc::new(sr(DirectionSource::Catalog))),
+            "sr-osc-svd" => Box::new(control::SrOsc::new(sr(DirectionSource::Svd { sigma0 }))),
+            "sr-rmrc" => Box::new(control::SrRmrc::new(RmrcOptions { gains, null_motion, transition, damping, workspace_limit })),
+            "dls-rmrc" => Box::new(control::DlsRmrc { options: RmrcOptions { gains, null_motion, transition, damping, workspace_limit } }),
+            x => {
+                let key = if name_override.is_some() { "--controller" } else { "controller.name" };
+                return Err(self.invalid(key, format!("one of {}, got \"{x}\"", control::NAMES.join(", "))));
+            }
+        })
+    }
+
+    /// Validates everything against the robot and builds the simulation.
+    pub fn build(&self, controller_override: Option<&str>) -> Result<Simulation, ScenarioError> {
+        let model = self.robot()?;
+        let n = model.dof();
+        let q0 = match (&self.initial.pose, &self.initial.q) {
+            (Some(p), None) => model.pose(p).map_err(|e| self.invalid("initial.pose", e.to_string()))?,
+            (None, Some(q)) => model.joint_vector("initial.q", q).map_err(|e| self.invalid("initial.q", e.to_string()))?,
+            _ => return Err(self.invalid("initial", "exactly one of `pose` or `q`")),
+        };
+        let mut segments = Vec::new();
+        let mut seen_cartesian = false;
+        for (i, s) in self.segments.iter().enumerate() {
+            let key = |k: &str| format!("segments[{i}].{k}");
+            let dur = match s {
+                SegmentSpec::Cartesian { duration, .. } | SegmentSpec::Joint { duration, .. } | SegmentSpec::Hold { duration } => *duration,
+            };
+            if !(dur.is_finite() && dur > 0.0) {
+                return Err(self.invalid(key("duration"), format!("expected > 0 s, got {dur}")));
+            }
+            segments.push(match s {
+                SegmentSpec::Cartesian { translate, axis, angle_deg, frame, .. } => {
+                    seen_cartesian = true;
+                    if translate.iter().chain(axis.iter()).chain(std::iter::once(angle_deg)).any(|x| !x.is_finite()) {
+                        return Err(self.invalid(key("translate/axis/angle_deg"), "finite numbers"));
+                    }
+                    let ax = Vec3::from(*axis);
+                    if *angle_deg != 0.0 && ax.norm() < 1e-9 {
+                        return Err(self.invalid(key("axis"), "a non-zero rotation axis"));
+                    }
+                    let frame = match frame.as_str() {
+                        "base" => MoveFrame::Base,
+                        f => match f.strip_prefix("start:").and_then(|k| k.parse::<usize>().ok()) {
+                            Some(k) if k <= n => MoveFrame::AtStart(if k == 0 { FrameId::Base } else { FrameId::Link(k) }),
+                            _ => return Err(self.invalid(key("frame"), format!("\"base\" or \"start:K\" with K in 0..={n}, got \"{f}\""))),
+                        },
+                    };
+                    let ax = if ax.norm() > 0.0 { ax.normalize() } else { Vec3::z() };
+                    Segment::Cartesian { duration: dur, translation: Vec3::from(*translate), axis: ax, angle: angle_deg.to_radians(), frame }
+                }
+                SegmentSpec::Joint { q, pose, .. } => {
+                    if seen_cartesian {
+                        return Err(self.invalid(key("type"), "joint segments must come before Cartesian ones"));
+                    }
+                    let target = match (pose, q) {
+                        (Some(p), None) => model.pose(p).map_err(|e| self.invalid(key("pose"), e.to_string()))?,
+                        (None, Some(q)) => model.joint_vector("q", q).map_err(|e| self.invalid(key("q"), e.to_string()))?,
+                        _ => return Err(self.invalid(key("q"), "exactly one of `q` or `pose`")),
+                    };
+                    Segment::Joint { duration: dur, q: target }
+                }
+                SegmentSpec::Hold { .. } => Segment::Hold { duration: dur },
+            });
+        }
+        match segments.last() {
+            Some(Segment::Hold { duration }) if *duration >= 1.0 => {}
+            _ => return Err(self.invalid("segments", "the last segment must be a hold of at least 1 s")),
+        }
+        let r = &self.rates;
+        let integrator = match r.integrator.as_str() {
+            "rk4" => Integrator::Rk4,
+            "semi-implicit-euler" => Integrator::SemiImplicitEuler,
+            x => return Err(self.invalid("rates.integrator", format!("\"rk4\" or \"semi-implicit-euler\", got \"{x}\""))),
+        };
+        for (k, v) in [("rates.control_dt", r.control_dt), ("rates.plant_dt", r.plant_dt)] {
+            if !(v.is_finite() && v > 0.0 && v <= 0.1) {
+                return Err(self.invalid(k, format!("a period in (0, 0.1] s, got {v}")));
+            }
+        }
+        let p = &self.plant;
+        for (k, v) in [("plant.mass_scale", p.mass_scale), ("plant.inertia_scale", p.inertia_scale)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(self.invalid(k, format!("a factor > 0, got {v}")));
+            }
+        }
+        for (k, v) in [("plant.noise_q", p.noise_q), ("plant.noise_qd", p.noise_qd)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(self.invalid(k, format!("a standard deviation ≥ 0, got {v}")));
+            }
+        }
+        if !p.extra_viscous.is_empty() && p.extra_viscous.len() != n {
+            return Err(self.invalid("plant.extra_viscous", format!("{n} values (one per joint), got {}", p.extra_viscous.len())));
+        }
+        if p.delay_ticks > 1 {
+            return Err(self.invalid("plant.delay_ticks", format!("0 or 1, got {}", p.delay_ticks)));
+        }
+        let saturation = match p.saturation.as_str() {
+            "limits" => Saturation::AtLimits,
+            "none" => Saturation::None,
+            x => return Err(self.invalid("plant.saturation", format!("\"limits\" or \"none\", got \"{x}\""))),
+        };
+        let pert = Perturbation { mass_scale: p.mass_scale, inertia_scale: p.inertia_scale, com_offset: Vec3::from(p.com_offset), extra_viscous: p.extra_viscous.clone() };
+        let plant_model = pert.apply(&model).map_err(|e| self.invalid("plant", e.to_string()))?;
+        let trajectory = Trajectory::new(&model, &q0, &segments);
+        let duration = match self.duration {
+            None => trajectory.duration(),
+            Some(d) if d.is_finite() && d > 0.0 => d,
+            Some(d) => return Err(self.invalid("duration", format!("> 0 s, got {d}"))),
+        };
+        let controller = self.controller(controller_override)?;
+        let mut sim = Simulation::new(model, q0, controller, trajectory);
+        sim.plant = Plant { model: plant_model, q: q0, qd: sroc::JVec::zeros(), integrator };
+        sim.duration = duration;
+        sim.control_dt = r.control_dt;
+        sim.plant_dt = r.plant_dt;
+        sim.saturation = saturation;
+        sim.noise = Noise { q_std: p.noise_q, qd_std: p.noise_qd, seed: p.seed };
+        sim.delay_ticks = p.delay_ticks;
+        let sub = r.control_dt / r.plant_dt;
+        if (sub - sub.round()).abs() > 1e-9 * sub || sub.round() < 1.0 {
+            return Err(self.invalid("rates.plant_dt", format!("must divide control_dt = {} s", r.control_dt)));
+        }
+        Ok(sim)
+    }
+}

@@ -189,6 +189,10 @@ pub struct TickData {
     pub xdd_star: Vec6,
     /// Commanded velocity `ẋ_d + (K_p/K_v) e` (base frame, all six rows).
     pub velocity_command: Vec6,
+    /// Measured task velocity `J q̇` (base frame, all six rows).
+    pub xd: Vec6,
+    /// The reference the commands were computed from (after any workspace limit).
+    pub reference: TaskReference,
 }
 
 /// Computes [`TickData`].
@@ -201,27 +205,42 @@ pub fn tick_data(model: &Model, state: &JointState, reference: &TaskReference, g
     let dphi = orientation_error(&r, &reference.rotation);
     let dp = reference.position - p;
     let error = Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z);
-    let xdd = reference.accel + gains.kv.component_mul(&(reference.twist - xd)) + gains.kp.component_mul(&error);
+    let xdd = Vec6::zeros();
     let bias = bias_acceleration(model, &kin, &state.qd, &pt);
-    let mut xdd_star = Vec6::zeros();
     let mut jdot_qd = Vec6::zeros();
     for k in 0..task.m {
-        xdd_star[k] = xdd[task.rows[k]];
         jdot_qd[k] = bias[task.rows[k]];
     }
-    let mut vel = reference.twist;
-    for k in 0..6 {
-        vel[k] += gains.kp[k] / gains.kv[k].max(1e-9) * error[k];
-    }
-    TickData {
+    let mut td = TickData {
         kin,
         task,
         jdot_qd,
         a: crba(model, &state.q),
         nle: nonlinear_effects(model, &state.q, &state.qd),
         error,
-        xdd_star,
-        velocity_command: vel,
+        xdd_star: Vec6::zeros(),
+        velocity_command: Vec6::zeros(),
+        xd,
+        reference: *reference,
+    };
+    let _ = xdd;
+    td.command(gains);
+    td
+}
+
+impl TickData {
+    /// (Re)computes `ẍ*` and the velocity command from `error`, `reference` and `xd`.
+    fn command(&mut self, gains: &Gains) {
+        let r = &self.reference;
+        let xdd = r.accel + gains.kv.component_mul(&(r.twist - self.xd)) + gains.kp.component_mul(&self.error);
+        for k in 0..6 {
+            self.xdd_star[k] = if k < self.task.m { xdd[self.task.rows[k]] } else { 0.0 };
+        }
+        let mut vel = r.twist;
+        for k in 0..6 {
+            vel[k] += gains.kp[k] / gains.kv[k].max(1e-9) * self.error[k];
+        }
+        self.velocity_command = vel;
     }
 }
 
@@ -607,12 +626,115 @@ pub struct SrOscOptions {
     pub transition: Transition,
     /// Direction source (default catalog).
     pub source: DirectionSource,
+    /// Software workspace limit at boundary singularities (default on, margin 4).
+    pub workspace_limit: WorkspaceLimit,
 }
 
 impl Default for SrOscOptions {
     fn default() -> Self {
-        SrOscOptions { gains: Gains::default(), null_motion: NullMotion::default(), transition: Transition::default(), source: DirectionSource::Catalog }
+        SrOscOptions {
+            gains: Gains::default(),
+            null_motion: NullMotion::default(),
+            transition: Transition::default(),
+            source: DirectionSource::Catalog,
+            workspace_limit: WorkspaceLimit::default(),
+        }
     }
+}
+
+/// The software workspace limit `|s_k| ≥ s0_k` of boundary singularities (eq. 16, 20).
+///
+/// Within `s0 ≤ |s_k| ≤ (1 + margin) s0` the components of the reference (desired velocity and
+/// acceleration) and of the pose error along the lost direction `u_k` *toward* the singularity
+/// are scaled by `γ = smoothstep((|s_k| − s0) / (margin · s0))`, reaching 0 at the region
+/// boundary (and removed inside), so the velocity feedback `K_v (ẋ_d − ẋ)` brakes the arm. The sense of `u_k` that approaches the singularity is the sign of
+/// `sign(s_k) ∇s_k · J⁺ u_k` (negative: moving along `+u_k` decreases `|s_k|`). Motion away from
+/// the boundary and the other directions are untouched, so the arm stops at the boundary of the
+/// usable workspace instead of chattering across it. The side of the singular manifold the arm
+/// was on when it came within the band is remembered: if it crosses anyway, `s_k` is measured
+/// from that side (so motion back is allowed and motion further is not), and the type I null
+/// potential drives it back to `+s0` on that side, never through to the other branch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WorkspaceLimit {
+    /// No limit: the task may pull the arm into the region.
+    Off,
+    /// Limit with a margin (fraction of `s0`) over which the approach is slowed.
+    On {
+        /// Width of the slowing band, as a fraction of `s0`.
+        margin: f64,
+    },
+}
+
+impl Default for WorkspaceLimit {
+    /// `On { margin: 4.0 }`: slowing starts at `5 s0`.
+    fn default() -> Self {
+        WorkspaceLimit::On { margin: 4.0 }
+    }
+}
+
+/// Applies the [`WorkspaceLimit`] to `td.xdd_star` and `td.velocity_command`.
+fn update_sides(model: &Model, kin: &Kinematics, limit: WorkspaceLimit, side: &mut [f64; MAX_SINGULARITIES]) {
+    let margin = match limit {
+        WorkspaceLimit::On { margin } => margin,
+        WorkspaceLimit::Off => 0.0,
+    };
+    for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
+        let s = crate::singularity::measure_value(model, kin, decl);
+        if s.abs() >= (1.0 + margin) * decl.threshold || side[k] == 0.0 {
+            side[k] = if s < 0.0 { -1.0 } else { 1.0 };
+        }
+    }
+}
+
+fn apply_workspace_limit(model: &Model, td: &mut TickData, gains: &Gains, limit: WorkspaceLimit, side: &[f64; MAX_SINGULARITIES]) {
+    let WorkspaceLimit::On { margin } = limit else { return };
+    let n = model.dof();
+    for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
+        if !decl.boundary {
+            continue;
+        }
+        // Signed distance on the side the arm came from (negative once it has crossed).
+        let s = crate::singularity::measure_value(model, &td.kin, decl) * side[k];
+        let s0 = decl.threshold;
+        if s >= (1.0 + margin) * s0 {
+            continue;
+        }
+        let u6 = direction_base(model, &td.kin, decl);
+        let u = td.pack(&u6);
+        if u.norm() < 1e-9 {
+            continue;
+        }
+        let u = u.normalize();
+        // J⁺ u = Jᵀ (J Jᵀ)⁻¹ u (packed task rows); skipped where J Jᵀ cannot be factorised.
+        let j = &td.task.j;
+        let mut g = j * j.transpose();
+        for k in td.task.m..6 {
+            g[(k, k)] = 1.0;
+        }
+        let Some(c) = Cholesky::new(g) else { continue };
+        let qd_u = j.transpose() * c.solve(&u);
+        let grad = measure_gradient(model, &td.kin, decl) * side[k];
+        let mut toward = -(grad.dot(&qd_u)).signum();
+        if toward == 0.0 || n == 0 {
+            toward = 1.0;
+        }
+        let gamma = if s <= s0 { 0.0 } else { smoothstep((s - s0) / (margin.max(1e-9) * s0)) };
+        // `dir` approaches the singularity: scale the reference's components along it (desired
+        // velocity, acceleration and the error) by γ, so that the velocity feedback brakes the
+        // arm to rest at the boundary.
+        let dir = u6 * toward;
+        let clip = |v: &mut Vec6| {
+            let c = v.dot(&dir);
+            if c > 0.0 {
+                *v -= dir * (c * (1.0 - gamma));
+            }
+        };
+        clip(&mut td.reference.twist);
+        clip(&mut td.reference.accel);
+        clip(&mut td.error);
+        let _ = u;
+    }
+    td.command(gains);
 }
 
 /// `sr-osc` / `sr-osc-svd`: the paper's singularity-robust operational space controller.
@@ -624,12 +746,13 @@ pub struct SrOsc {
     /// Options.
     pub options: SrOscOptions,
     sense: [f64; MAX_SINGULARITIES],
+    side: [f64; MAX_SINGULARITIES],
 }
 
 impl SrOsc {
     /// A controller with the given options.
     pub fn new(options: SrOscOptions) -> Self {
-        SrOsc { options, sense: [0.0; MAX_SINGULARITIES] }
+        SrOsc { options, sense: [0.0; MAX_SINGULARITIES], side: [0.0; MAX_SINGULARITIES] }
     }
     /// `sr-osc-svd`: lost directions from the SVD (generic robots).
     pub fn svd(sigma0: f64) -> Self {
@@ -744,9 +867,10 @@ fn potential_gradient(model: &Model, td: &TickData, k: usize, gain: f64, sense: 
     let decl = &model.singularities()[k];
     match decl.kind {
         SingularityType::I => {
+            // `sense` is the side the arm came from: drive s back to sense · s0.
             let s = crate::singularity::measure_value(model, &td.kin, decl);
             let s0 = decl.threshold;
-            let target = if s >= 0.0 { s0 } else { -s0 };
+            let target = sense * s0;
             measure_gradient(model, &td.kin, decl) * (gain * (s - target) / (s0 * s0))
         }
         SingularityType::II => {
@@ -807,7 +931,11 @@ impl Controller for SrOsc {
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
-        let td = tick_data(model, state, reference, &o.gains);
+        let mut td = tick_data(model, state, reference, &o.gains);
+        update_sides(model, &td.kin, o.workspace_limit, &mut self.side);
+        if matches!(o.source, DirectionSource::Catalog) {
+            apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &self.side);
+        }
         let mut d = base_diagnostics(&td);
         let Some(chol) = factor_a(&td.a) else {
             d.health = Health::Singular;
@@ -845,7 +973,11 @@ impl Controller for SrOsc {
                                 self.sense[k] = sense;
                             }
                         }
-                        let sense = if self.sense[k] == 0.0 { 1.0 } else { self.sense[k] };
+                        let sense = match decl.kind {
+                            SingularityType::I => self.side[k],
+                            SingularityType::II if self.sense[k] != 0.0 => self.sense[k],
+                            SingularityType::II => 1.0,
+                        };
                         grad += potential_gradient(model, &td, k, gain, sense) * w;
                     }
                 }
@@ -928,6 +1060,8 @@ pub struct RmrcOptions {
     pub transition: Transition,
     /// Damping (`dls-rmrc`).
     pub damping: Damping,
+    /// Software workspace limit (`sr-rmrc`).
+    pub workspace_limit: WorkspaceLimit,
 }
 
 impl Default for RmrcOptions {
@@ -937,6 +1071,7 @@ impl Default for RmrcOptions {
             null_motion: NullMotion::On { gain: 2.0, damping: 0.0 },
             transition: Transition::default(),
             damping: Damping::Adaptive { lambda_max: 0.05, epsilon: 0.05 },
+            workspace_limit: WorkspaceLimit::default(),
         }
     }
 }
@@ -948,12 +1083,13 @@ pub struct SrRmrc {
     /// Options.
     pub options: RmrcOptions,
     sense: [f64; MAX_SINGULARITIES],
+    side: [f64; MAX_SINGULARITIES],
 }
 
 impl SrRmrc {
     /// A controller with the given options.
     pub fn new(options: RmrcOptions) -> Self {
-        SrRmrc { options, sense: [0.0; MAX_SINGULARITIES] }
+        SrRmrc { options, sense: [0.0; MAX_SINGULARITIES], side: [0.0; MAX_SINGULARITIES] }
     }
 }
 
@@ -1020,9 +1156,11 @@ impl Controller for SrRmrc {
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
-        let td = tick_data(model, state, reference, &o.gains);
+        let mut td = tick_data(model, state, reference, &o.gains);
+        update_sides(model, &td.kin, o.workspace_limit, &mut self.side);
+        apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &self.side);
         let mut d = base_diagnostics(&td);
-        let sro = SrOscOptions { gains: o.gains, null_motion: o.null_motion, transition: o.transition, source: DirectionSource::Catalog };
+        let sro = SrOscOptions { gains: o.gains, null_motion: o.null_motion, transition: o.transition, source: DirectionSource::Catalog, workspace_limit: o.workspace_limit };
         let (lost, nl) = lost_directions(model, &td, &sro, &mut d);
         for k in 0..MAX_SINGULARITIES {
             if !lost.iter().take(nl).any(|l| l.catalog == Some(k)) {
@@ -1049,7 +1187,11 @@ impl Controller for SrRmrc {
                             }
                         }
                     }
-                    let sense = if self.sense[k] == 0.0 { 1.0 } else { self.sense[k] };
+                    let sense = match decl.kind {
+                        SingularityType::I => self.side[k],
+                        SingularityType::II if self.sense[k] != 0.0 => self.sense[k],
+                        SingularityType::II => 1.0,
+                    };
                     v0 -= potential_gradient(model, &td, k, gain, sense) * (1.0 - l.beta);
                 }
             }
