@@ -27,8 +27,10 @@
 //!
 //! `τ₀ = −A (∇v₀ + D q̇)` (joint damping `D` included, §5), summed over the active
 //! singularities:
-//! * type I: `v₀ = ½ k_N ((s − s_t)/s₀)²`, `s_t = sign(s) s₀`: drives `s` to the region boundary
-//!   (for a boundary singularity this realises the software workspace limit `|s| ≥ s₀`, eq. 16);
+//! * type I: `v₀ = ½ k_N ((s − s_t)/|∇s|)²` (the joint-space distance to the level set
+//!   `s = s_t`, with `∇v₀ = k_N (s − s_t) ∇s/|∇s|²`), `s_t = ±s₀` on the side the arm came from:
+//!   drives `s` back to the region boundary (with [`WorkspaceLimit`] this realises the software
+//!   workspace limit `|s| ≥ s₀` of boundary singularities, eq. 16);
 //! * type II: `v₀ = ½ k_N (φ − π/2)²`, `φ ∈ [0, π/2]` the angle between the lost direction
 //!   `d_S` and the commanded motion `f = ẋ_d + (K_p/K_v) e` (its angular part for a rotational
 //!   lost direction, linear otherwise), gradient through the associated joint `q_S` only:
@@ -871,7 +873,14 @@ fn potential_gradient(model: &Model, td: &TickData, k: usize, gain: f64, sense: 
             let s = crate::singularity::measure_value(model, &td.kin, decl);
             let s0 = decl.threshold;
             let target = sense * s0;
-            measure_gradient(model, &td.kin, decl) * (gain * (s - target) / (s0 * s0))
+            let g = measure_gradient(model, &td.kin, decl);
+            let g2 = g.norm_squared();
+            if g2 < 1e-18 {
+                return JVec::zeros();
+            }
+            // (s − s_t)/|∇s| is the joint-space distance to the target level set (rad): the
+            // gain acts on it as a stiffness, independent of the units and scale of s.
+            g * (gain * (s - target) / g2)
         }
         SingularityType::II => {
             let d6 = direction_base(model, &td.kin, decl);

@@ -10,7 +10,8 @@
 //! All functions are allocation-free and work on fixed-size stack values.
 
 use crate::model::{JointKind, Model};
-use crate::spatial::{rot_z, JMat, JVec, Mat3, Vec3, MAX_DOF};
+use crate::kinematics::{mul_rz, sin_cos};
+use crate::spatial::{JMat, JVec, Mat3, Vec3, MAX_DOF};
 use thiserror::Error;
 
 /// Errors from dynamics computations on finite inputs.
@@ -24,47 +25,57 @@ pub enum DynamicsError {
     NonFinite,
 }
 
-/// Relative transforms `ⁱ⁻¹R_i`, `ⁱ⁻¹p_i` of every joint frame at `q`.
+/// Relative transforms `ⁱ⁻¹R_i`, `ⁱ⁻¹p_i` of every joint frame at `q` (entries `≥ n` unused).
+struct Relative {
+    r: [Mat3; MAX_DOF],
+    p: [Vec3; MAX_DOF],
+}
+
 #[inline(always)]
-fn relative(model: &Model, q: &JVec) -> ([Mat3; MAX_DOF], [Vec3; MAX_DOF]) {
-    let mut r = [Mat3::identity(); MAX_DOF];
-    let mut p = [Vec3::zeros(); MAX_DOF];
+fn relative(model: &Model, q: &JVec) -> Relative {
+    let mut rel = Relative { r: [Mat3::identity(); MAX_DOF], p: [Vec3::zeros(); MAX_DOF] };
     for (i, j) in model.joints().iter().enumerate() {
         let s = q[i] + j.offset;
         match j.kind {
             JointKind::Revolute => {
-                r[i] = j.x_rot * rot_z(s);
-                p[i] = j.x_pos;
+                let (sn, cs) = sin_cos(s);
+                rel.r[i] = mul_rz(&j.x_rot, sn, cs);
+                rel.p[i] = j.x_pos;
             }
             JointKind::Prismatic => {
-                r[i] = j.x_rot;
-                p[i] = j.x_pos + j.x_rot.column(2) * s;
+                rel.r[i] = j.x_rot;
+                rel.p[i] = j.x_pos + j.x_rot.column(2) * s;
             }
         }
     }
-    (r, p)
+    rel
 }
 
 fn rnea_impl(model: &Model, q: &JVec, qd: &JVec, qdd: &JVec, gravity: &Vec3) -> JVec {
+    rnea_rel(model, &relative(model, q), qd, qdd, gravity)
+}
+
+#[inline(always)]
+fn rnea_rel(model: &Model, rel: &Relative, qd: &JVec, qdd: &JVec, gravity: &Vec3) -> JVec {
     let n = model.dof();
     let joints = model.joints();
-    let (rel_r, rel_p) = relative(model, q);
+    let (rel_r, rel_p) = (&rel.r, &rel.p);
     let mut force = [Vec3::zeros(); MAX_DOF];
     let mut moment = [Vec3::zeros(); MAX_DOF];
     let z = Vec3::z();
     let (mut w, mut wd, mut vd) = (Vec3::zeros(), Vec3::zeros(), -gravity);
     for i in 0..n {
         let j = &joints[i];
-        let rt = rel_r[i].transpose();
+        let r = &rel_r[i];
         let p = &rel_p[i];
-        let vd_new = rt * (vd + wd.cross(p) + w.cross(&w.cross(p)));
-        let w_in = rt * w;
-        let wd_in = rt * wd;
+        let vd_new = r.tr_mul(&(vd + wd.cross(p) + w.cross(&w.cross(p))));
+        let w_in = r.tr_mul(&w);
+        let wd_in = r.tr_mul(&wd);
         match j.kind {
             JointKind::Revolute => {
-                let wz = z * qd[i];
-                w = w_in + wz;
-                wd = wd_in + w_in.cross(&wz) + z * qdd[i];
+                // w_in × (q̇ z) = q̇ (w_in.y, −w_in.x, 0)
+                w = Vec3::new(w_in.x, w_in.y, w_in.z + qd[i]);
+                wd = Vec3::new(wd_in.x + w_in.y * qd[i], wd_in.y - w_in.x * qd[i], wd_in.z + qdd[i]);
                 vd = vd_new;
             }
             JointKind::Prismatic => {
@@ -84,7 +95,7 @@ fn rnea_impl(model: &Model, q: &JVec, qd: &JVec, qdd: &JVec, gravity: &Vec3) -> 
         let j = &joints[i];
         // f, m hold the wrench of link i+1 on link i, already expressed in frame i.
         let fi = force[i] + f;
-        let mi = moment[i] + m + j.com.cross(&force[i]) + next_moment_arm(&rel_p, i, n).cross(&f);
+        let mi = moment[i] + m + j.com.cross(&force[i]) + next_moment_arm(rel_p, i, n).cross(&f);
         tau[i] = match j.kind {
             JointKind::Revolute => mi.z,
             JointKind::Prismatic => fi.z,
@@ -161,9 +172,14 @@ pub fn nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> JVec {
 /// assert_eq!(a[(7, 7)], 1.0);
 /// ```
 pub fn crba(model: &Model, q: &JVec) -> JMat {
+    crba_rel(model, &relative(model, q))
+}
+
+#[inline(always)]
+fn crba_rel(model: &Model, rel: &Relative) -> JMat {
     let n = model.dof();
     let joints = model.joints();
-    let (rel_r, rel_p) = relative(model, q);
+    let (rel_r, rel_p) = (&rel.r, &rel.p);
     let mut mass = [0.0; MAX_DOF];
     let mut h = [Vec3::zeros(); MAX_DOF];
     let mut inertia = [Mat3::zeros(); MAX_DOF];
@@ -178,21 +194,23 @@ pub fn crba(model: &Model, q: &JVec) -> JMat {
         let p = &rel_p[i];
         let m = mass[i];
         let hr = r * h[i];
-        let ir = r * inertia[i] * r.transpose()
-            + Mat3::identity() * (2.0 * hr.dot(p) + m * p.norm_squared())
-            - hr * p.transpose()
-            - p * hr.transpose()
-            - p * p.transpose() * m;
+        let ir = rotate_symmetric(r, &inertia[i]);
+        // − hr pᵀ − p hrᵀ − m p pᵀ + (2 hr·p + m |p|²) E, symmetric: 6 entries.
+        let u = hr + p * (0.5 * m);
+        let d = 2.0 * hr.dot(p) + m * p.norm_squared();
+        let s = |a: usize, b: usize| -(u[a] * p[b] + p[a] * u[b]);
+        let (s01, s02, s12) = (s(0, 1), s(0, 2), s(1, 2));
+        let add = Mat3::new(s(0, 0) + d, s01, s02, s01, s(1, 1) + d, s12, s02, s12, s(2, 2) + d);
         mass[i - 1] += m;
         h[i - 1] += hr + p * m;
-        inertia[i - 1] += ir;
+        inertia[i - 1] += ir + add;
     }
     let mut a = JMat::identity();
-    let z = Vec3::z();
     for i in 0..n {
         let (mut f, mut mo) = match joints[i].kind {
-            JointKind::Revolute => (z.cross(&h[i]), inertia[i] * z),
-            JointKind::Prismatic => (z * mass[i], h[i].cross(&z)),
+            // z × h = (−h.y, h.x, 0)
+            JointKind::Revolute => (Vec3::new(-h[i].y, h[i].x, 0.0), inertia[i].column(2).into_owned()),
+            JointKind::Prismatic => (Vec3::new(0.0, 0.0, mass[i]), Vec3::new(h[i].y, -h[i].x, 0.0)),
         };
         a[(i, i)] = project(joints[i].kind, &f, &mo) + joints[i].armature;
         for k in (0..i).rev() {
@@ -206,6 +224,15 @@ pub fn crba(model: &Model, q: &JVec) -> JMat {
         }
     }
     a
+}
+
+/// `R I Rᵀ` for a symmetric `I`, computing only the six distinct entries of the product.
+#[inline(always)]
+fn rotate_symmetric(r: &Mat3, i: &Mat3) -> Mat3 {
+    let t = r * i;
+    let e = |a: usize, b: usize| t[(a, 0)] * r[(b, 0)] + t[(a, 1)] * r[(b, 1)] + t[(a, 2)] * r[(b, 2)];
+    let (e01, e02, e12) = (e(0, 1), e(0, 2), e(1, 2));
+    Mat3::new(e(0, 0), e01, e02, e01, e(1, 1), e12, e02, e12, e(2, 2))
 }
 
 #[inline(always)]
@@ -230,14 +257,57 @@ fn project(kind: JointKind, f: &Vec3, m: &Vec3) -> f64 {
 /// assert!((back - qdd).norm() < 1e-9);
 /// ```
 pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
-    let rhs = tau - nonlinear_effects(model, q, qd) - model.friction_torque(qd);
-    let chol = nalgebra::linalg::Cholesky::new(crba(model, q)).ok_or(DynamicsError::SingularInertia)?;
-    let qdd = chol.solve(&rhs);
+    // One set of relative transforms (one sin/cos per joint) serves both passes.
+    let rel = relative(model, q);
+    let rhs = tau - rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()) - model.friction_torque(qd);
+    let qdd = cholesky_solve(crba_rel(model, &rel), model.dof(), rhs)?;
     if qdd.iter().all(|x| x.is_finite()) {
         Ok(qdd)
     } else {
         Err(DynamicsError::NonFinite)
     }
+}
+
+/// Solves `A x = b` for the leading `n × n` block of a symmetric positive-definite `A`
+/// (in-place Cholesky `A = L Lᵀ`, then two triangular solves); entries of `b` past `n` are
+/// returned unchanged (the padded block of `A` is the identity).
+#[inline(always)]
+fn cholesky_solve(mut a: JMat, n: usize, mut b: JVec) -> Result<JVec, DynamicsError> {
+    // The lower triangle of `a` becomes L (the upper one is left as it was).
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= a[(j, k)] * a[(j, k)];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return Err(DynamicsError::SingularInertia);
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        let inv = 1.0 / d;
+        for i in j + 1..n {
+            let mut v = a[(i, j)];
+            for k in 0..j {
+                v -= a[(i, k)] * a[(j, k)];
+            }
+            a[(i, j)] = v * inv;
+        }
+    }
+    for i in 0..n {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= a[(i, k)] * b[k];
+        }
+        b[i] = v / a[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for k in i + 1..n {
+            v -= a[(k, i)] * b[k];
+        }
+        b[i] = v / a[(i, i)];
+    }
+    Ok(b)
 }
 
 /// Kinetic energy `T = ½ q̇ᵀ A(q) q̇` (J), armature included.

@@ -481,6 +481,17 @@ impl Model {
         Ok(out)
     }
 
+    /// A copy with another gravity vector (base frame, m/s²).
+    ///
+    /// ```
+    /// let p = sroc::model::robots::puma560().with_gravity([0.0; 3]).unwrap();
+    /// assert_eq!(p.gravity().norm(), 0.0);
+    /// ```
+    pub fn with_gravity(&self, g: [f64; 3]) -> Result<Model, ModelError> {
+        check_finite("gravity", &g)?;
+        Ok(Model { gravity: Vec3::from(g), ..self.clone() })
+    }
+
     /// Viscous friction torque the motors must supply at `q̇`: `τ_f,i = B_i q̇_i` (so that the
     /// plant obeys `A q̈ + b + g + τ_f = τ`).
     pub fn friction_torque(&self, qd: &JVec) -> JVec {

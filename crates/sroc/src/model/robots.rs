@@ -91,7 +91,7 @@ pub fn puma560() -> Model {
 /// | name | factor `s_k(q)` | `s0_k` | singular frame, lost direction | joint | type |
 /// |---|---|---|---|---|---|
 /// | `elbow` | `d4 c3 − a3 s3` (zero at `θ3 ≈ 92.68°`, `−87.32°`) | 0.02 m | frame 2; the translation joints 1–3 reach least (≈ shoulder → wrist centre) | 3 | I, boundary |
-/// | `head` | `d4 s23 + a2 c2 + a3 c23` = wrist-centre `x` in frame 1 | 0.05 m | frame 1, translation along `y1` | 1 | I, boundary (see below) |
+/// | `head` | `d4 s23 + a2 c2 + a3 c23` = wrist-centre `x` in frame 1 | 0.03 m | frame 1, translation along `y1` | 1 | I, boundary (see below) |
 /// | `wrist` | `−s5` | 0.1 (≈ 5.7°) | frame 4, rotation about `x4` | 4 | II |
 ///
 /// The paper draws the elbow's lost direction along the line from the origin of frame 1 to
@@ -125,7 +125,7 @@ pub fn puma560_singularities(a3: f64, d4: f64) -> [SingularityDecl; 3] {
         SingularityDecl {
             name: "head".into(),
             measure: Measure::PointCoordinate { frame: FrameId::Link(1), axis: 0, scale: 1.0 },
-            threshold: 0.05,
+            threshold: 0.03,
             frame: FrameId::Link(1),
             direction: LostDirection::InFrame(crate::spatial::Vec6::new(0.0, 1.0, 0.0, 0.0, 0.0, 0.0)),
             associated_joint: 0,
