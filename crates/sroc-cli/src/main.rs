@@ -3,8 +3,12 @@
 //! Exit codes: 0 success, 2 bad input (arguments, robot files, values), 1 any other failure.
 
 mod args;
+mod bench;
 mod inspect;
+mod demo;
 mod map;
+mod plots;
+mod simulate;
 mod singularities;
 
 use clap::{Parser, Subcommand};
@@ -29,6 +33,15 @@ enum Command {
     /// Heat map (PNG) of log10 |s| over two joints, with each declared singularity's exact locus
     /// and region boundary drawn over it; optional CSV of the samples.
     Map(map::MapArgs),
+    /// Runs a scenario file (closed-loop simulation) and writes timeseries.csv, summary.json and
+    /// plots (errors.png, joints.png, torques.png) to a directory.
+    Simulate(simulate::SimulateArgs),
+    /// The paper's experiment (Fig. 11): wrist-escape with sr-osc with and without null motion,
+    /// osc-dls and osc; per-run outputs, fig11.png, comparison.png, joints.png, comparison.md.
+    Demo(demo::DemoArgs),
+    /// Times the kernels (fk, jacobian, rnea, crba, forward_dynamics) and one tick of each
+    /// controller inside and outside a singular region; median ns per call.
+    Bench(bench::BenchArgs),
 }
 
 /// A failure, classified by who must fix it.
@@ -60,6 +73,9 @@ fn main() -> ExitCode {
         Command::Inspect(a) => inspect::run(&a),
         Command::Singularities(a) => singularities::run(&a),
         Command::Map(a) => map::run(&a),
+        Command::Simulate(a) => simulate::run(&a),
+        Command::Demo(a) => demo::run(&a),
+        Command::Bench(a) => bench::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,28 @@
+//! One control tick of each controller on the PUMA 560, outside and inside a singular region
+//! (wrist lock, |sin q5| = 0.03 < s0 = 0.1), with a moving reference.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use sroc::control::{by_name, JointState, TaskReference, NAMES};
+use sroc::model::robots;
+use sroc::spatial::Vec6;
+use std::time::Duration;
+
+fn ticks(c: &mut Criterion) {
+    let p = robots::puma560();
+    let mut g = c.benchmark_group("tick");
+    g.measurement_time(Duration::from_secs(2)).warm_up_time(Duration::from_millis(500)).sample_size(50);
+    for (region, q) in [("outside", [0.3, -0.5, 0.4, 0.7, 1.1, -0.4]), ("inside", [0.3, -0.5, 0.4, 0.7, 0.03, -0.4])] {
+        let st = JointState { q: p.joint_vector("q", &q).unwrap(), qd: p.joint_vector("qd", &[0.1, -0.2, 0.1, 0.3, 0.2, -0.1]).unwrap() };
+        let mut r = TaskReference::hold(&p, &st.q);
+        r.position.x += 0.01;
+        r.twist = Vec6::new(0.05, 0.0, -0.03, 0.2, 0.1, -0.1);
+        for name in NAMES {
+            let mut ctl = by_name(name).unwrap();
+            g.bench_function(format!("{name}/{region}"), |b| b.iter(|| black_box(ctl.tick(&p, black_box(&st), black_box(&r)))));
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, ticks);
+criterion_main!(benches);
