@@ -3,7 +3,7 @@
 //! Reads robots into the immutable [`sroc::Model`] of the core crate:
 //!
 //! * [`robot_file`]: TOML robot files (Denavit–Hartenberg parameters, inertia, drives,
-//!   limits, control point, task axes, named poses): [`load_robot`], [`parse_robot_toml`].
+//!   limits, control point, task axes, named poses, singularity catalog): [`load_robot`], [`parse_robot_toml`].
 //! * [`urdf`]: URDF serial chains: [`load_urdf`], [`parse_urdf`] with [`UrdfOptions`].
 //! * [`resolve_robot`]: a built-in robot name or a `.toml` / `.urdf` file, as command-line
 //!   tools take it.

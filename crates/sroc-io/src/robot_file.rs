@@ -47,6 +47,17 @@
 //! [[poses]]                       # optional named configurations
 //! name = "qz"
 //! q = [0, 0, 0, 0, 0, 0]          # one entry per joint, rad (m for prismatic joints)
+//!
+//! [[singularities]]               # optional singularity catalog (see below), at most 8
+//! name = "wrist"                  # required, unique
+//! type = "II"                     # required: "I" or "II" (the paper's §4)
+//! boundary = false                # optional, default false: on the workspace boundary
+//! threshold = 0.1                 # required, > 0: the region is |s(q)| ≤ threshold
+//! associated_joint = 4            # required, 1-based: the joint whose null motion acts on it
+//! frame = 4                       # required: singular frame, 0 = base, k = link frame k
+//!                                 #   (1-based), or "flange"
+//! measure = { kind = "joint-sine", joint = 5, offset = 0.0, scale = -1.0 }   # s(q) = −sin q5
+//! direction = { kind = "in-frame", vector = [0, 0, 0, 1, 0, 0] }   # rotation about x4
 //! ```
 //!
 //! * `rpy` is roll–pitch–yaw in the URDF convention: `R = Rz(yaw) · Ry(pitch) · Rx(roll)`.
@@ -59,10 +70,42 @@
 //! * Every number must be finite (TOML's `nan` and `inf` are errors), except that position,
 //!   velocity and torque limits may be `inf` / `-inf`.
 //!
+//! # Singularity catalog
+//!
+//! Each `[[singularities]]` table declares one named singularity of the robot, a
+//! [`sroc::model::SingularityDecl`] (see [`sroc::model::catalog`]): a closed-form factor `s(q)`
+//! of the singularity measure, its region `|s(q)| ≤ threshold`, the singular frame with the
+//! lost task direction, the associated joint, its type and whether it bounds the workspace.
+//! Without the array the robot has no catalog and the controllers use the SVD. Joint numbers
+//! are 1-based, as the paper counts; frames are written as for `control_point.frame`.
+//!
+//! `measure = { kind = ..., ... }`, the factor `s(q)`:
+//!
+//! | `kind` | keys | `s(q)` |
+//! |---|---|---|
+//! | `"joint-sine"` | `joint` (1-based), `offset` (rad, default 0), `scale` (default 1) | `scale · sin(q_joint + offset)` |
+//! | `"point-coordinate"` | `frame`, `axis` (`"x"`, `"y"` or `"z"`), `scale` (default 1) | `scale ·` the control point's coordinate along `axis` of `frame` |
+//! | `"task-determinant"` | none | `det J_t` (`m = n`) or `det(J_t J_tᵀ)` (`m < n`) |
+//! | `"sigma-min"` | none | the smallest singular value of `J_t` |
+//!
+//! `direction = { kind = ..., ... }`, the lost task direction:
+//!
+//! | `kind` | keys | direction |
+//! |---|---|---|
+//! | `"in-frame"` | `vector`: 6 numbers `[vx, vy, vz, wx, wy, wz]`, unit to 1e-9 | fixed in the singularity's `frame` |
+//! | `"toward-control-point"` | `from` (a frame) | translation along the line from the origin of `from` to the control point, its component along `from`'s z axis removed |
+//! | `"linear-block"` | `joints` (`1..=min(n, 6)`) | the translation the first `joints` joints reach least (the smallest left singular vector of the `3 × joints` linear block of the control-point Jacobian) |
+//! | `"svd"` | none | the last left singular vector of `J_t` |
+//!
+//! Each kind accepts only its own keys. `robots/puma560.toml` declares the PUMA's elbow, head
+//! and wrist singularities exactly as the built-in model
+//! ([`sroc::model::robots::puma560_singularities`]); `robots/planar3.toml` declares its elbow
+//! (`det J = a1 a2 sin q2`).
+//!
 //! # Errors
 //!
-//! Every error names the file and the key, with 0-based array indices as in the file's
-//! `[[joints]]` order (`joints[0]` is joint 1):
+//! Every error names the file and the key, with 0-based array indices in file order
+//! (`joints[0]` is joint 1, `singularities[1]` the second `[[singularities]]` table):
 //!
 //! ```
 //! let text = r#"
@@ -79,13 +122,34 @@
 //! "#;
 //! let e = sroc_io::parse_robot_toml(text, "arm.toml").unwrap_err();
 //! assert_eq!(e.to_string(), "arm.toml: joints[0].mass: expected a mass ≥ 0 kg, got -1");
+//!
+//! // Joint numbers in a singularity are 1-based: joint 2 of a one-joint arm does not exist.
+//! let text = text.replace("mass = -1", "mass = 1") + r#"
+//! [[singularities]]
+//! name = "elbow"
+//! type = "I"
+//! threshold = 0.02
+//! associated_joint = 1
+//! frame = 0
+//! measure = { kind = "joint-sine", joint = 2 }
+//! direction = { kind = "svd" }
+//! "#;
+//! let e = sroc_io::parse_robot_toml(&text, "arm.toml").unwrap_err();
+//! assert_eq!(e.to_string(), "arm.toml: singularities[0].measure.joint: expected a joint in 1..=1, got 2");
 //! ```
+//!
+//! Schema errors inside a singularity (an unknown `kind`, a key the kind does not take) are
+//! TOML errors with line and column, like an unknown key anywhere else.
 
 use crate::error::{line_column, IoError};
 use serde::de::{self, Deserializer, Visitor};
 use serde::Deserialize;
-use sroc::model::{Dh, DhConvention, Drive, FrameId, Inertial, JointSpec, Limits, ModelBuilder, TaskAxes};
-use sroc::spatial::{iso, Iso3, Mat3, Vec3};
+use sroc::model::{
+    Dh, DhConvention, Drive, FrameId, Inertial, JointSpec, Limits, LostDirection, Measure, ModelBuilder, SingularityDecl,
+    SingularityType, TaskAxes,
+};
+use sroc::singularity::MAX_SINGULARITIES;
+use sroc::spatial::{iso, Iso3, Mat3, Vec3, Vec6};
 use sroc::{Model, ModelError};
 use std::fmt;
 use std::path::Path;
@@ -164,6 +228,8 @@ struct RobotFile {
     joints: Vec<JointFile>,
     #[serde(default)]
     poses: Vec<NamedPoseFile>,
+    #[serde(default)]
+    singularities: Vec<SingularityFile>,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -213,6 +279,16 @@ enum FrameRef {
     Link(usize),
     #[default]
     Flange,
+}
+
+impl FrameRef {
+    fn id(self) -> FrameId {
+        match self {
+            FrameRef::Base => FrameId::Base,
+            FrameRef::Link(k) => FrameId::Link(k),
+            FrameRef::Flange => FrameId::Flange,
+        }
+    }
 }
 
 impl<'de> Deserialize<'de> for FrameRef {
@@ -290,6 +366,73 @@ struct LimitsFile {
 struct NamedPoseFile {
     name: String,
     q: Vec<f64>,
+}
+
+/// One `[[singularities]]` table.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SingularityFile {
+    name: String,
+    #[serde(rename = "type")]
+    kind: SingularityTypeFile,
+    #[serde(default)]
+    boundary: bool,
+    threshold: f64,
+    /// 1-based.
+    associated_joint: i64,
+    frame: FrameRef,
+    measure: MeasureFile,
+    direction: DirectionFile,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+enum SingularityTypeFile {
+    I,
+    II,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// `measure = { kind = "...", ... }`.
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+enum MeasureFile {
+    JointSine {
+        /// 1-based.
+        joint: i64,
+        #[serde(default)]
+        offset: f64,
+        #[serde(default = "one")]
+        scale: f64,
+    },
+    PointCoordinate {
+        frame: FrameRef,
+        axis: CoordinateAxis,
+        #[serde(default = "one")]
+        scale: f64,
+    },
+    TaskDeterminant {},
+    SigmaMin {},
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum CoordinateAxis {
+    X,
+    Y,
+    Z,
+}
+
+/// `direction = { kind = "...", ... }`.
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+enum DirectionFile {
+    InFrame { vector: [f64; 6] },
+    TowardControlPoint { from: FrameRef },
+    LinearBlock { joints: usize },
+    Svd {},
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -410,7 +553,17 @@ impl RobotFile {
             c.finite(&format!("poses[{i}].q"), &p.q)?;
             b = b.pose(p.name.clone(), &p.q);
         }
-        b.build().map_err(|e| map_model_error(origin, e))
+        if self.singularities.len() > MAX_SINGULARITIES {
+            return Err(c.err(
+                "singularities",
+                format!("expected at most {MAX_SINGULARITIES} singularities, got {}", self.singularities.len()),
+            ));
+        }
+        for i in 0..self.singularities.len() {
+            b = b.singularity(singularity_decl(&c, i, &self.singularities, n)?);
+        }
+        let names: Vec<&str> = self.singularities.iter().map(|s| s.name.as_str()).collect();
+        b.build().map_err(|e| map_model_error(origin, e, &names))
     }
 }
 
@@ -455,17 +608,103 @@ fn joint_spec(c: &Checker, i: usize, j: &JointFile, convention: DhConvention) ->
     })
 }
 
+/// A 1-based joint number of the file as a 0-based index. Numbers `< 1` are rejected here (they
+/// have no index); numbers `> n` are left to [`ModelBuilder::build`], whose message is mapped
+/// back to `key` by [`toml_key`].
+fn joint_index(c: &Checker, key: &str, joint: i64, n: usize) -> Result<usize, IoError> {
+    if joint < 1 {
+        return Err(c.err(key, format!("expected a joint in 1..={n} (1-based), got {joint}")));
+    }
+    Ok(usize::try_from(joint - 1).unwrap_or(usize::MAX))
+}
+
+/// The core's declaration of `singularities[i]` (joint numbers converted to 0-based). Checks
+/// what the builder cannot report by key: unique, non-empty names, finite numbers, joint
+/// numbers `≥ 1`; the rest (threshold `> 0`, joints and frames in range, unit direction) is
+/// checked by [`ModelBuilder::build`].
+fn singularity_decl(c: &Checker, i: usize, all: &[SingularityFile], n: usize) -> Result<SingularityDecl, IoError> {
+    let s = &all[i];
+    let k = |key: &str| format!("singularities[{i}].{key}");
+    if s.name.is_empty() {
+        return Err(c.err(k("name"), "expected a non-empty name"));
+    }
+    if let Some(o) = all[..i].iter().position(|o| o.name == s.name) {
+        return Err(c.err(k("name"), format!("expected a unique singularity name, got '{}' (also singularities[{o}])", s.name)));
+    }
+    c.finite(&k("threshold"), &[s.threshold])?;
+    let measure = match s.measure {
+        MeasureFile::JointSine { joint, offset, scale } => {
+            c.finite(&k("measure.offset"), &[offset])?;
+            c.finite(&k("measure.scale"), &[scale])?;
+            Measure::JointSine { joint: joint_index(c, &k("measure.joint"), joint, n)?, offset, scale }
+        }
+        MeasureFile::PointCoordinate { frame, axis, scale } => {
+            c.finite(&k("measure.scale"), &[scale])?;
+            Measure::PointCoordinate { frame: frame.id(), axis: axis as usize, scale }
+        }
+        MeasureFile::TaskDeterminant {} => Measure::TaskDeterminant,
+        MeasureFile::SigmaMin {} => Measure::SigmaMin,
+    };
+    let direction = match s.direction {
+        DirectionFile::InFrame { vector } => {
+            c.finite(&k("direction.vector"), &vector)?;
+            LostDirection::InFrame(Vec6::from(vector))
+        }
+        DirectionFile::TowardControlPoint { from } => LostDirection::TowardControlPoint { from: from.id() },
+        DirectionFile::LinearBlock { joints } => LostDirection::LinearBlock { joints },
+        DirectionFile::Svd {} => LostDirection::Svd,
+    };
+    Ok(SingularityDecl {
+        name: s.name.clone(),
+        measure,
+        threshold: s.threshold,
+        frame: s.frame.id(),
+        direction,
+        associated_joint: joint_index(c, &k("associated_joint"), s.associated_joint, n)?,
+        kind: match s.kind {
+            SingularityTypeFile::I => SingularityType::I,
+            SingularityTypeFile::II => SingularityType::II,
+        },
+        boundary: s.boundary,
+    })
+}
+
 /// Translates a [`ModelError`] from [`ModelBuilder::build`] into the key of the robot file
-/// (`joint 3 mass` → `joints[2].mass`).
-fn map_model_error(origin: &str, e: ModelError) -> IoError {
+/// (`joint 3 mass` → `joints[2].mass`, `singularity 'wrist' threshold` →
+/// `singularities[k].threshold` with `k` the index of `wrist` in `singularities`, the file's
+/// singularity names in order).
+fn map_model_error(origin: &str, e: ModelError, singularities: &[&str]) -> IoError {
     match e {
-        ModelError::Invalid { field, reason } => IoError::invalid(origin, toml_key(&field), format!("expected {reason}")),
+        ModelError::Invalid { field, reason } => {
+            IoError::invalid(origin, toml_key(&field, singularities), format!("expected {reason}"))
+        }
         other => IoError::invalid(origin, "robot", other.to_string()),
     }
 }
 
-/// The robot-file key of a [`ModelError::Invalid`] field name.
-fn toml_key(field: &str) -> String {
+/// The robot-file key of a [`ModelError::Invalid`] field name; `singularities` are the file's
+/// singularity names in order.
+fn toml_key(field: &str, singularities: &[&str]) -> String {
+    // `singularity '<name>' <what>`: the longest matching name wins, so that a name containing
+    // `' ` cannot be mistaken for a shorter one.
+    let named = singularities
+        .iter()
+        .enumerate()
+        .filter_map(|(i, name)| field.strip_prefix(&format!("singularity '{name}' ")).map(|what| (i, name.len(), what)))
+        .max_by_key(|(_, len, _)| *len);
+    if let Some((i, _, what)) = named {
+        let key = match what {
+            "associated joint" => "associated_joint",
+            "measure joint" => "measure.joint",
+            "measure frame" => "measure.frame",
+            "measure axis" => "measure.axis",
+            "direction" => "direction.vector",
+            "direction frame" => "direction.from",
+            "direction joints" => "direction.joints",
+            other => other,
+        };
+        return format!("singularities[{i}].{key}");
+    }
     if let Some((num, what)) = field.strip_prefix("joint ").and_then(|r| r.split_once(' ')) {
         if let Ok(k) = num.parse::<usize>() {
             let key = match what {
@@ -509,9 +748,21 @@ mod tests {
 
     #[test]
     fn model_error_fields_map_to_keys() {
-        assert_eq!(toml_key("joint 3 mass"), "joints[2].mass");
-        assert_eq!(toml_key("joint 1 torque limit"), "joints[0].limits.torque");
-        assert_eq!(toml_key("control point frame"), "control_point.frame");
-        assert_eq!(toml_key("joints"), "joints");
+        assert_eq!(toml_key("joint 3 mass", &[]), "joints[2].mass");
+        assert_eq!(toml_key("joint 1 torque limit", &[]), "joints[0].limits.torque");
+        assert_eq!(toml_key("control point frame", &[]), "control_point.frame");
+        assert_eq!(toml_key("joints", &[]), "joints");
+        let names = ["elbow", "wrist", "wrist' x"];
+        assert_eq!(toml_key("singularity 'wrist' threshold", &names), "singularities[1].threshold");
+        assert_eq!(toml_key("singularity 'elbow' measure joint", &names), "singularities[0].measure.joint");
+        assert_eq!(toml_key("singularity 'elbow' associated joint", &names), "singularities[0].associated_joint");
+        assert_eq!(toml_key("singularity 'wrist' frame", &names), "singularities[1].frame");
+        assert_eq!(toml_key("singularity 'wrist' measure frame", &names), "singularities[1].measure.frame");
+        assert_eq!(toml_key("singularity 'wrist' measure axis", &names), "singularities[1].measure.axis");
+        assert_eq!(toml_key("singularity 'wrist' direction", &names), "singularities[1].direction.vector");
+        assert_eq!(toml_key("singularity 'wrist' direction frame", &names), "singularities[1].direction.from");
+        assert_eq!(toml_key("singularity 'wrist' direction joints", &names), "singularities[1].direction.joints");
+        assert_eq!(toml_key("singularity 'wrist' x' name", &names), "singularities[2].name");
+        assert_eq!(toml_key("singularity 'other' name", &names), "singularity 'other' name");
     }
 }

@@ -54,7 +54,8 @@ use crate::linalg::svd;
 use crate::model::{LostDirection, Model, SingularityType};
 use crate::singularity::{direction_base, measure_gradient, task_jacobian, TaskJacobian, MAX_SINGULARITIES};
 use crate::spatial::{orientation_error, JMat, JVec, Jac, Mat3, Mat6, Vec3, Vec6, MAX_DOF};
-use nalgebra::{linalg::Cholesky, SMatrix};
+use crate::linalg::SmallCholesky;
+use nalgebra::SMatrix;
 
 /// `n × 6` matrix (e.g. `A⁻¹ J_Cᵀ`).
 pub type JacT = SMatrix<f64, MAX_DOF, 6>;
@@ -246,7 +247,8 @@ impl TickData {
     }
 }
 
-/// Operational-space quantities of a (possibly collapsed) task: `J_C = Sᵀ J`, `Λ_C`, `A⁻¹ J_Cᵀ`.
+/// Operational-space quantities of a (possibly collapsed) task: `J_C = Sᵀ J`, `A⁻¹ J_Cᵀ` and the
+/// Cholesky factor of `Λ_C⁻¹ = J_C A⁻¹ J_Cᵀ` (`Λ_C` itself is never formed in a tick).
 #[derive(Debug, Clone, Copy)]
 pub struct OperationalSpace {
     /// Retained task rank `r`.
@@ -257,8 +259,8 @@ pub struct OperationalSpace {
     pub jc: Jac,
     /// `A⁻¹ J_Cᵀ` (first `r` columns).
     pub a_inv_jct: JacT,
-    /// `Λ_C` (top-left `r × r`; identity beyond).
-    pub lambda: Mat6,
+    /// Cholesky factor of `Λ_C⁻¹ (+ λ² I)`, when it exists.
+    pub lambda_inv: Option<SmallCholesky<6>>,
     /// Condition estimate of `Λ_C⁻¹`.
     pub condition: f64,
     /// Whether `Λ_C⁻¹ + λ² I` was factorised.
@@ -266,14 +268,29 @@ pub struct OperationalSpace {
 }
 
 impl OperationalSpace {
+    /// `Λ_C` (top-left `r × r`, identity beyond; zero if not factorised).
+    pub fn lambda(&self) -> Mat6 {
+        self.lambda_inv.map_or(Mat6::zeros(), |c| c.inverse())
+    }
+    /// `Λ_C f` for a task-space vector (first `r` entries).
+    pub fn apply_lambda(&self, f: &Vec6) -> Vec6 {
+        match &self.lambda_inv {
+            Some(c) => self.mask(&c.solve(f)),
+            None => Vec6::zeros(),
+        }
+    }
     /// `J̄_C = A⁻¹ J_Cᵀ Λ_C`, the dynamically consistent generalised inverse.
     pub fn jbar(&self) -> JacT {
-        self.a_inv_jct * self.lambda
+        let mut l = self.lambda();
+        for k in self.r..6 {
+            l[(k, k)] = 0.0;
+        }
+        self.a_inv_jct * l
     }
     /// `N_Cᵀ τ₀ = τ₀ − J_Cᵀ Λ_C (A⁻¹ J_Cᵀ)ᵀ τ₀`.
     pub fn project_null(&self, tau0: &JVec) -> JVec {
-        let f = self.lambda * (self.a_inv_jct.transpose() * tau0);
-        tau0 - self.jc.transpose() * self.mask(&f)
+        let f = self.apply_lambda(&(self.a_inv_jct.transpose() * tau0));
+        tau0 - self.jc.transpose() * f
     }
     /// The full `N_Cᵀ` matrix (for tests and diagnostics).
     pub fn null_projector_t(&self) -> JMat {
@@ -290,8 +307,11 @@ impl OperationalSpace {
 
 /// Orthonormal basis of the task directions retained after removing `removed` (packed task
 /// coordinates, `m` used): Gram–Schmidt of the removed directions, then of the unit vectors.
-/// Returns `(S, r)`.
+/// Returns `(S, r)`; with nothing removed, `S = I`.
 pub fn retained_basis(m: usize, removed: &[Vec6]) -> (Mat6, usize) {
+    if removed.is_empty() {
+        return (Mat6::identity(), m);
+    }
     let mut q = [Vec6::zeros(); 12];
     let mut nq = 0;
     let push = |v: Vec6, q: &mut [Vec6; 12], nq: &mut usize| -> bool {
@@ -328,48 +348,40 @@ pub fn retained_basis(m: usize, removed: &[Vec6]) -> (Mat6, usize) {
 }
 
 /// Builds the operational space of the task retained by basis `s` (`r` columns), with damping
-/// `λ²` added to `Λ_C⁻¹` (0 for the exact formulation).
-pub fn operational_space(td: &TickData, chol_a: &Cholesky<f64, nalgebra::Const<MAX_DOF>>, s: &Mat6, r: usize, damping_sq: f64) -> OperationalSpace {
+/// `λ²` added to `Λ_C⁻¹` (0 for the exact formulation). `chol_a` factors the joint-space inertia.
+pub fn operational_space(td: &TickData, chol_a: &SmallCholesky<MAX_DOF>, s: &Mat6, r: usize, damping_sq: f64) -> OperationalSpace {
     let m = td.task.m;
-    let mut jc = Jac::zeros();
-    for k in 0..r {
-        let mut row = nalgebra::RowSVector::<f64, MAX_DOF>::zeros();
-        for t in 0..m {
-            row += td.task.j.row(t) * s[(t, k)];
-        }
-        jc.set_row(k, &row);
-    }
-    let a_inv_jct = chol_a.solve(&jc.transpose());
-    let mut linv = jc * a_inv_jct;
-    for k in 0..6 {
-        if k < r {
-            linv[(k, k)] += damping_sq;
-        } else {
-            for l in 0..6 {
-                linv[(k, l)] = 0.0;
-                linv[(l, k)] = 0.0;
+    let jc = if r == m && *s == Mat6::identity() {
+        td.task.j
+    } else {
+        let mut jc = Jac::zeros();
+        for k in 0..r {
+            let mut row = nalgebra::RowSVector::<f64, MAX_DOF>::zeros();
+            for t in 0..m {
+                row += td.task.j.row(t) * s[(t, k)];
             }
-            linv[(k, k)] = 1.0;
+            jc.set_row(k, &row);
         }
-    }
-    let (lambda, condition, ok) = match Cholesky::new(linv) {
-        Some(c) => {
-            let l = c.l_dirty();
-            let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-            for k in 0..r {
-                lo = lo.min(l[(k, k)].abs());
-                hi = hi.max(l[(k, k)].abs());
-            }
-            let cond = if r == 0 { 1.0 } else { (hi / lo).powi(2) };
-            (c.inverse(), cond, true)
-        }
-        None => (Mat6::zeros(), f64::INFINITY, false),
+        jc
     };
-    OperationalSpace { r, s: *s, jc, a_inv_jct, lambda, condition, ok }
+    let mut a_inv_jct = JacT::zeros();
+    for k in 0..r {
+        let col: JVec = jc.row(k).transpose();
+        a_inv_jct.set_column(k, &chol_a.solve(&col));
+    }
+    let mut linv = jc * a_inv_jct;
+    for i in 0..6 {
+        if i < r {
+            linv[(i, i)] += damping_sq;
+        }
+    }
+    let lambda_inv = SmallCholesky::factor(&linv, r);
+    let condition = lambda_inv.map_or(f64::INFINITY, |c| c.condition_estimate());
+    OperationalSpace { r, s: *s, jc, a_inv_jct, lambda_inv, condition, ok: lambda_inv.is_some() }
 }
 
-fn factor_a(a: &JMat) -> Option<Cholesky<f64, nalgebra::Const<MAX_DOF>>> {
-    Cholesky::new(*a)
+fn factor_a(td: &TickData, n: usize) -> Option<SmallCholesky<MAX_DOF>> {
+    SmallCholesky::factor(&td.a, n)
 }
 
 /// `J_Cᵀ Λ_C Sᵀ (ẍ* − J̇q̇)`: the task torque of an operational space.
@@ -383,13 +395,10 @@ fn task_torque(td: &TickData, os: &OperationalSpace) -> JVec {
         }
         xc[k] = acc;
     }
-    td.jc_t_f(os, &(os.lambda * xc))
+    os.jc.transpose() * os.apply_lambda(&xc)
 }
 
 impl TickData {
-    fn jc_t_f(&self, os: &OperationalSpace, f: &Vec6) -> JVec {
-        os.jc.transpose() * os.mask(f)
-    }
     /// A base-frame 6-vector in packed task coordinates.
     pub fn pack(&self, v: &Vec6) -> Vec6 {
         let mut out = Vec6::zeros();
@@ -473,7 +482,7 @@ impl Controller for Osc {
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let td = tick_data(model, state, reference, &self.options.gains);
         let mut d = base_diagnostics(&td);
-        let Some(chol) = factor_a(&td.a) else {
+        let Some(chol) = factor_a(&td, model.dof()) else {
             d.health = Health::Singular;
             return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
         };
@@ -546,7 +555,7 @@ impl Controller for OscDls {
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let td = tick_data(model, state, reference, &self.options.gains);
         let mut d = base_diagnostics(&td);
-        let Some(chol) = factor_a(&td.a) else {
+        let Some(chol) = factor_a(&td, model.dof()) else {
             d.health = Health::Singular;
             return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
         };
@@ -675,20 +684,29 @@ impl Default for WorkspaceLimit {
 }
 
 /// Applies the [`WorkspaceLimit`] to `td.xdd_star` and `td.velocity_command`.
-fn update_sides(model: &Model, kin: &Kinematics, limit: WorkspaceLimit, side: &mut [f64; MAX_SINGULARITIES]) {
+/// `s_k(q)` of every declared singularity, evaluated once per tick.
+fn catalog_values(model: &Model, kin: &Kinematics) -> [f64; MAX_SINGULARITIES] {
+    let mut v = [0.0; MAX_SINGULARITIES];
+    for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
+        v[k] = crate::singularity::measure_value(model, kin, decl);
+    }
+    v
+}
+
+fn update_sides(model: &Model, values: &[f64; MAX_SINGULARITIES], limit: WorkspaceLimit, side: &mut [f64; MAX_SINGULARITIES]) {
     let margin = match limit {
         WorkspaceLimit::On { margin } => margin,
         WorkspaceLimit::Off => 0.0,
     };
     for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
-        let s = crate::singularity::measure_value(model, kin, decl);
+        let s = values[k];
         if s.abs() >= (1.0 + margin) * decl.threshold || side[k] == 0.0 {
             side[k] = if s < 0.0 { -1.0 } else { 1.0 };
         }
     }
 }
 
-fn apply_workspace_limit(model: &Model, td: &mut TickData, gains: &Gains, limit: WorkspaceLimit, side: &[f64; MAX_SINGULARITIES]) {
+fn apply_workspace_limit(model: &Model, td: &mut TickData, gains: &Gains, limit: WorkspaceLimit, values: &[f64; MAX_SINGULARITIES], side: &[f64; MAX_SINGULARITIES]) {
     let WorkspaceLimit::On { margin } = limit else { return };
     let n = model.dof();
     for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
@@ -696,7 +714,7 @@ fn apply_workspace_limit(model: &Model, td: &mut TickData, gains: &Gains, limit:
             continue;
         }
         // Signed distance on the side the arm came from (negative once it has crossed).
-        let s = crate::singularity::measure_value(model, &td.kin, decl) * side[k];
+        let s = values[k] * side[k];
         let s0 = decl.threshold;
         if s >= (1.0 + margin) * s0 {
             continue;
@@ -709,11 +727,8 @@ fn apply_workspace_limit(model: &Model, td: &mut TickData, gains: &Gains, limit:
         let u = u.normalize();
         // J⁺ u = Jᵀ (J Jᵀ)⁻¹ u (packed task rows); skipped where J Jᵀ cannot be factorised.
         let j = &td.task.j;
-        let mut g = j * j.transpose();
-        for k in td.task.m..6 {
-            g[(k, k)] = 1.0;
-        }
-        let Some(c) = Cholesky::new(g) else { continue };
+        let g = j * j.transpose();
+        let Some(c) = SmallCholesky::factor(&g, td.task.m) else { continue };
         let qd_u = j.transpose() * c.solve(&u);
         let grad = measure_gradient(model, &td.kin, decl) * side[k];
         let mut toward = -(grad.dot(&qd_u)).signum();
@@ -776,7 +791,7 @@ fn smoothstep(x: f64) -> f64 {
 }
 
 /// Collects the lost directions and their weights `β` (1 = fully controlled).
-fn lost_directions(model: &Model, td: &TickData, opts: &SrOscOptions, d: &mut Diagnostics) -> ([Lost; MAX_SINGULARITIES], usize) {
+fn lost_directions(model: &Model, td: &TickData, opts: &SrOscOptions, values: &[f64; MAX_SINGULARITIES], d: &mut Diagnostics) -> ([Lost; MAX_SINGULARITIES], usize) {
     let empty = Lost { dir: Vec6::zeros(), beta: 1.0, catalog: None };
     let mut out = [empty; MAX_SINGULARITIES];
     let mut c = 0;
@@ -796,7 +811,7 @@ fn lost_directions(model: &Model, td: &TickData, opts: &SrOscOptions, d: &mut Di
     let use_catalog = matches!(opts.source, DirectionSource::Catalog) && !model.singularities().is_empty();
     if use_catalog {
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
-            let s = crate::singularity::measure_value(model, &td.kin, decl);
+            let s = values[k];
             d.active[k] = s.abs() <= decl.threshold;
             let beta = weight(s.abs(), decl.threshold);
             if beta < 1.0 {
@@ -941,32 +956,65 @@ impl Controller for SrOsc {
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
         let mut td = tick_data(model, state, reference, &o.gains);
-        update_sides(model, &td.kin, o.workspace_limit, &mut self.side);
+        let values = catalog_values(model, &td.kin);
+        update_sides(model, &values, o.workspace_limit, &mut self.side);
         if matches!(o.source, DirectionSource::Catalog) {
-            apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &self.side);
+            apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &values, &self.side);
         }
         let mut d = base_diagnostics(&td);
-        let Some(chol) = factor_a(&td.a) else {
+        let Some(chol) = factor_a(&td, model.dof()) else {
             d.health = Health::Singular;
             return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
         };
-        let (lost, nl) = lost_directions(model, &td, &o, &mut d);
+        let (lost, nl) = lost_directions(model, &td, &o, &values, &mut d);
         // Forget the turning sense of singularities no longer taking part.
         for k in 0..MAX_SINGULARITIES {
             if !lost.iter().take(nl).any(|l| l.catalog == Some(k)) {
                 self.sense[k] = 0.0;
             }
         }
+        // Always removed (β = 0) and blending (0 < β < 1) directions.
+        let mut always = [Vec6::zeros(); MAX_SINGULARITIES];
+        let mut na = 0;
+        let mut blending = [(Vec6::zeros(), 0.0); 2];
+        let mut nb = 0;
+        for l in lost.iter().take(nl) {
+            if l.beta <= 0.0 || nb == 2 {
+                always[na] = l.dir;
+                na += 1;
+            } else {
+                blending[nb] = (l.dir, l.beta);
+                nb += 1;
+            }
+        }
+        // The operational space of each subset of blending directions (the last one, with all
+        // of them removed, is also the one the null motion is designed in).
+        let all_mask = (1usize << nb) - 1;
+        let mut spaces: [Option<(OperationalSpace, f64)>; 4] = [None; 4];
+        for (subset, slot) in spaces.iter_mut().enumerate().take(1usize << nb) {
+            let mut w = 1.0;
+            let mut dirs = [Vec6::zeros(); MAX_SINGULARITIES + 2];
+            dirs[..na].copy_from_slice(&always[..na]);
+            let mut nd = na;
+            for (b, (dir, beta)) in blending.iter().take(nb).enumerate() {
+                if subset & (1 << b) != 0 {
+                    w *= 1.0 - beta;
+                    dirs[nd] = *dir;
+                    nd += 1;
+                } else {
+                    w *= beta;
+                }
+            }
+            if w <= 0.0 && subset != all_mask {
+                continue;
+            }
+            let (sb, r) = retained_basis(td.task.m, &dirs[..nd]);
+            *slot = Some((operational_space(&td, &chol, &sb, r, 0.0), w));
+        }
         // τ₀ = −A (Σ (1−β_k) ∇v₀_k + D q̇), only when some direction is (partly) removed.
         let mut tau0 = JVec::zeros();
-        if let NullMotion::On { gain, damping } = o.null_motion {
+        if let (NullMotion::On { gain, damping }, Some((os_all, _))) = (o.null_motion, spaces[all_mask].as_ref()) {
             if nl > 0 {
-                let mut all = [Vec6::zeros(); MAX_SINGULARITIES];
-                for (i, l) in lost.iter().take(nl).enumerate() {
-                    all[i] = l.dir;
-                }
-                let (s_all, r_all) = retained_basis(td.task.m, &all[..nl]);
-                let os_all = operational_space(&td, &chol, &s_all, r_all, 0.0);
                 let mut grad = JVec::zeros();
                 let mut wmax = 0.0f64;
                 for l in lost.iter().take(nl) {
@@ -993,56 +1041,27 @@ impl Controller for SrOsc {
                 tau0 = -(td.a * (grad + state.qd * (damping * wmax)));
             }
         }
-        // Always removed (β = 0) and blending (0 < β < 1) directions.
-        let mut always = [Vec6::zeros(); MAX_SINGULARITIES];
-        let mut na = 0;
-        let mut blending = [(Vec6::zeros(), 0.0); 2];
-        let mut nb = 0;
-        for l in lost.iter().take(nl) {
-            if l.beta <= 0.0 || nb == 2 {
-                always[na] = l.dir;
-                na += 1;
-            } else {
-                blending[nb] = (l.dir, l.beta);
-                nb += 1;
-            }
-        }
         let mut cmd = JVec::zeros();
         let mut null_applied = JVec::zeros();
         let (mut worst_cond, mut all_ok) = (1.0f64, true);
         let mut top_weight = -1.0;
-        for subset in 0..(1usize << nb) {
-            let mut w = 1.0;
-            let mut dirs = [Vec6::zeros(); MAX_SINGULARITIES + 2];
-            dirs[..na].copy_from_slice(&always[..na]);
-            let mut nd = na;
-            for (b, (dir, beta)) in blending.iter().take(nb).enumerate() {
-                if subset & (1 << b) != 0 {
-                    w *= 1.0 - beta;
-                    dirs[nd] = *dir;
-                    nd += 1;
-                } else {
-                    w *= beta;
-                }
-            }
-            if w <= 0.0 {
+        for (os, w) in spaces.iter().flatten() {
+            if *w <= 0.0 {
                 continue;
             }
-            let (s, r) = retained_basis(td.task.m, &dirs[..nd]);
-            let os = operational_space(&td, &chol, &s, r, 0.0);
             all_ok &= os.ok;
             worst_cond = worst_cond.max(os.condition);
-            if w > top_weight {
-                top_weight = w;
-                d.removed = td.task.m - r;
-                d.task_rank = r;
+            if *w > top_weight {
+                top_weight = *w;
+                d.removed = td.task.m - os.r;
+                d.task_rank = os.r;
             }
             if !os.ok {
                 continue;
             }
-            let nt = os.project_null(&tau0);
-            null_applied += nt * w;
-            cmd += (task_torque(&td, &os) + nt) * w;
+            let nt = if nl > 0 { os.project_null(&tau0) } else { JVec::zeros() };
+            null_applied += nt * *w;
+            cmd += (task_torque(&td, os) + nt) * *w;
         }
         cmd += td.nle;
         d.blend = lost.iter().take(nl).map(|l| l.beta).fold(1.0, f64::min);
@@ -1138,15 +1157,9 @@ fn rmrc_solve(td: &TickData, s: &Mat6, r: usize, damping_sq: f64, x: &Vec6, v0: 
             xc[k] += s[(t, k)] * x[t];
         }
     }
-    match Cholesky::new(g) {
+    match SmallCholesky::factor(&g, r) {
         Some(c) => {
-            let l = c.l_dirty();
-            let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-            for k in 0..r {
-                lo = lo.min(l[(k, k)].abs());
-                hi = hi.max(l[(k, k)].abs());
-            }
-            let cond = if r == 0 { 1.0 } else { (hi / lo).powi(2) };
+            let cond = c.condition_estimate();
             let qd = jc.transpose() * c.solve(&xc);
             let pv = jc.transpose() * c.solve(&(jc * v0));
             (qd, v0 - pv, cond, true)
@@ -1166,11 +1179,12 @@ impl Controller for SrRmrc {
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
         let mut td = tick_data(model, state, reference, &o.gains);
-        update_sides(model, &td.kin, o.workspace_limit, &mut self.side);
-        apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &self.side);
+        let values = catalog_values(model, &td.kin);
+        update_sides(model, &values, o.workspace_limit, &mut self.side);
+        apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &values, &self.side);
         let mut d = base_diagnostics(&td);
         let sro = SrOscOptions { gains: o.gains, null_motion: o.null_motion, transition: o.transition, source: DirectionSource::Catalog, workspace_limit: o.workspace_limit };
-        let (lost, nl) = lost_directions(model, &td, &sro, &mut d);
+        let (lost, nl) = lost_directions(model, &td, &sro, &values, &mut d);
         for k in 0..MAX_SINGULARITIES {
             if !lost.iter().take(nl).any(|l| l.catalog == Some(k)) {
                 self.sense[k] = 0.0;

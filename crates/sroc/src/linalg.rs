@@ -2,7 +2,7 @@
 //! `n ≤ MAX_DOF` joints), allocation-free.
 
 use crate::spatial::{Jac, JMat, Mat6, Vec6, MAX_DOF};
-use nalgebra::SMatrix;
+use nalgebra::{SMatrix, SVector};
 
 /// Singular value decomposition `J = U Σ Vᵀ` of an `m × n` matrix held in the top-left block of
 /// a [`Jac`], by one-sided (Hestenes) Jacobi rotations on `Jᵀ` (accurate for small singular
@@ -150,5 +150,101 @@ impl Svd {
     /// Number of singular values below `tol` among the `m`: the rank loss `d` of the task.
     pub fn rank_loss(&self, tol: f64) -> usize {
         (0..self.m).filter(|k| self.sigma[*k] < tol).count()
+    }
+}
+
+/// Cholesky factorisation `M = L Lᵀ` of the leading `k × k` block of a fixed-capacity symmetric
+/// matrix (runtime size, no allocation), with triangular solves. Stored as plain row arrays so
+/// that the loops compile to straight-line code for the small sizes used here.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SmallCholesky<const N: usize> {
+    l: [[f64; N]; N],
+    inv_diag: [f64; N],
+    k: usize,
+}
+
+impl<const N: usize> SmallCholesky<N> {
+    /// Factorises the leading `k × k` block of `m` (only its lower triangle is read). Returns
+    /// `None` if a pivot is not positive (not positive definite, or not finite).
+    ///
+    /// ```
+    /// use sroc::linalg::SmallCholesky;
+    /// let m = nalgebra::Matrix3::new(4.0, 2.0, 0.0, 2.0, 3.0, 0.0, 0.0, 0.0, 9.0);
+    /// let c = SmallCholesky::factor(&m, 2).unwrap();
+    /// let x = c.solve(&nalgebra::Vector3::new(2.0, 1.0, 7.0));
+    /// assert!((m.fixed_view::<2, 2>(0, 0) * x.fixed_rows::<2>(0) - nalgebra::Vector2::new(2.0, 1.0)).norm() < 1e-14);
+    /// assert_eq!(x[2], 7.0); // entries past k pass through
+    /// ```
+    #[inline]
+    pub fn factor(m: &SMatrix<f64, N, N>, k: usize) -> Option<Self> {
+        let k = k.min(N);
+        let mut l = [[0.0; N]; N];
+        let mut inv_diag = [0.0; N];
+        for i in 0..k {
+            for j in 0..=i {
+                let mut s = m[(i, j)];
+                for p in 0..j {
+                    s -= l[i][p] * l[j][p];
+                }
+                if i == j {
+                    if !(s > 0.0) || !s.is_finite() {
+                        return None;
+                    }
+                    let d = s.sqrt();
+                    l[i][i] = d;
+                    inv_diag[i] = 1.0 / d;
+                } else {
+                    l[i][j] = s * inv_diag[j];
+                }
+            }
+        }
+        Some(SmallCholesky { l, inv_diag, k })
+    }
+
+    /// Solves `M x = b` on the leading `k` entries (entries past `k` are returned unchanged).
+    #[inline]
+    pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
+        let (l, k) = (&self.l, self.k.min(N));
+        let mut x = [0.0; N];
+        x.copy_from_slice(b.as_slice());
+        for i in 0..k {
+            let mut s = x[i];
+            for p in 0..i {
+                s -= l[i][p] * x[p];
+            }
+            x[i] = s * self.inv_diag[i];
+        }
+        for i in (0..k).rev() {
+            let mut s = x[i];
+            for p in i + 1..k {
+                s -= l[p][i] * x[p];
+            }
+            x[i] = s * self.inv_diag[i];
+        }
+        SVector::<f64, N>::from_column_slice(&x)
+    }
+
+    /// Estimate of the condition number of `M`: `(max Lᵢᵢ / min Lᵢᵢ)²` (a lower bound).
+    pub fn condition_estimate(&self) -> f64 {
+        if self.k == 0 {
+            return 1.0;
+        }
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for i in 0..self.k.min(N) {
+            lo = lo.min(self.l[i][i]);
+            hi = hi.max(self.l[i][i]);
+        }
+        (hi / lo).powi(2)
+    }
+
+    /// `M⁻¹` on the leading block (identity beyond).
+    pub fn inverse(&self) -> SMatrix<f64, N, N> {
+        let mut out = SMatrix::<f64, N, N>::identity();
+        for c in 0..self.k {
+            let mut e = SVector::<f64, N>::zeros();
+            e[c] = 1.0;
+            out.set_column(c, &self.solve(&e));
+        }
+        out
     }
 }

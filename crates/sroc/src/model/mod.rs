@@ -731,6 +731,9 @@ impl ModelBuilder {
         for p in &self.poses {
             model.joint_vector(&format!("pose '{}'", p.name), &p.q)?;
         }
+        if self.singularities.len() > crate::singularity::MAX_SINGULARITIES {
+            return Err(invalid("singularities", format!("at most {} declarations, got {}", crate::singularity::MAX_SINGULARITIES, self.singularities.len())));
+        }
         for (k, d) in self.singularities.iter().enumerate() {
             let f = |what: &str| format!("singularity '{}' {what}", if d.name.is_empty() { k.to_string() } else { d.name.clone() });
             if d.name.is_empty() || self.singularities[..k].iter().any(|o| o.name == d.name) {
