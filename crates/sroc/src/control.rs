@@ -364,12 +364,10 @@ pub fn operational_space(td: &TickData, chol_a: &SmallCholesky<MAX_DOF>, s: &Mat
         }
         jc
     };
-    let mut a_inv_jct = JacT::zeros();
-    for k in 0..r {
-        let col: JVec = jc.row(k).transpose();
-        a_inv_jct.set_column(k, &chol_a.solve(&col));
-    }
-    let mut linv = jc * a_inv_jct;
+    // With A = L Lᵀ and Y = L⁻¹ J_Cᵀ: Λ_C⁻¹ = Yᵀ Y and A⁻¹ J_Cᵀ = L⁻ᵀ Y.
+    let y = chol_a.forward_columns(&jc.transpose(), r);
+    let a_inv_jct = chol_a.backward_columns(&y, r);
+    let mut linv = y.tr_mul(&y);
     for i in 0..6 {
         if i < r {
             linv[(i, i)] += damping_sq;

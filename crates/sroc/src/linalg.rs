@@ -224,6 +224,48 @@ impl<const N: usize> SmallCholesky<N> {
         SVector::<f64, N>::from_column_slice(&x)
     }
 
+    /// `Y = L⁻¹ B` for the first `c` columns of `B` (forward substitution, all columns at once).
+    #[inline]
+    pub fn forward_columns<const C: usize>(&self, b: &SMatrix<f64, N, C>, c: usize) -> SMatrix<f64, N, C> {
+        let (l, k) = (&self.l, self.k.min(N));
+        let mut y = *b;
+        for col in 0..c.min(C) {
+            let mut x = [0.0; N];
+            for i in 0..k {
+                let mut s = y[(i, col)];
+                for p in 0..i {
+                    s -= l[i][p] * x[p];
+                }
+                x[i] = s * self.inv_diag[i];
+            }
+            for i in 0..k {
+                y[(i, col)] = x[i];
+            }
+        }
+        y
+    }
+
+    /// `X = L⁻ᵀ Y` for the first `c` columns of `Y` (backward substitution).
+    #[inline]
+    pub fn backward_columns<const C: usize>(&self, y: &SMatrix<f64, N, C>, c: usize) -> SMatrix<f64, N, C> {
+        let (l, k) = (&self.l, self.k.min(N));
+        let mut out = *y;
+        for col in 0..c.min(C) {
+            let mut x = [0.0; N];
+            for i in (0..k).rev() {
+                let mut s = y[(i, col)];
+                for p in i + 1..k {
+                    s -= l[p][i] * x[p];
+                }
+                x[i] = s * self.inv_diag[i];
+            }
+            for i in 0..k {
+                out[(i, col)] = x[i];
+            }
+        }
+        out
+    }
+
     /// Estimate of the condition number of `M`: `(max Lᵢᵢ / min Lᵢᵢ)²` (a lower bound).
     pub fn condition_estimate(&self) -> f64 {
         if self.k == 0 {
