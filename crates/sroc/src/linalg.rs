@@ -1,6 +1,8 @@
 //! Small dense linear algebra on fixed-capacity matrices with runtime sizes (`m ≤ 6` task rows,
 //! `n ≤ MAX_DOF` joints), allocation-free.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the textbook recurrences
+
 use crate::spatial::{Jac, JMat, Mat6, Vec6, MAX_DOF};
 use nalgebra::{SMatrix, SVector};
 
