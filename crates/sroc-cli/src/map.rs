@@ -223,15 +223,6 @@ fn colour(t: f64) -> RGBColor {
     RGBColor(c(0), c(1), c(2))
 }
 
-fn register_fonts() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        // DejaVu Sans is embedded (crate `dejavu`), so rendering needs no system fonts.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
-    });
-}
-
 /// Label of a declared singularity: `wrist (II)`, `elbow (I, boundary)`.
 fn label(kind: SingularityType, boundary: bool, name: &str) -> String {
     let t = match kind {
@@ -264,10 +255,10 @@ struct PlotInfo<'a> {
     range_y: (f64, f64),
 }
 
-type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
+use crate::plots::DrawResult;
 
 fn draw(path: &Path, smp: &Samples, logs: &[f64], (lo, hi): (f64, f64), overlays: &[Overlay], info: &PlotInfo) -> DrawResult<()> {
-    register_fonts();
+    crate::plots::register_fonts();
     let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(&info.title, ("sans-serif", 24).into_font().style(FontStyle::Bold))?;

@@ -1,0 +1,217 @@
+//! End-to-end tests of `sroc simulate` and `sroc demo`, running the built binary.
+//!
+//! Debug builds simulate slowly, so the runs use a shortened copy of `wrist-escape` (0.5 s
+//! motion, 1 s hold, 2 plant sub-steps per tick) written to a temporary directory.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const WRIST_ESCAPE: &str = include_str!("../../../scenarios/wrist-escape.toml");
+
+fn sroc_in(dir: Option<&Path>, args: &[&str]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_sroc"));
+    c.args(args);
+    if let Some(d) = dir {
+        c.current_dir(d);
+    }
+    c.output().expect("run sroc")
+}
+
+fn sroc(args: &[&str]) -> Output {
+    sroc_in(None, args)
+}
+
+/// A fresh directory for one test.
+fn tmp(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli_simulate").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// wrist-escape with a 0.5 s motion, a 1 s hold and a 0.5 ms plant step.
+fn short_scenario() -> String {
+    let s = WRIST_ESCAPE.replacen("duration = 3.0", "duration = 0.5", 1).replacen("duration = 1.5", "duration = 1.0", 1);
+    assert!(s.contains("duration = 0.5") && s.contains("duration = 1.0"), "wrist-escape.toml changed shape");
+    s + "\n[rates]\ncontrol_dt = 0.001\nplant_dt = 0.0005\n"
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    if let Some(parent) = p.parent() {
+        std::fs::create_dir_all(parent).unwrap();
+    }
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn assert_png(p: &Path) {
+    let bytes = std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    assert!(bytes.len() > 1000, "{}: too small", p.display());
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}: not a PNG", p.display());
+}
+
+/// The fields every run's summary must carry.
+const FIELDS: [&str; 14] = [
+    "controller",
+    "diverged",
+    "max_position_error_m",
+    "rms_position_error_m",
+    "max_orientation_error_rad",
+    "rms_orientation_error_rad",
+    "max_abs_torque_nm",
+    "max_joint_speed_rad_s",
+    "time_in_region_s",
+    "exit_error_m",
+    "exit_error_rad",
+    "exit_peak_accel_m_s2",
+    "exit_peak_angular_accel_rad_s2",
+    "hold_drift_rad",
+];
+
+fn check_summary(v: &Value) {
+    for f in FIELDS {
+        assert!(v.get(f).is_some(), "summary lacks '{f}': {v}");
+    }
+    assert_eq!(v["max_abs_torque_nm"].as_array().map(|a| a.len()), Some(6));
+    assert_eq!(v["robot"], "puma560");
+    assert_eq!(v["scenario"], "wrist-escape");
+}
+
+#[test]
+fn simulate_writes_csv_summary_and_plots() {
+    let dir = tmp("simulate");
+    let scen = write(&dir, "short.toml", &short_scenario());
+    let out = dir.join("out");
+    let o = sroc(&["simulate", scen.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "simulate failed: {}", String::from_utf8_lossy(&o.stderr));
+    let printed: Value = serde_json::from_slice(&o.stdout).expect("stdout is JSON");
+    let file: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(printed, file);
+    check_summary(&file);
+    assert_eq!(file["controller"], "sr-osc");
+    assert_eq!(file["diverged"], false);
+    assert!(file["time_in_region_s"].as_f64().unwrap() > 0.0);
+    assert!(file["exit_error_rad"].is_number(), "the run should leave the wrist region");
+
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for col in [
+        "t", "q1", "q6", "qd1", "qd6", "tau1", "tau6", "x", "y", "z", "xd", "yd", "zd", "quat_w", "quat_x", "quat_y", "quat_z", "quat_d_w", "quat_d_z",
+        "position_error_m", "orientation_error_rad", "region_elbow", "region_head", "region_wrist", "in_region", "task_rank", "health", "linear_accel", "angular_accel",
+    ] {
+        assert!(header.contains(&col), "header lacks '{col}': {header:?}");
+    }
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // 1.5 s at 1 ms: 1500 ticks plus the initial state.
+    assert_eq!(rows.len(), 1501);
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    assert_eq!(rows[0][col("t")], "0");
+    assert_eq!(rows[0][col("region_wrist")], "1", "wrist-escape starts in wrist lock");
+    assert_eq!(rows[1500][col("in_region")], "0");
+    let quat: Vec<f64> = ["quat_w", "quat_x", "quat_y", "quat_z"].iter().map(|c| rows[700][col(c)].parse().unwrap()).collect();
+    assert!((quat.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-9);
+
+    for png in ["errors.png", "joints.png", "torques.png"] {
+        assert_png(&out.join(png));
+    }
+}
+
+#[test]
+fn simulate_prints_text_and_reports_divergence_with_exit_0() {
+    let dir = tmp("diverge");
+    // Far too stiff for a 50 Hz loop, unsaturated: blows up within a few ticks.
+    let text = short_scenario().replace("control_dt = 0.001", "control_dt = 0.02").replace("name = \"sr-osc\"", "name = \"osc-dls\"\nkp = 100000.0\nkv = 600.0")
+        + "\n[plant]\nsaturation = \"none\"\n";
+    let scen = write(&dir, "diverge.toml", &text);
+    let out = dir.join("out");
+    let o = sroc(&["simulate", scen.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "a diverged run is not an error: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("DIVERGED: "), "{stdout}");
+    assert!(stdout.contains("position error"), "{stdout}");
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(v["diverged"], true);
+    assert!(v["diagnosis"].is_string());
+    assert_png(&out.join("errors.png"));
+}
+
+/// Runs `simulate` on a scenario text, expecting exit 2 and every `needle` in stderr.
+fn bad_scenario(name: &str, text: &str, extra: &[&str], needles: &[&str]) {
+    let dir = tmp(&format!("bad-{name}"));
+    let scen = write(&dir, &format!("{name}.toml"), text);
+    let out = dir.join("out");
+    let mut args = vec!["simulate", scen.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let o = sroc(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{name}: expected exit 2, stderr: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{name}: stderr should contain '{n}': {err}");
+    }
+    assert!(!out.join("timeseries.csv").exists(), "{name}: no outputs on bad input");
+}
+
+#[test]
+fn bad_scenarios_exit_2_naming_the_key() {
+    let good = short_scenario();
+    bad_scenario("unknown-key", &good.replace("[initial]", "bogus_key = 1\n\n[initial]"), &[], &["unknown-key.toml", "bogus_key"]);
+    bad_scenario("negative-segment", &good.replacen("duration = 0.5", "duration = -1.0", 1), &[], &["segments[0].duration", "-1"]);
+    bad_scenario("negative-duration", &good.replace("robot = \"puma560\"", "robot = \"puma560\"\nduration = -2.0"), &[], &["duration", "-2"]);
+    bad_scenario("unknown-controller-key", &good.replace("name = \"sr-osc\"", "name = \"sr-osc\"\nkpp = 3.0"), &[], &["kpp"]);
+    bad_scenario("unknown-controller", &good, &["--controller", "pid"], &["--controller", "pid", "sr-osc"]);
+    bad_scenario("bad-controller-name", &good.replace("name = \"sr-osc\"", "name = \"magic\""), &[], &["controller.name", "magic"]);
+
+    let dir = tmp("missing");
+    let missing = dir.join("nope.toml");
+    let o = sroc(&["simulate", missing.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("nope.toml"), "{err}");
+}
+
+#[test]
+fn demo_writes_four_runs_figures_and_comparison() {
+    // The demo reads scenarios/wrist-escape.toml relative to the current directory: give it the
+    // shortened copy.
+    let dir = tmp("demo");
+    write(&dir, "scenarios/wrist-escape.toml", &short_scenario());
+    let o = sroc_in(Some(&dir), &["demo", "--out", "out", "--json"]);
+    assert!(o.status.success(), "demo failed: {}", String::from_utf8_lossy(&o.stderr));
+    let printed: Value = serde_json::from_slice(&o.stdout).expect("stdout is JSON");
+    let out = dir.join("out");
+    let file: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(printed, file);
+    let keys: Vec<&String> = file.as_object().unwrap().keys().collect();
+    assert_eq!(keys.len(), 4, "{keys:?}");
+    for (run, controller) in [("sr-osc", "sr-osc"), ("sr-osc-no-null", "sr-osc"), ("osc-dls", "osc-dls"), ("osc", "osc")] {
+        let v = &file[run];
+        check_summary(v);
+        assert_eq!(v["controller"], controller);
+        assert_eq!(v["run"], run);
+        let sub: Value = serde_json::from_str(&std::fs::read_to_string(out.join(run).join("summary.json")).unwrap()).unwrap();
+        assert_eq!(&sub, v, "{run}/summary.json matches");
+        assert!(out.join(run).join("timeseries.csv").is_file());
+        for png in ["errors.png", "joints.png", "torques.png"] {
+            assert_png(&out.join(run).join(png));
+        }
+    }
+    // Null motion off really changes the run.
+    assert_ne!(file["sr-osc"]["max_orientation_error_rad"], file["sr-osc-no-null"]["max_orientation_error_rad"]);
+    for png in ["fig11.png", "comparison.png", "joints.png"] {
+        assert_png(&out.join(png));
+    }
+    let md = std::fs::read_to_string(out.join("comparison.md")).unwrap();
+    for needle in ["| run |", "| sr-osc |", "| sr-osc-no-null |", "| osc-dls |", "| osc |", "ratio sr-osc-no-null / sr-osc", "paper"] {
+        assert!(md.contains(needle), "comparison.md lacks '{needle}':\n{md}");
+    }
+
+    // Text mode prints the table.
+    let o = sroc_in(Some(&dir), &["demo", "--out", "out2"]);
+    assert!(o.status.success(), "demo failed: {}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("| sr-osc-no-null |") && text.contains("max orient. err."), "{text}");
+}
