@@ -112,7 +112,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         ("jacobian".into(), time(budget, || { black_box(jacobian(&model, black_box(&kin), &pt, Expressed::Base)); })),
         ("rnea".into(), time(budget, || { black_box(rnea(&model, black_box(&q_out), &qd, &qdd)); })),
         ("crba".into(), time(budget, || { black_box(crba(&model, black_box(&q_out))); })),
-        ("forward_dynamics".into(), time(budget, || { black_box(forward_dynamics(&model, black_box(&q_out), &qd, &tau)); })),
+        ("forward_dynamics".into(), time(budget, || { let _ = black_box(forward_dynamics(&model, black_box(&q_out), &qd, &tau)); })),
     ];
     for (region, q) in [("inside", q_in), ("outside", q_out)] {
         let st = JointState { q, qd: v(0.1) };

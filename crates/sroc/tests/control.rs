@@ -66,7 +66,7 @@ fn dynamic_consistency_of_the_collapsed_task() {
     for (ci, q) in configs.into_iter().enumerate() {
         let st = state(&p, &q, &[0.0; 6]);
         let td = tick_data(&p, &st, &TaskReference::hold(&p, &st.q), &Gains::default());
-        let chol = nalgebra::linalg::Cholesky::new(td.a).unwrap();
+        let chol = sroc::linalg::SmallCholesky::factor(&td.a, 6).unwrap();
         // Remove every declared direction (the strongest collapse) and each one singly.
         let dirs: Vec<Vec6> = p.singularities().iter().map(|d| td.pack(&direction_base(&p, &td.kin, d))).collect();
         // At a singular state: the active set (removing a direction that is not lost would leave
