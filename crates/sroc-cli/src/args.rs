@@ -17,10 +17,14 @@ pub fn joint_vector(model: &Model, what: &str, text: &str) -> Result<JVec, CliEr
     }
     let mut v = Vec::new();
     for (i, part) in t.split(',').enumerate() {
-        let x: f64 = part
-            .trim()
-            .parse()
-            .map_err(|_| CliError::Input(format!("{what}: entry {} ('{}') is not a number; expected {} comma-separated values in radians", i + 1, part.trim(), model.dof())))?;
+        let x: f64 = part.trim().parse().map_err(|_| {
+            CliError::Input(format!(
+                "{what}: entry {} ('{}') is not a number; expected {} comma-separated values in radians",
+                i + 1,
+                part.trim(),
+                model.dof()
+            ))
+        })?;
         v.push(x);
     }
     model.joint_vector(what, &v).map_err(|e| CliError::Input(e.to_string()))

@@ -108,11 +108,36 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
     let kin = forward_kinematics(&model, &q_out);
     let tau = rnea(&model, &q_out, &qd, &qdd);
     let mut results: Vec<(String, f64)> = vec![
-        ("fk".into(), time(budget, || { black_box(forward_kinematics(&model, black_box(&q_out))); })),
-        ("jacobian".into(), time(budget, || { black_box(jacobian(&model, black_box(&kin), &pt, Expressed::Base)); })),
-        ("rnea".into(), time(budget, || { black_box(rnea(&model, black_box(&q_out), &qd, &qdd)); })),
-        ("crba".into(), time(budget, || { black_box(crba(&model, black_box(&q_out))); })),
-        ("forward_dynamics".into(), time(budget, || { let _ = black_box(forward_dynamics(&model, black_box(&q_out), &qd, &tau)); })),
+        (
+            "fk".into(),
+            time(budget, || {
+                black_box(forward_kinematics(&model, black_box(&q_out)));
+            }),
+        ),
+        (
+            "jacobian".into(),
+            time(budget, || {
+                black_box(jacobian(&model, black_box(&kin), &pt, Expressed::Base));
+            }),
+        ),
+        (
+            "rnea".into(),
+            time(budget, || {
+                black_box(rnea(&model, black_box(&q_out), &qd, &qdd));
+            }),
+        ),
+        (
+            "crba".into(),
+            time(budget, || {
+                black_box(crba(&model, black_box(&q_out)));
+            }),
+        ),
+        (
+            "forward_dynamics".into(),
+            time(budget, || {
+                let _ = black_box(forward_dynamics(&model, black_box(&q_out), &qd, &tau));
+            }),
+        ),
     ];
     for (region, q) in [("inside", q_in), ("outside", q_out)] {
         let st = JointState { q, qd: v(0.1) };

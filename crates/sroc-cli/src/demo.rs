@@ -159,8 +159,13 @@ fn verdict(r: Option<f64>) -> (String, bool) {
     match r {
         None => ("so the two runs cannot be compared on this measure".into(), false),
         Some(r) if r.is_infinite() => ("null motion removes it entirely, as the paper claims".into(), true),
-        Some(r) if r >= 1.5 => (format!("null motion reduces it {}-fold, as the paper claims", if r >= 10.0 { ratio_text(Some(r)) } else { format!("{r:.1}") }), true),
-        Some(r) if r >= 1.1 => (format!("null motion reduces it by {:.0}%, a modest effect in the direction the paper claims", 100.0 * (1.0 - 1.0 / r)), true),
+        Some(r) if r >= 1.5 => (
+            format!("null motion reduces it {}-fold, as the paper claims", if r >= 10.0 { ratio_text(Some(r)) } else { format!("{r:.1}") }),
+            true,
+        ),
+        Some(r) if r >= 1.1 => {
+            (format!("null motion reduces it by {:.0}%, a modest effect in the direction the paper claims", 100.0 * (1.0 - 1.0 / r)), true)
+        }
         Some(r) if r > 1.0 / 1.1 => ("there is no appreciable difference, so this claim is not reproduced here".into(), false),
         Some(_) => ("null motion makes it larger, contrary to the paper's claim".into(), false),
     }
@@ -196,7 +201,15 @@ impl Measure {
     fn text(&self) -> (String, bool) {
         let (v, ok) = verdict(self.ratio());
         let f = |x: Option<f64>| opt(x.map(|x| x * self.scale), self.unit, self.digits);
-        (format!("{} without null motion against {} with it (ratio sr-osc-no-null / sr-osc = {}: {v})", f(self.without), f(self.with), ratio_text(self.ratio())), ok)
+        (
+            format!(
+                "{} without null motion against {} with it (ratio sr-osc-no-null / sr-osc = {}: {v})",
+                f(self.without),
+                f(self.with),
+                ratio_text(self.ratio())
+            ),
+            ok,
+        )
     }
 }
 
@@ -239,7 +252,12 @@ fn findings(runs: &[RunData]) -> String {
         if hw.max(hn) < 1e-6 {
             let _ = write!(o, "Neither run drifts in the final hold ({} and {}), so the noise-free simulation does not show the spurious drift the paper saw on the real robot. ", opt(Some(hw), "rad", 3), opt(Some(hn), "rad", 3));
         } else {
-            let _ = write!(o, "In the final hold the joints drift by up to {} with null motion and {} without. ", opt(Some(hw), "rad", 3), opt(Some(hn), "rad", 3));
+            let _ = write!(
+                o,
+                "In the final hold the joints drift by up to {} with null motion and {} without. ",
+                opt(Some(hw), "rad", 3),
+                opt(Some(hn), "rad", 3)
+            );
         }
     }
     let support = [a, b, c, d, e].iter().filter(|x| **x).count();
@@ -248,7 +266,11 @@ fn findings(runs: &[RunData]) -> String {
     let mut base = String::new();
     for d in runs.iter().filter(|d| d.label != "sr-osc" && d.label != "sr-osc-no-null") {
         let s = &d.summary;
-        let head = if s.diverged { format!("{} diverged ({}) and", d.label, s.diagnosis.as_deref().unwrap_or("unknown cause")) } else { d.label.clone() };
+        let head = if s.diverged {
+            format!("{} diverged ({}) and", d.label, s.diagnosis.as_deref().unwrap_or("unknown cause"))
+        } else {
+            d.label.clone()
+        };
         if s.region_exits == 0 && s.time_in_region_s > 0.0 {
             let _ = write!(
                 base,
@@ -293,7 +315,11 @@ fn markdown(scenario: &Scenario, source: &str, runs: &[RunData]) -> String {
     let _ = writeln!(o, "## What the paper claims and what these runs show\n");
     let _ = writeln!(o, "{}\n", findings(runs));
     let _ = writeln!(o, "Figures: `fig11.png` (the paper's Fig. 11: sr-osc with and without null motion), `comparison.png` (all four runs, log scale), `joints.png` (q4, q5, q6).");
-    let _ = writeln!(o, "Per-run outputs (timeseries.csv, summary.json, errors.png, joints.png, torques.png): {}.", RUNS.iter().map(|r| format!("`{r}/`")).collect::<Vec<_>>().join(", "));
+    let _ = writeln!(
+        o,
+        "Per-run outputs (timeseries.csv, summary.json, errors.png, joints.png, torques.png): {}.",
+        RUNS.iter().map(|r| format!("`{r}/`")).collect::<Vec<_>>().join(", ")
+    );
     o
 }
 
@@ -313,10 +339,16 @@ fn t_end(runs: &[&RunData]) -> f64 {
 fn fig11(scenario: &str, w: &RunData, n: &RunData) -> Figure {
     let mut pos = Panel::new("position error [mm]", YScale::FromZero);
     let mut ori = Panel::new("orientation error [deg]", YScale::FromZero);
-    let both = |a: f64, b: f64, unit: &str, k: f64| format!("max {} with null motion, {} without", opt(Some(k * a), unit, 4), opt(Some(k * b), unit, 4));
+    let both = |a: f64, b: f64, unit: &str, k: f64| {
+        format!("max {} with null motion, {} without", opt(Some(k * a), unit, 4), opt(Some(k * b), unit, 4))
+    };
     let (ws, ns) = (&w.summary, &n.summary);
-    pos.title = Some(format!("position tracking error (base frame): {}", both(ws.max_position_error_m, ns.max_position_error_m, "mm", 1e3)));
-    ori.title = Some(format!("orientation error: {}", both(ws.max_orientation_error_rad, ns.max_orientation_error_rad, "°", 180.0 / std::f64::consts::PI)));
+    pos.title =
+        Some(format!("position tracking error (base frame): {}", both(ws.max_position_error_m, ns.max_position_error_m, "mm", 1e3)));
+    ori.title = Some(format!(
+        "orientation error: {}",
+        both(ws.max_orientation_error_rad, ns.max_orientation_error_rad, "°", 180.0 / std::f64::consts::PI)
+    ));
     for p in [&mut pos, &mut ori] {
         p.bands.push(band(n, "singular region, null motion off".into(), 0.18));
         p.bands.push(band(w, "singular region, with null motion".into(), 0.35));
@@ -326,7 +358,11 @@ fn fig11(scenario: &str, w: &RunData, n: &RunData) -> Figure {
         pos.lines.push(Line { width, ..Line::new(what, d.series(|r| 1e3 * r.position_error), c) });
         ori.lines.push(Line { width, ..Line::new(what, d.series(|r| r.orientation_error.to_degrees()), c) });
         for p in [&mut pos, &mut ori] {
-            p.markers.push(exit_markers(d, c, Some(format!("region exit ({})", if d.label == "sr-osc" { "with null" } else { "null off" }))));
+            p.markers.push(exit_markers(
+                d,
+                c,
+                Some(format!("region exit ({})", if d.label == "sr-osc" { "with null" } else { "null off" })),
+            ));
         }
     }
     let r = |a: f64, b: f64| if b > 0.0 { format!("{:.1}×", a / b) } else { "n/a".into() };
@@ -374,7 +410,10 @@ fn comparison(scenario: &str, runs: &[RunData]) -> Figure {
     let all: Vec<&RunData> = runs.iter().collect();
     Figure {
         title: format!("{scenario}: tracking errors of the four controllers"),
-        subtitle: Some("values below the axis are drawn on it; dashed verticals: each run's region exit, in its colour; sr-osc drawn wide underneath".into()),
+        subtitle: Some(
+            "values below the axis are drawn on it; dashed verticals: each run's region exit, in its colour; sr-osc drawn wide underneath"
+                .into(),
+        ),
         x_desc: "time [s]".into(),
         x_range: (0.0, t_end(&all)),
         panels: vec![pos, ori],
@@ -426,7 +465,11 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
         })
         .collect::<Result<_, CliError>>()?;
     let (w, n) = (&runs[0], &runs[1]);
-    let figures = [("fig11.png", fig11(&scenario.name, w, n)), ("comparison.png", comparison(&scenario.name, &runs)), ("joints.png", joints(&scenario.name, w, n))];
+    let figures = [
+        ("fig11.png", fig11(&scenario.name, w, n)),
+        ("comparison.png", comparison(&scenario.name, &runs)),
+        ("joints.png", joints(&scenario.name, w, n)),
+    ];
     figures.par_iter().try_for_each(|(name, fig)| {
         let p = a.out.join(name);
         plots::draw(&p, fig).map_err(|e| CliError::Other(format!("cannot draw '{}': {e}", p.display())))
@@ -450,7 +493,11 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
     }
     print!("{}", table(&runs));
     println!("\n{}\n", findings(&runs));
-    println!("wrote {}/{{fig11.png, comparison.png, joints.png, comparison.md, summary.json}} and {}", a.out.display(), RUNS.iter().map(|r| format!("{r}/")).collect::<Vec<_>>().join(", "));
+    println!(
+        "wrote {}/{{fig11.png, comparison.png, joints.png, comparison.md, summary.json}} and {}",
+        a.out.display(),
+        RUNS.iter().map(|r| format!("{r}/")).collect::<Vec<_>>().join(", ")
+    );
     Ok(())
 }
 

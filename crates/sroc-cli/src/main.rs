@@ -4,8 +4,8 @@
 
 mod args;
 mod bench;
-mod inspect;
 mod demo;
+mod inspect;
 mod map;
 mod plots;
 mod simulate;

@@ -91,7 +91,8 @@ fn parse_grid(text: &str) -> Result<(usize, usize), CliError> {
 /// Parses `LO:HI` with finite `LO < HI`.
 fn parse_range(what: &str, text: Option<&str>) -> Result<(f64, f64), CliError> {
     let Some(text) = text else { return Ok((-PI, PI)) };
-    let bad = |why: &str| CliError::Input(format!("{what}: expected LO:HI with finite numbers LO < HI (e.g. -3.14:3.14), got '{text}'{why}"));
+    let bad =
+        |why: &str| CliError::Input(format!("{what}: expected LO:HI with finite numbers LO < HI (e.g. -3.14:3.14), got '{text}'{why}"));
     let (a, b) = text.trim().split_once(':').ok_or_else(|| bad(""))?;
     let lo: f64 = a.trim().parse().map_err(|_| bad(""))?;
     let hi: f64 = b.trim().parse().map_err(|_| bad(""))?;
@@ -107,7 +108,11 @@ fn parse_range(what: &str, text: Option<&str>) -> Result<(f64, f64), CliError> {
 /// Checks a joint number (1-based) against the robot.
 fn check_joint(model: &Model, what: &str, j: usize) -> Result<usize, CliError> {
     if j == 0 || j > model.dof() {
-        return Err(CliError::Input(format!("{what}: expected a joint number in 1..={} for robot '{}', got {j}", model.dof(), model.name())));
+        return Err(CliError::Input(format!(
+            "{what}: expected a joint number in 1..={} for robot '{}', got {j}",
+            model.dof(),
+            model.name()
+        )));
     }
     Ok(j - 1)
 }
@@ -193,7 +198,8 @@ fn sample(model: &Model, q0: &sroc::JVec, jx: usize, jy: usize, xs: Vec<f64>, ys
         })
         .collect();
     pb.finish_and_clear();
-    let mut out = Samples { nx, ny, xs, ys, s: Vec::with_capacity(nx * ny), sk: vec![Vec::with_capacity(nx * ny); decls.len()], scale: 0.0 };
+    let mut out =
+        Samples { nx, ny, xs, ys, s: Vec::with_capacity(nx * ny), sk: vec![Vec::with_capacity(nx * ny); decls.len()], scale: 0.0 };
     for (s, sk, scale) in rows {
         out.scale = out.scale.max(scale);
         out.s.extend(s);
@@ -268,11 +274,7 @@ fn draw(path: &Path, smp: &Samples, logs: &[f64], (lo, hi): (f64, f64), overlays
     // Heat map.
     let (x0, x1) = info.range_x;
     let (y0, y1) = info.range_y;
-    let mut chart = ChartBuilder::on(&left)
-        .margin(12)
-        .x_label_area_size(50)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
+    let mut chart = ChartBuilder::on(&left).margin(12).x_label_area_size(50).y_label_area_size(70).build_cartesian_2d(x0..x1, y0..y1)?;
     chart
         .configure_mesh()
         .disable_mesh()
@@ -472,9 +474,7 @@ pub fn run(a: &MapArgs) -> Result<(), CliError> {
         JointKind::Revolute => "rad",
         JointKind::Prismatic => "m",
     };
-    let others: Vec<String> = (0..n)
-        .map(|j| if j == jx || j == jy { "*".to_string() } else { format!("{:.3}", q0[j]) })
-        .collect();
+    let others: Vec<String> = (0..n).map(|j| if j == jx || j == jy { "*".to_string() } else { format!("{:.3}", q0[j]) }).collect();
     let others = if n > 2 { format!("other joints q = [{}]", others.join(", ")) } else { "no other joints".to_string() };
     let task_m = model.task_axes().count();
     // Why s vanishes everywhere: more task rows than joints (structural), or the fixed joints.
@@ -509,11 +509,8 @@ pub fn run(a: &MapArgs) -> Result<(), CliError> {
     }
 
     let cells = (nx * ny) as f64;
-    let fractions: Vec<f64> = decls
-        .iter()
-        .enumerate()
-        .map(|(k, d)| smp.sk[k].iter().filter(|v| v.abs() <= d.threshold).count() as f64 / cells)
-        .collect();
+    let fractions: Vec<f64> =
+        decls.iter().enumerate().map(|(k, d)| smp.sk[k].iter().filter(|v| v.abs() <= d.threshold).count() as f64 / cells).collect();
     if a.json {
         let sings: Vec<_> = names.iter().zip(&fractions).map(|(n, f)| json!({ "name": n, "cells_active": f })).collect();
         return args::print_json(&json!({
@@ -532,7 +529,16 @@ pub fn run(a: &MapArgs) -> Result<(), CliError> {
             "singularities": sings,
         }));
     }
-    println!("wrote {} ({nx}x{ny} grid, q{} in [{:.4}, {:.4}], q{} in [{:.4}, {:.4}])", a.out.display(), a.x_joint, range_x.0, range_x.1, a.y_joint, range_y.0, range_y.1);
+    println!(
+        "wrote {} ({nx}x{ny} grid, q{} in [{:.4}, {:.4}], q{} in [{:.4}, {:.4}])",
+        a.out.display(),
+        a.x_joint,
+        range_x.0,
+        range_x.1,
+        a.y_joint,
+        range_y.0,
+        range_y.1
+    );
     if let Some(c) = &a.csv {
         println!("wrote {} ({} rows)", c.display(), nx * ny);
     }

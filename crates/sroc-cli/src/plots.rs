@@ -357,7 +357,9 @@ pub fn draw(path: &Path, fig: &Figure) -> DrawResult<()> {
                             })
                         })
                         .collect();
-                    let count = |(bx, by): ((f64, f64), (f64, f64))| probe.iter().filter(|(x, y)| *x >= bx.0 && *x <= bx.1 && *y >= by.0 && *y <= by.1).count();
+                    let count = |(bx, by): ((f64, f64), (f64, f64))| {
+                        probe.iter().filter(|(x, y)| *x >= bx.0 && *x <= bx.1 && *y >= by.0 && *y <= by.1).count()
+                    };
                     boxes.iter().min_by_key(|b| count((b.1, b.2))).map(|b| b.0.clone()).unwrap_or(SeriesLabelPosition::UpperRight)
                 }
             };

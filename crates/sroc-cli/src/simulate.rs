@@ -170,7 +170,9 @@ impl RunData {
         self.write_csv(&file("timeseries.csv")).map_err(io(file("timeseries.csv")))?;
         let text = serde_json::to_string_pretty(&self.summary_json()).map_err(|e| CliError::Other(e.to_string()))?;
         std::fs::write(file("summary.json"), text + "\n").map_err(io(file("summary.json")))?;
-        let draw = |name: &str, fig: Figure| plots::draw(&file(name), &fig).map_err(|e| CliError::Other(format!("cannot draw '{}': {e}", file(name).display())));
+        let draw = |name: &str, fig: Figure| {
+            plots::draw(&file(name), &fig).map_err(|e| CliError::Other(format!("cannot draw '{}': {e}", file(name).display())))
+        };
         draw("errors.png", self.errors_figure())?;
         draw("joints.png", self.joints_figure())?;
         draw("torques.png", self.torques_figure())?;
@@ -252,8 +254,16 @@ impl RunData {
             p.bands.push(self.region_band());
             p.markers.push(self.exit_markers());
         }
-        pos.title = Some(format!("max {:.4} mm, at exit {}", 1e3 * self.summary.max_position_error_m, opt(self.summary.exit_error_m.map(|x| 1e3 * x), "mm", 4)));
-        ori.title = Some(format!("max {:.4}°, at exit {}", self.summary.max_orientation_error_rad.to_degrees(), opt(self.summary.exit_error_rad.map(f64::to_degrees), "°", 4)));
+        pos.title = Some(format!(
+            "max {:.4} mm, at exit {}",
+            1e3 * self.summary.max_position_error_m,
+            opt(self.summary.exit_error_m.map(|x| 1e3 * x), "mm", 4)
+        ));
+        ori.title = Some(format!(
+            "max {:.4}°, at exit {}",
+            self.summary.max_orientation_error_rad.to_degrees(),
+            opt(self.summary.exit_error_rad.map(f64::to_degrees), "°", 4)
+        ));
         Figure {
             title: self.title("tracking errors"),
             subtitle: Some(self.subtitle("; dashed: region exit")),
@@ -302,7 +312,13 @@ impl RunData {
             p.lines.push(Line { label: None, ..Line::new("", self.series(|r| r.tau[i]), PALETTE[i % PALETTE.len()]) });
             if lim.is_finite() {
                 for s in [1.0, -1.0] {
-                    p.lines.push(Line { label: None, points: vec![(0.0, s * lim), (t_end, s * lim)], colour: RGBColor(60, 60, 60), width: 1, dashed: true });
+                    p.lines.push(Line {
+                        label: None,
+                        points: vec![(0.0, s * lim), (t_end, s * lim)],
+                        colour: RGBColor(60, 60, 60),
+                        width: 1,
+                        dashed: true,
+                    });
                 }
             }
             panels.push(p);
@@ -328,8 +344,22 @@ impl RunData {
         if s.diverged {
             let _ = writeln!(o, "DIVERGED: {}", s.diagnosis.as_deref().unwrap_or("unknown cause"));
         }
-        let _ = writeln!(o, "scenario {} (robot {}), controller {}: {:.3} s simulated, {} ticks", self.scenario, self.robot, self.label, s.duration_s, self.records.len());
-        let _ = writeln!(o, "  position error     max {:.4} mm, rms {:.4} mm, final {:.4} mm", 1e3 * s.max_position_error_m, 1e3 * s.rms_position_error_m, 1e3 * s.final_position_error_m);
+        let _ = writeln!(
+            o,
+            "scenario {} (robot {}), controller {}: {:.3} s simulated, {} ticks",
+            self.scenario,
+            self.robot,
+            self.label,
+            s.duration_s,
+            self.records.len()
+        );
+        let _ = writeln!(
+            o,
+            "  position error     max {:.4} mm, rms {:.4} mm, final {:.4} mm",
+            1e3 * s.max_position_error_m,
+            1e3 * s.rms_position_error_m,
+            1e3 * s.final_position_error_m
+        );
         let _ = writeln!(
             o,
             "  orientation error  max {:.4} deg, rms {:.4} deg, final {:.4} deg",
@@ -356,7 +386,11 @@ impl RunData {
             );
         }
         let _ = writeln!(o, "  hold drift         {}", opt(s.hold_drift_rad, "rad", 3));
-        let _ = writeln!(o, "  max |tau|          [{}] N·m", s.max_abs_torque_nm.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", "));
+        let _ = writeln!(
+            o,
+            "  max |tau|          [{}] N·m",
+            s.max_abs_torque_nm.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", ")
+        );
         let _ = writeln!(o, "  saturated ticks    {:.1}%", 100.0 * s.saturated_fraction);
         let _ = writeln!(o, "  max joint speed    {:.3} rad/s", s.max_joint_speed_rad_s);
         let _ = write!(o, "  unhealthy ticks    {}", s.unhealthy_ticks);

@@ -99,8 +99,35 @@ fn simulate_writes_csv_summary_and_plots() {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     for col in [
-        "t", "q1", "q6", "qd1", "qd6", "tau1", "tau6", "x", "y", "z", "xd", "yd", "zd", "quat_w", "quat_x", "quat_y", "quat_z", "quat_d_w", "quat_d_z",
-        "position_error_m", "orientation_error_rad", "region_elbow", "region_head", "region_wrist", "in_region", "task_rank", "health", "linear_accel", "angular_accel",
+        "t",
+        "q1",
+        "q6",
+        "qd1",
+        "qd6",
+        "tau1",
+        "tau6",
+        "x",
+        "y",
+        "z",
+        "xd",
+        "yd",
+        "zd",
+        "quat_w",
+        "quat_x",
+        "quat_y",
+        "quat_z",
+        "quat_d_w",
+        "quat_d_z",
+        "position_error_m",
+        "orientation_error_rad",
+        "region_elbow",
+        "region_head",
+        "region_wrist",
+        "in_region",
+        "task_rank",
+        "health",
+        "linear_accel",
+        "angular_accel",
     ] {
         assert!(header.contains(&col), "header lacks '{col}': {header:?}");
     }
@@ -124,7 +151,9 @@ fn simulate_writes_csv_summary_and_plots() {
 fn simulate_prints_text_and_reports_divergence_with_exit_0() {
     let dir = tmp("diverge");
     // Far too stiff for a 50 Hz loop, unsaturated: blows up within a few ticks.
-    let text = short_scenario().replace("control_dt = 0.001", "control_dt = 0.02").replace("name = \"sr-osc\"", "name = \"osc-dls\"\nkp = 100000.0\nkv = 600.0")
+    let text = short_scenario()
+        .replace("control_dt = 0.001", "control_dt = 0.02")
+        .replace("name = \"sr-osc\"", "name = \"osc-dls\"\nkp = 100000.0\nkv = 600.0")
         + "\n[plant]\nsaturation = \"none\"\n";
     let scen = write(&dir, "diverge.toml", &text);
     let out = dir.join("out");
@@ -160,7 +189,12 @@ fn bad_scenarios_exit_2_naming_the_key() {
     let good = short_scenario();
     bad_scenario("unknown-key", &good.replace("[initial]", "bogus_key = 1\n\n[initial]"), &[], &["unknown-key.toml", "bogus_key"]);
     bad_scenario("negative-segment", &good.replacen("duration = 0.5", "duration = -1.0", 1), &[], &["segments[0].duration", "-1"]);
-    bad_scenario("negative-duration", &good.replace("robot = \"puma560\"", "robot = \"puma560\"\nduration = -2.0"), &[], &["duration", "-2"]);
+    bad_scenario(
+        "negative-duration",
+        &good.replace("robot = \"puma560\"", "robot = \"puma560\"\nduration = -2.0"),
+        &[],
+        &["duration", "-2"],
+    );
     bad_scenario("unknown-controller-key", &good.replace("name = \"sr-osc\"", "name = \"sr-osc\"\nkpp = 3.0"), &[], &["kpp"]);
     bad_scenario("unknown-controller", &good, &["--controller", "pid"], &["--controller", "pid", "sr-osc"]);
     bad_scenario("bad-controller-name", &good.replace("name = \"sr-osc\"", "name = \"magic\""), &[], &["controller.name", "magic"]);

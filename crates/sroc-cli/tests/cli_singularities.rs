@@ -177,8 +177,20 @@ fn map_writes_png_csv_and_summary() {
     let _ = std::fs::remove_file(&png);
     let _ = std::fs::remove_file(&csv);
     let o = json(&[
-        "map", "--robot", "puma560", "--x-joint", "3", "--y-joint", "5", "--grid", "40x30", "--out",
-        png.to_str().unwrap(), "--csv", csv.to_str().unwrap(), "--json",
+        "map",
+        "--robot",
+        "puma560",
+        "--x-joint",
+        "3",
+        "--y-joint",
+        "5",
+        "--grid",
+        "40x30",
+        "--out",
+        png.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--json",
     ]);
     let bytes = std::fs::read(&png).expect("png written");
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "PNG signature");
@@ -221,8 +233,25 @@ fn map_respects_ranges_and_q() {
     let png = tmp("puma_ranges.png");
     let csv = tmp("puma_ranges.csv");
     let out = sroc(&[
-        "map", "--robot", "puma560", "--x-joint", "2", "--y-joint", "3", "--grid", "4x3", "--range-x", "-1:1",
-        "--range-y", "0:0.3", "--q", "0.1,0,0,0,0.5,0", "--out", png.to_str().unwrap(), "--csv", csv.to_str().unwrap(),
+        "map",
+        "--robot",
+        "puma560",
+        "--x-joint",
+        "2",
+        "--y-joint",
+        "3",
+        "--grid",
+        "4x3",
+        "--range-x",
+        "-1:1",
+        "--range-y",
+        "0:0.3",
+        "--q",
+        "0.1,0,0,0,0.5,0",
+        "--out",
+        png.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = std::fs::read_to_string(&csv).unwrap();

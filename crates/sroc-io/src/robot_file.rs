@@ -145,8 +145,8 @@ use crate::error::{line_column, IoError};
 use serde::de::{self, Deserializer, Visitor};
 use serde::Deserialize;
 use sroc::model::{
-    Dh, DhConvention, Drive, FrameId, Inertial, JointSpec, Limits, LostDirection, Measure, ModelBuilder, SingularityDecl,
-    SingularityType, TaskAxes,
+    Dh, DhConvention, Drive, FrameId, Inertial, JointSpec, Limits, LostDirection, Measure, ModelBuilder, SingularityDecl, SingularityType,
+    TaskAxes,
 };
 use sroc::singularity::MAX_SINGULARITIES;
 use sroc::spatial::{iso, Iso3, Mat3, Vec3, Vec6};
@@ -554,10 +554,9 @@ impl RobotFile {
             b = b.pose(p.name.clone(), &p.q);
         }
         if self.singularities.len() > MAX_SINGULARITIES {
-            return Err(c.err(
-                "singularities",
-                format!("expected at most {MAX_SINGULARITIES} singularities, got {}", self.singularities.len()),
-            ));
+            return Err(
+                c.err("singularities", format!("expected at most {MAX_SINGULARITIES} singularities, got {}", self.singularities.len()))
+            );
         }
         for i in 0..self.singularities.len() {
             b = b.singularity(singularity_decl(&c, i, &self.singularities, n)?);
@@ -675,9 +674,7 @@ fn singularity_decl(c: &Checker, i: usize, all: &[SingularityFile], n: usize) ->
 /// singularity names in order).
 fn map_model_error(origin: &str, e: ModelError, singularities: &[&str]) -> IoError {
     match e {
-        ModelError::Invalid { field, reason } => {
-            IoError::invalid(origin, toml_key(&field, singularities), format!("expected {reason}"))
-        }
+        ModelError::Invalid { field, reason } => IoError::invalid(origin, toml_key(&field, singularities), format!("expected {reason}")),
         other => IoError::invalid(origin, "robot", other.to_string()),
     }
 }

@@ -25,10 +25,7 @@ fn assert_decl_close(a: &SingularityDecl, b: &SingularityDecl) {
             close(oa, ob, "measure offset");
             close(sa, sb, "measure scale");
         }
-        (
-            Measure::PointCoordinate { frame: fa, axis: xa, scale: sa },
-            Measure::PointCoordinate { frame: fb, axis: xb, scale: sb },
-        ) => {
+        (Measure::PointCoordinate { frame: fa, axis: xa, scale: sa }, Measure::PointCoordinate { frame: fb, axis: xb, scale: sb }) => {
             assert_eq!((fa, xa), (fb, xb), "{} measure frame, axis", a.name);
             close(sa, sb, "measure scale");
         }
@@ -83,11 +80,8 @@ fn puma560_file_matches_builtin() {
     }
     // Region states agree, including configurations inside each region.
     let elbow_zero = -(-0.0203f64).atan2(0.4331) - std::f64::consts::FRAC_PI_2;
-    let mut inside = vec![
-        [0.3, -0.4, elbow_zero + 0.01, 0.2, 0.9, -0.3],
-        [0.0, -0.4, 0.5, 0.2, 0.05, -0.3],
-        [1.0, 0.2, -0.7, 1.0, 2.0, 0.0],
-    ];
+    let mut inside =
+        vec![[0.3, -0.4, elbow_zero + 0.01, 0.2, 0.9, -0.3], [0.0, -0.4, 0.5, 0.2, 0.05, -0.3], [1.0, 0.2, -0.7, 1.0, 2.0, 0.0]];
     // Head lock: choose q2 with the wrist centre's x1 = d4 s23 + a2 c2 + a3 c23 ≈ 0.
     let (a2, a3, d4) = (0.4318, -0.0203, 0.4331);
     let q3: f64 = 0.4;
@@ -443,8 +437,14 @@ fn singularities_are_read_with_defaults_and_1_based_joints() {
 #[test]
 fn singularity_value_errors_name_the_key() {
     let cases: &[(&[(&str, &str)], &str)] = &[
-        (&[("measure", "{ kind = \"joint-sine\", joint = 0 }")], "singularities[0].measure.joint: expected a joint in 1..=2 (1-based), got 0"),
-        (&[("measure", "{ kind = \"joint-sine\", joint = -1 }")], "singularities[0].measure.joint: expected a joint in 1..=2 (1-based), got -1"),
+        (
+            &[("measure", "{ kind = \"joint-sine\", joint = 0 }")],
+            "singularities[0].measure.joint: expected a joint in 1..=2 (1-based), got 0",
+        ),
+        (
+            &[("measure", "{ kind = \"joint-sine\", joint = -1 }")],
+            "singularities[0].measure.joint: expected a joint in 1..=2 (1-based), got -1",
+        ),
         (&[("measure", "{ kind = \"joint-sine\", joint = 3 }")], "singularities[0].measure.joint: expected a joint in 1..=2, got 3"),
         (&[("associated_joint", "0")], "singularities[0].associated_joint: expected a joint in 1..=2 (1-based), got 0"),
         (&[("associated_joint", "7")], "singularities[0].associated_joint: expected a joint in 1..=2, got 7"),
@@ -453,16 +453,34 @@ fn singularity_value_errors_name_the_key() {
         (&[("threshold", "nan")], "singularities[0].threshold: expected a finite number, got nan"),
         (&[("threshold", "inf")], "singularities[0].threshold: expected a finite number, got inf"),
         (&[("frame", "3")], "singularities[0].frame: expected a link frame in 1..=2, got 3"),
-        (&[("measure", "{ kind = \"joint-sine\", joint = 1, offset = nan }")], "singularities[0].measure.offset: expected a finite number, got nan"),
-        (&[("measure", "{ kind = \"joint-sine\", joint = 1, scale = -inf }")], "singularities[0].measure.scale: expected a finite number, got -inf"),
-        (&[("measure", "{ kind = \"point-coordinate\", frame = 3, axis = \"x\" }")], "singularities[0].measure.frame: expected a link frame in 1..=2, got 3"),
+        (
+            &[("measure", "{ kind = \"joint-sine\", joint = 1, offset = nan }")],
+            "singularities[0].measure.offset: expected a finite number, got nan",
+        ),
+        (
+            &[("measure", "{ kind = \"joint-sine\", joint = 1, scale = -inf }")],
+            "singularities[0].measure.scale: expected a finite number, got -inf",
+        ),
+        (
+            &[("measure", "{ kind = \"point-coordinate\", frame = 3, axis = \"x\" }")],
+            "singularities[0].measure.frame: expected a link frame in 1..=2, got 3",
+        ),
         (
             &[("direction", "{ kind = \"in-frame\", vector = [0, 0, 0, 1, 1, 0] }")],
             "singularities[0].direction.vector: expected a unit 6-vector, got norm 1.414",
         ),
-        (&[("direction", "{ kind = \"in-frame\", vector = [0, 0, 0, 0, 0, 0] }")], "singularities[0].direction.vector: expected a unit 6-vector, got norm 0"),
-        (&[("direction", "{ kind = \"in-frame\", vector = [0, nan, 0, 1, 0, 0] }")], "singularities[0].direction.vector[1]: expected a finite number, got nan"),
-        (&[("direction", "{ kind = \"toward-control-point\", from = 5 }")], "singularities[0].direction.from: expected a link frame in 1..=2, got 5"),
+        (
+            &[("direction", "{ kind = \"in-frame\", vector = [0, 0, 0, 0, 0, 0] }")],
+            "singularities[0].direction.vector: expected a unit 6-vector, got norm 0",
+        ),
+        (
+            &[("direction", "{ kind = \"in-frame\", vector = [0, nan, 0, 1, 0, 0] }")],
+            "singularities[0].direction.vector[1]: expected a finite number, got nan",
+        ),
+        (
+            &[("direction", "{ kind = \"toward-control-point\", from = 5 }")],
+            "singularities[0].direction.from: expected a link frame in 1..=2, got 5",
+        ),
         (&[("direction", "{ kind = \"linear-block\", joints = 0 }")], "singularities[0].direction.joints: expected 1..=2, got 0"),
         (&[("direction", "{ kind = \"linear-block\", joints = 3 }")], "singularities[0].direction.joints: expected 1..=2, got 3"),
         (&[("name", "\"\"")], "singularities[0].name: expected a non-empty name"),
@@ -489,8 +507,14 @@ fn singularity_value_errors_name_the_key() {
 fn singularity_schema_errors_keep_line_and_key() {
     type Case<'a> = (&'a [(&'a str, &'a str)], &'a [&'a str]);
     let cases: &[Case] = &[
-        (&[("measure", "{ kind = \"joint-cosine\", joint = 1 }")], &["unknown variant `joint-cosine`", "joint-sine", "point-coordinate", "task-determinant", "sigma-min"]),
-        (&[("direction", "{ kind = \"radial\" }")], &["unknown variant `radial`", "in-frame", "toward-control-point", "linear-block", "svd"]),
+        (
+            &[("measure", "{ kind = \"joint-cosine\", joint = 1 }")],
+            &["unknown variant `joint-cosine`", "joint-sine", "point-coordinate", "task-determinant", "sigma-min"],
+        ),
+        (
+            &[("direction", "{ kind = \"radial\" }")],
+            &["unknown variant `radial`", "in-frame", "toward-control-point", "linear-block", "svd"],
+        ),
         (&[("measure", "{ joint = 1 }")], &["missing field `kind`"]),
         (&[("measure", "{ kind = \"joint-sine\" }")], &["missing field `joint`"]),
         (&[("measure", "{ kind = \"joint-sine\", joint = 1, sclae = 2 }")], &["unknown field `sclae`", "`scale`"]),

@@ -11,4 +11,3 @@ pub mod trajectory;
 
 pub use run::{simulate, Record, SimError, Simulation, Summary};
 pub use scenario::{Scenario, ScenarioError};
-

@@ -221,7 +221,8 @@ pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError
             CommandKind::Velocity => {
                 q_ref += out.command * sim.control_dt;
                 let (kp, kd) = sim.inner_gains;
-                crba(&sim.model, &meas.q) * ((q_ref - meas.q) * kp + (out.command - meas.qd) * kd) + nonlinear_effects(&sim.model, &meas.q, &meas.qd)
+                crba(&sim.model, &meas.q) * ((q_ref - meas.q) * kp + (out.command - meas.qd) * kd)
+                    + nonlinear_effects(&sim.model, &meas.q, &meas.qd)
             }
         };
         if sim.delay_ticks == 1 {

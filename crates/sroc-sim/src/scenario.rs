@@ -62,7 +62,10 @@ use crate::plant::{Integrator, Perturbation, Plant};
 use crate::run::{Noise, Saturation, Simulation};
 use crate::trajectory::{MoveFrame, Segment, Trajectory};
 use serde::Deserialize;
-use sroc::control::{self, Controller, Damping, DirectionSource, Gains, NullMotion, OscDlsOptions, OscOptions, RmrcOptions, SrOscOptions, Transition, WorkspaceLimit};
+use sroc::control::{
+    self, Controller, Damping, DirectionSource, Gains, NullMotion, OscDlsOptions, OscOptions, RmrcOptions, SrOscOptions, Transition,
+    WorkspaceLimit,
+};
 use sroc::model::{FrameId, Model};
 use sroc::spatial::{Vec3, Vec6};
 use std::path::{Path, PathBuf};
@@ -315,7 +318,8 @@ impl Scenario {
 
     /// Parses scenario text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
-        let mut s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse { origin: origin.into(), message: e.to_string().trim_end().to_string() })?;
+        let mut s: Scenario = toml::from_str(text)
+            .map_err(|e| ScenarioError::Parse { origin: origin.into(), message: e.to_string().trim_end().to_string() })?;
         s.origin = origin.into();
         Ok(s)
     }
@@ -358,7 +362,9 @@ impl Scenario {
         let torque_level = matches!(name, "sr-osc" | "sr-osc-svd");
         let (ng, nd) = if torque_level { (25.0, 10.0) } else { (2.0, 0.0) };
         let null_motion = match c.null_motion.as_deref().unwrap_or("on") {
-            "on" => NullMotion::On { gain: positive("null_gain", c.null_gain, ng)?, damping: positive("null_damping", c.null_damping, nd)? },
+            "on" => {
+                NullMotion::On { gain: positive("null_gain", c.null_gain, ng)?, damping: positive("null_damping", c.null_damping, nd)? }
+            }
             "off" => NullMotion::Off,
             x => return Err(self.invalid("controller.null_motion", format!("\"on\" or \"off\", got \"{x}\""))),
         };
@@ -437,7 +443,13 @@ impl Scenario {
                         },
                     };
                     let ax = if ax.norm() > 0.0 { ax.normalize() } else { Vec3::z() };
-                    Segment::Cartesian { duration: dur, translation: Vec3::from(*translate), axis: ax, angle: angle_deg.to_radians(), frame }
+                    Segment::Cartesian {
+                        duration: dur,
+                        translation: Vec3::from(*translate),
+                        axis: ax,
+                        angle: angle_deg.to_radians(),
+                        frame,
+                    }
                 }
                 SegmentSpec::Joint { q, pose, .. } => {
                     if seen_cartesian {
@@ -490,7 +502,12 @@ impl Scenario {
             "none" => Saturation::None,
             x => return Err(self.invalid("plant.saturation", format!("\"limits\" or \"none\", got \"{x}\""))),
         };
-        let pert = Perturbation { mass_scale: p.mass_scale, inertia_scale: p.inertia_scale, com_offset: Vec3::from(p.com_offset), extra_viscous: p.extra_viscous.clone() };
+        let pert = Perturbation {
+            mass_scale: p.mass_scale,
+            inertia_scale: p.inertia_scale,
+            com_offset: Vec3::from(p.com_offset),
+            extra_viscous: p.extra_viscous.clone(),
+        };
         let plant_model = pert.apply(&model).map_err(|e| self.invalid("plant", e.to_string()))?;
         let trajectory = Trajectory::new(&model, &q0, &segments);
         let duration = match self.duration {

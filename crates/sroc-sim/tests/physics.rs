@@ -37,10 +37,11 @@ fn energy_is_conserved_without_torque_or_gravity() {
 fn pendulum_small_angle_period() {
     let (mass, l, ic) = (2.0, 0.5, 1e-3);
     let m = ModelBuilder::new("pendulum")
-        .joint(
-            JointSpec::revolute(DhConvention::Standard, Dh { a: l, ..Dh::default() })
-                .with_inertial(Inertial::from_components(mass, [0.0; 3], [ic, ic, ic, 0.0, 0.0, 0.0])),
-        )
+        .joint(JointSpec::revolute(DhConvention::Standard, Dh { a: l, ..Dh::default() }).with_inertial(Inertial::from_components(
+            mass,
+            [0.0; 3],
+            [ic, ic, ic, 0.0, 0.0, 0.0],
+        )))
         .gravity([0.0, -9.81, 0.0])
         .build()
         .unwrap();

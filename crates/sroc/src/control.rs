@@ -51,10 +51,10 @@
 use crate::dynamics::{crba, nonlinear_effects};
 use crate::kinematics::{bias_acceleration, forward_kinematics, Kinematics, Point};
 use crate::linalg::svd;
+use crate::linalg::SmallCholesky;
 use crate::model::{LostDirection, Model, SingularityType};
 use crate::singularity::{direction_base, measure_gradient, task_jacobian, TaskJacobian, MAX_SINGULARITIES};
 use crate::spatial::{orientation_error, JMat, JVec, Jac, Mat3, Mat6, Vec3, Vec6, MAX_DOF};
-use crate::linalg::SmallCholesky;
 use nalgebra::SMatrix;
 
 /// `n × 6` matrix (e.g. `A⁻¹ J_Cᵀ`).
@@ -704,7 +704,14 @@ fn update_sides(model: &Model, values: &[f64; MAX_SINGULARITIES], limit: Workspa
     }
 }
 
-fn apply_workspace_limit(model: &Model, td: &mut TickData, gains: &Gains, limit: WorkspaceLimit, values: &[f64; MAX_SINGULARITIES], side: &[f64; MAX_SINGULARITIES]) {
+fn apply_workspace_limit(
+    model: &Model,
+    td: &mut TickData,
+    gains: &Gains,
+    limit: WorkspaceLimit,
+    values: &[f64; MAX_SINGULARITIES],
+    side: &[f64; MAX_SINGULARITIES],
+) {
     let WorkspaceLimit::On { margin } = limit else { return };
     let n = model.dof();
     for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
@@ -789,7 +796,13 @@ fn smoothstep(x: f64) -> f64 {
 }
 
 /// Collects the lost directions and their weights `β` (1 = fully controlled).
-fn lost_directions(model: &Model, td: &TickData, opts: &SrOscOptions, values: &[f64; MAX_SINGULARITIES], d: &mut Diagnostics) -> ([Lost; MAX_SINGULARITIES], usize) {
+fn lost_directions(
+    model: &Model,
+    td: &TickData,
+    opts: &SrOscOptions,
+    values: &[f64; MAX_SINGULARITIES],
+    d: &mut Diagnostics,
+) -> ([Lost; MAX_SINGULARITIES], usize) {
     let empty = Lost { dir: Vec6::zeros(), beta: 1.0, catalog: None };
     let mut out = [empty; MAX_SINGULARITIES];
     let mut c = 0;
@@ -1181,7 +1194,13 @@ impl Controller for SrRmrc {
         update_sides(model, &values, o.workspace_limit, &mut self.side);
         apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &values, &self.side);
         let mut d = base_diagnostics(&td);
-        let sro = SrOscOptions { gains: o.gains, null_motion: o.null_motion, transition: o.transition, source: DirectionSource::Catalog, workspace_limit: o.workspace_limit };
+        let sro = SrOscOptions {
+            gains: o.gains,
+            null_motion: o.null_motion,
+            transition: o.transition,
+            source: DirectionSource::Catalog,
+            workspace_limit: o.workspace_limit,
+        };
         let (lost, nl) = lost_directions(model, &td, &sro, &values, &mut d);
         for k in 0..MAX_SINGULARITIES {
             if !lost.iter().take(nl).any(|l| l.catalog == Some(k)) {

@@ -9,8 +9,8 @@
 //!
 //! All functions are allocation-free and work on fixed-size stack values.
 
-use crate::model::{JointKind, Model};
 use crate::kinematics::{mul_rz, sin_cos};
+use crate::model::{JointKind, Model};
 use crate::spatial::{JMat, JVec, Mat3, Vec3, MAX_DOF};
 use thiserror::Error;
 

@@ -3,7 +3,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the textbook recurrences
 
-use crate::spatial::{Jac, JMat, Mat6, Vec6, MAX_DOF};
+use crate::spatial::{JMat, Jac, Mat6, Vec6, MAX_DOF};
 use nalgebra::{SMatrix, SVector};
 
 /// Singular value decomposition `J = U Σ Vᵀ` of an `m × n` matrix held in the top-left block of

@@ -315,12 +315,8 @@ pub fn region_state(model: &Model, kin: &Kinematics) -> RegionState {
     let mut st = RegionState { count: 0, entries: [empty; MAX_SINGULARITIES] };
     for (k, d) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
         let value = measure_value(model, kin, d);
-        st.entries[k] = SingularityState {
-            index: k,
-            value,
-            active: value.abs() <= d.threshold,
-            direction_base: direction_base(model, kin, d),
-        };
+        st.entries[k] =
+            SingularityState { index: k, value, active: value.abs() <= d.threshold, direction_base: direction_base(model, kin, d) };
         st.count = k + 1;
     }
     st

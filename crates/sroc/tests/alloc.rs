@@ -4,9 +4,7 @@
 //! thread-local flag and count) and enabled only around the calls under test, so neither the
 //! test harness nor other test threads can interfere; models and inputs are built beforehand.
 
-use sroc::dynamics::{
-    coriolis_torque, crba, forward_dynamics, gravity_torque, kinetic_energy, nonlinear_effects, potential_energy, rnea,
-};
+use sroc::dynamics::{coriolis_torque, crba, forward_dynamics, gravity_torque, kinetic_energy, nonlinear_effects, potential_energy, rnea};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
 use sroc::model::{robots, Model};
 use sroc::JVec;

@@ -60,9 +60,9 @@ fn control_ticks_and_identification_do_not_allocate() {
     let p = robots::puma560();
     let a = robots::planar2();
     let cases = [
-        (&p, vec![0.3, -0.5, 0.4, 0.7, 1.1, -0.4]), // outside every region
-        (&p, vec![0.3, -0.5, 0.4, 0.7, 0.03, -0.4]), // inside wrist lock
-        (&p, vec![0.0; 6]),                          // exactly in wrist lock
+        (&p, vec![0.3, -0.5, 0.4, 0.7, 1.1, -0.4]),    // outside every region
+        (&p, vec![0.3, -0.5, 0.4, 0.7, 0.03, -0.4]),   // inside wrist lock
+        (&p, vec![0.0; 6]),                            // exactly in wrist lock
         (&p, vec![0.4, -0.6, 1.6177, 0.5, 0.0, -0.3]), // elbow and wrist
         (&a, vec![0.3, 1.2]),
         (&a, vec![0.3, 0.0]), // exactly stretched

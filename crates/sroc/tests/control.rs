@@ -71,7 +71,8 @@ fn dynamic_consistency_of_the_collapsed_task() {
         let dirs: Vec<Vec6> = p.singularities().iter().map(|d| td.pack(&direction_base(&p, &td.kin, d))).collect();
         // At a singular state: the active set (removing a direction that is not lost would leave
         // a singular task); at random states any subset.
-        let active: Vec<Vec6> = region_state(&p, &td.kin).entries().iter().filter(|e| e.active).map(|e| td.pack(&e.direction_base)).collect();
+        let active: Vec<Vec6> =
+            region_state(&p, &td.kin).entries().iter().filter(|e| e.active).map(|e| td.pack(&e.direction_base)).collect();
         let sets = if ci < 6 { vec![active] } else { vec![dirs.clone(), vec![dirs[0]], vec![dirs[1]], vec![dirs[2]]] };
         for removed in sets {
             let (s, r) = retained_basis(td.task.m, &removed);
@@ -130,17 +131,12 @@ fn inside_regions_retained_directions_are_exact_and_null_torque_is_invisible() {
         let r = reference(&p, &st);
         let td = tick_data(&p, &st, &r, &Gains::default());
         let with = SrOsc::new(SrOscOptions { transition: Transition::Switch, ..Default::default() }).tick(&p, &st, &r);
-        let without =
-            SrOsc::new(SrOscOptions { transition: Transition::Switch, null_motion: NullMotion::Off, ..Default::default() }).tick(&p, &st, &r);
+        let without = SrOsc::new(SrOscOptions { transition: Transition::Switch, null_motion: NullMotion::Off, ..Default::default() })
+            .tick(&p, &st, &r);
         assert!(with.diagnostics.removed >= 1, "{name}: nothing removed");
         assert!(with.diagnostics.null_torque.norm() > 1e-6, "{name}: null torque should act");
         let kin = forward_kinematics(&p, &st.q);
-        let removed: Vec<Vec6> = region_state(&p, &kin)
-            .entries()
-            .iter()
-            .filter(|e| e.active)
-            .map(|e| td.pack(&e.direction_base))
-            .collect();
+        let removed: Vec<Vec6> = region_state(&p, &kin).entries().iter().filter(|e| e.active).map(|e| td.pack(&e.direction_base)).collect();
         let (s, rr) = retained_basis(td.task.m, &removed);
         let st6 = s.fixed_view::<6, 6>(0, 0).transpose();
         for out in [&with, &without] {

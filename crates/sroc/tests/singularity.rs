@@ -100,7 +100,7 @@ fn exact_singular_configs() -> Vec<(&'static str, [f64; 6])> {
     let p = robots::puma560();
     let (a2, a3, d4) = (0.4318f64, -0.0203f64, 0.4331f64);
     let elbow = -(a3.atan2(d4)) + std::f64::consts::FRAC_PI_2; // d4 c3 − a3 s3 = 0
-    // Head: choose q2, solve d4 s23 + a2 c2 + a3 c23 = 0 for q3 by bisection.
+                                                               // Head: choose q2, solve d4 s23 + a2 c2 + a3 c23 = 0 for q3 by bisection.
     let q2 = -1.2f64;
     let f = |q3: f64| d4 * (q2 + q3).sin() + a2 * q2.cos() + a3 * (q2 + q3).cos();
     let (mut lo, mut hi) = (0.0f64, 3.0f64);
@@ -129,7 +129,8 @@ fn svd_and_catalog_agree_at_exact_singularities_and_collapse_restores_rank() {
         let kin = forward_kinematics(&p, &q);
         let m = measures(&p, &kin);
         let st = region_state(&p, &kin);
-        let active: Vec<&str> = st.entries().iter().filter(|e| e.value.abs() < 1e-9).map(|e| p.singularities()[e.index].name.as_str()).collect();
+        let active: Vec<&str> =
+            st.entries().iter().filter(|e| e.value.abs() < 1e-9).map(|e| p.singularities()[e.index].name.as_str()).collect();
         assert_eq!(active, [name], "exactly {name} should vanish");
         assert_eq!(m.svd.rank_loss(1e-9), 1, "{name}: SVD rank loss");
         let (dirs, count) = m.degenerate_directions(1e-9);

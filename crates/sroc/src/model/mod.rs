@@ -131,11 +131,7 @@ impl Inertial {
     /// ```
     pub fn from_components(mass: f64, com: [f64; 3], i: [f64; 6]) -> Self {
         let [xx, yy, zz, xy, yz, xz] = i;
-        Inertial {
-            mass,
-            com: Vec3::from(com),
-            inertia: Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
-        }
+        Inertial { mass, com: Vec3::from(com), inertia: Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) }
     }
 }
 
@@ -621,7 +617,10 @@ impl ModelBuilder {
                 Placement::Dh(conv, dh) => {
                     check_finite(&f("DH parameters"), &[dh.a, dh.alpha, dh.d, dh.theta])?;
                     if i > 0 && convention.is_none() {
-                        return Err(invalid(f("placement"), "a general transform like the previous joints (DH and transform placements mixed)"));
+                        return Err(invalid(
+                            f("placement"),
+                            "a general transform like the previous joints (DH and transform placements mixed)",
+                        ));
                     }
                     match convention {
                         None => convention = Some(conv),
@@ -702,11 +701,8 @@ impl ModelBuilder {
                 limits: *l,
             });
         }
-        let control_point = self.control_point.unwrap_or(ControlPoint {
-            name: "flange".into(),
-            frame: FrameId::Flange,
-            offset: Iso3::identity(),
-        });
+        let control_point =
+            self.control_point.unwrap_or(ControlPoint { name: "flange".into(), frame: FrameId::Flange, offset: Iso3::identity() });
         check_iso("control point offset", &control_point.offset)?;
         if let FrameId::Link(k) = control_point.frame {
             if k == 0 || k > n {
@@ -732,7 +728,10 @@ impl ModelBuilder {
             model.joint_vector(&format!("pose '{}'", p.name), &p.q)?;
         }
         if self.singularities.len() > crate::singularity::MAX_SINGULARITIES {
-            return Err(invalid("singularities", format!("at most {} declarations, got {}", crate::singularity::MAX_SINGULARITIES, self.singularities.len())));
+            return Err(invalid(
+                "singularities",
+                format!("at most {} declarations, got {}", crate::singularity::MAX_SINGULARITIES, self.singularities.len()),
+            ));
         }
         for (k, d) in self.singularities.iter().enumerate() {
             let f = |what: &str| format!("singularity '{}' {what}", if d.name.is_empty() { k.to_string() } else { d.name.clone() });
@@ -836,16 +835,16 @@ mod tests {
         assert!(msg.contains("joint 2 inertia") && msg.contains("positive semi-definite"), "{msg}");
         let e = arm().gravity([0.0, f64::NAN, 0.0]).build().unwrap_err().to_string();
         assert!(e.contains("gravity"), "{e}");
-        let e = arm()
-            .joint(JointSpec::revolute(DhConvention::Modified, Dh::default()))
-            .build()
-            .unwrap_err()
-            .to_string();
+        let e = arm().joint(JointSpec::revolute(DhConvention::Modified, Dh::default())).build().unwrap_err().to_string();
         assert!(e.contains("convention"), "{e}");
         let e = arm().pose("p", &[0.0, 1.0]).build().unwrap_err().to_string();
         assert!(e.contains("pose 'p'"), "{e}");
         let e = arm()
-            .joint(JointSpec::revolute(DhConvention::Standard, Dh::default()).with_limits(Limits { lower: 1.0, upper: 0.0, ..Limits::default() }))
+            .joint(JointSpec::revolute(DhConvention::Standard, Dh::default()).with_limits(Limits {
+                lower: 1.0,
+                upper: 0.0,
+                ..Limits::default()
+            }))
             .build()
             .unwrap_err()
             .to_string();
