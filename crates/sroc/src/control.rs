@@ -48,7 +48,7 @@
 //!   `1 − β_k`. Every term is finite in the band (`|s_k| ≥ inner·s0_k > 0`) and the weights are
 //!   C¹ in `q`, so `τ(q)` is continuous across the region boundary.
 
-use crate::dynamics::{crba, nonlinear_effects};
+use crate::dynamics::mass_matrix_and_nonlinear_effects;
 use crate::kinematics::{bias_acceleration, forward_kinematics, Kinematics, Point};
 use crate::linalg::svd;
 use crate::linalg::SmallCholesky;
@@ -214,18 +214,9 @@ pub fn tick_data(model: &Model, state: &JointState, reference: &TaskReference, g
     for k in 0..task.m {
         jdot_qd[k] = bias[task.rows[k]];
     }
-    let mut td = TickData {
-        kin,
-        task,
-        jdot_qd,
-        a: crba(model, &state.q),
-        nle: nonlinear_effects(model, &state.q, &state.qd),
-        error,
-        xdd_star: Vec6::zeros(),
-        velocity_command: Vec6::zeros(),
-        xd,
-        reference: *reference,
-    };
+    let (a, nle) = mass_matrix_and_nonlinear_effects(model, &state.q, &state.qd);
+    let mut td =
+        TickData { kin, task, jdot_qd, a, nle, error, xdd_star: Vec6::zeros(), velocity_command: Vec6::zeros(), xd, reference: *reference };
     let _ = xdd;
     td.command(gains);
     td
@@ -306,43 +297,52 @@ impl OperationalSpace {
 }
 
 /// Orthonormal basis of the task directions retained after removing `removed` (packed task
-/// coordinates, `m` used): Gram–Schmidt of the removed directions, then of the unit vectors.
-/// Returns `(S, r)`; with nothing removed, `S = I`.
+/// coordinates, `m` used), by Householder QR of the removed directions: with `Q = H₁ ⋯ H_d`
+/// reflecting them onto the first `d` axes, the last `m − d` columns of `Q` span their orthogonal
+/// complement. Directions (numerically) spanned by earlier ones are skipped. Returns `(S, r)`;
+/// with nothing removed, `S = I`.
 pub fn retained_basis(m: usize, removed: &[Vec6]) -> (Mat6, usize) {
+    let m = m.min(6);
     if removed.is_empty() {
         return (Mat6::identity(), m);
     }
-    let mut q = [Vec6::zeros(); 12];
-    let mut nq = 0;
-    let push = |v: Vec6, q: &mut [Vec6; 12], nq: &mut usize| -> bool {
-        let mut x = v;
-        for _ in 0..2 {
-            for b in q.iter().take(*nq) {
-                x -= b * b.dot(&x);
-            }
+    let mut h = [Vec6::zeros(); 6];
+    let mut d = 0;
+    for v in removed {
+        if d == m {
+            break;
         }
-        let nx = x.norm();
-        if nx > 1e-6 && *nq < 12 {
-            q[*nq] = x / nx;
-            *nq += 1;
-            true
-        } else {
-            false
+        // Apply the reflectors found so far, then reflect rows d.. onto axis d.
+        let mut x = *v;
+        for hk in h.iter().take(d) {
+            x -= hk * (2.0 * hk.dot(&x));
         }
-    };
-    for d in removed {
-        push(*d, &mut q, &mut nq);
+        let mut tail = 0.0;
+        for i in d..m {
+            tail += x[i] * x[i];
+        }
+        let norm = tail.sqrt();
+        if norm < 1e-6 * v.norm().max(f64::MIN_POSITIVE) {
+            continue;
+        }
+        let mut w = Vec6::zeros();
+        for i in d..m {
+            w[i] = x[i];
+        }
+        w[d] += if x[d] >= 0.0 { norm } else { -norm };
+        let wn = w.norm();
+        h[d] = w / wn;
+        d += 1;
     }
-    let first_kept = nq;
-    for e in 0..m {
-        let mut u = Vec6::zeros();
-        u[e] = 1.0;
-        push(u, &mut q, &mut nq);
-    }
+    let r = m - d;
     let mut s = Mat6::zeros();
-    let r = nq - first_kept;
-    for k in 0..r {
-        s.set_column(k, &q[first_kept + k]);
+    for c in 0..r {
+        let mut x = Vec6::zeros();
+        x[d + c] = 1.0;
+        for hk in h.iter().take(d).rev() {
+            x -= hk * (2.0 * hk.dot(&x));
+        }
+        s.set_column(c, &x);
     }
     (s, r)
 }

@@ -154,6 +154,22 @@ pub fn nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> JVec {
     rnea_impl(model, q, qd, &JVec::zeros(), &model.gravity())
 }
 
+/// `A(q)` and `b(q, q̇) + g(q)` together ([`crba`] and [`nonlinear_effects`] sharing one
+/// computation of the relative joint transforms), as one control tick needs them.
+///
+/// ```
+/// use sroc::{dynamics::*, model::robots};
+/// let p = robots::puma560();
+/// let q = p.joint_vector("q", &[0.1, -0.4, 0.2, 0.3, 0.9, -0.5]).unwrap();
+/// let qd = p.joint_vector("qd", &[0.5, -0.2, 0.1, 0.0, 1.0, 0.3]).unwrap();
+/// let (a, nle) = mass_matrix_and_nonlinear_effects(&p, &q, &qd);
+/// assert!((a - crba(&p, &q)).norm() < 1e-14 && (nle - nonlinear_effects(&p, &q, &qd)).norm() < 1e-12);
+/// ```
+pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> (JMat, JVec) {
+    let rel = relative(model, q);
+    (crba_rel(model, &rel), rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()))
+}
+
 /// Composite-rigid-body algorithm: the joint-space inertia `A(q)` (kinetic-energy matrix),
 /// armature `G² J_m` included on the diagonal. Entries past `n` form an identity block, so the
 /// padded matrix stays positive definite.
