@@ -78,6 +78,8 @@ pub struct RunData {
     pub summary: Summary,
     /// Extra fields for `summary.json` (after `scenario` and `robot`).
     pub extra: serde_json::Map<String, Value>,
+    /// The scenario's `[outputs]`.
+    pub outputs: sroc_sim::scenario::Outputs,
 }
 
 fn sim_error(origin: &str, e: SimError) -> CliError {
@@ -98,6 +100,7 @@ impl RunData {
             region_names: model.singularities().iter().map(|d| d.name.clone()).collect(),
             torque_limits: model.joints().iter().map(|j| j.limits.torque).collect(),
             control_dt: sim.control_dt,
+            outputs: scenario.outputs.clone(),
             records,
             summary,
             extra: serde_json::Map::new(),
@@ -167,15 +170,19 @@ impl RunData {
         std::fs::create_dir_all(dir).map_err(|e| CliError::Input(format!("--out: cannot create directory '{}': {e}", dir.display())))?;
         let file = |name: &str| dir.join(name);
         let io = |p: PathBuf| move |e: std::io::Error| CliError::Other(format!("cannot write '{}': {e}", p.display()));
-        self.write_csv(&file("timeseries.csv")).map_err(io(file("timeseries.csv")))?;
+        if self.outputs.timeseries {
+            self.write_csv(&file("timeseries.csv")).map_err(io(file("timeseries.csv")))?;
+        }
         let text = serde_json::to_string_pretty(&self.summary_json()).map_err(|e| CliError::Other(e.to_string()))?;
         std::fs::write(file("summary.json"), text + "\n").map_err(io(file("summary.json")))?;
         let draw = |name: &str, fig: Figure| {
             plots::draw(&file(name), &fig).map_err(|e| CliError::Other(format!("cannot draw '{}': {e}", file(name).display())))
         };
-        draw("errors.png", self.errors_figure())?;
-        draw("joints.png", self.joints_figure())?;
-        draw("torques.png", self.torques_figure())?;
+        if self.outputs.plots {
+            draw("errors.png", self.errors_figure())?;
+            draw("joints.png", self.joints_figure())?;
+            draw("torques.png", self.torques_figure())?;
+        }
         Ok(())
     }
 
@@ -193,7 +200,7 @@ impl RunData {
         head.extend(["in_region", "task_rank", "health", "linear_accel", "angular_accel"].map(String::from));
         writeln!(w, "{}", head.join(","))?;
         let mut row = String::new();
-        for r in &self.records {
+        for r in self.records.iter().step_by(self.outputs.decimate.max(1)) {
             use std::fmt::Write as _;
             row.clear();
             let _ = write!(row, "{}", r.t);
@@ -426,7 +433,15 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
         return args::print_json(&data.summary_json());
     }
     println!("{}", data.text());
-    println!("wrote {}/{{timeseries.csv, summary.json, errors.png, joints.png, torques.png}}", a.out.display());
+    let o = &data.outputs;
+    let mut files = vec!["summary.json"];
+    if o.timeseries {
+        files.insert(0, "timeseries.csv");
+    }
+    if o.plots {
+        files.extend(["errors.png", "joints.png", "torques.png"]);
+    }
+    println!("wrote {}/{{{}}}", a.out.display(), files.join(", "));
     Ok(())
 }
 

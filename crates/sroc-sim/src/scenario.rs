@@ -43,6 +43,11 @@
 //! seed = 1
 //! delay_ticks = 0               # 0 or 1
 //!
+//! [outputs]                     # optional: what `sroc simulate` writes besides summary.json
+//! timeseries = true             # timeseries.csv
+//! decimate = 1                  # every n-th control tick in the CSV
+//! plots = true                  # errors.png, joints.png, torques.png
+//!
 //! [[segments]]
 //! type = "cartesian"            # relative move with quintic timing
 //! duration = 3.0
@@ -231,6 +236,24 @@ impl Default for PlantSpec {
     }
 }
 
+/// `[outputs]`: what `sroc simulate` writes besides `summary.json` (always written).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Outputs {
+    /// Write `timeseries.csv`.
+    pub timeseries: bool,
+    /// Write every `decimate`-th control tick to the CSV (≥ 1).
+    pub decimate: usize,
+    /// Draw the PNG plots.
+    pub plots: bool,
+}
+
+impl Default for Outputs {
+    fn default() -> Self {
+        Outputs { timeseries: true, decimate: 1, plots: true }
+    }
+}
+
 /// `[[segments]]`.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, tag = "type", rename_all = "kebab-case")]
@@ -300,6 +323,9 @@ pub struct Scenario {
     pub plant: PlantSpec,
     /// Trajectory.
     pub segments: Vec<SegmentSpec>,
+    /// What `sroc simulate` writes.
+    #[serde(default)]
+    pub outputs: Outputs,
     /// Where the file was read from (for errors and relative paths).
     #[serde(skip)]
     pub origin: String,
@@ -468,6 +494,9 @@ impl Scenario {
         match segments.last() {
             Some(Segment::Hold { duration }) if *duration >= 1.0 => {}
             _ => return Err(self.invalid("segments", "the last segment must be a hold of at least 1 s")),
+        }
+        if self.outputs.decimate == 0 {
+            return Err(self.invalid("outputs.decimate", "a positive tick count (1 = every tick)"));
         }
         let r = &self.rates;
         let integrator = match r.integrator.as_str() {
