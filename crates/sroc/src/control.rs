@@ -478,20 +478,34 @@ impl Controller for Osc {
         "osc"
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
-        let td = tick_data(model, state, reference, &self.options.gains);
-        let mut d = base_diagnostics(&td);
-        let Some(chol) = factor_a(&td, model.dof()) else {
-            d.health = Health::Singular;
-            return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
-        };
-        let (s, r) = retained_basis(td.task.m, &[]);
-        let os = operational_space(&td, &chol, &s, r, 0.0);
-        d.lambda_condition = os.condition;
-        d.health = health_of(os.ok, os.condition);
-        let cmd = if os.ok { task_torque(&td, &os) + td.nle } else { td.nle };
-        let cmd = finite_or(cmd, td.nle, &mut d);
-        torque_output(cmd, d)
+        full_task_tick(model, state, reference, &self.options.gains, None)
     }
+}
+
+/// The operational-space tick on the full task, shared by `osc` (`damping = None`) and
+/// `osc-dls`: `τ = Jᵀ Λ (ẍ* − J̇ q̇) + b + g` with `Λ = (J A⁻¹ Jᵀ + λ² I)⁻¹`.
+fn full_task_tick(model: &Model, state: &JointState, reference: &TaskReference, gains: &Gains, damping: Option<&Damping>) -> Output {
+    let td = tick_data(model, state, reference, gains);
+    let mut d = base_diagnostics(&td);
+    let Some(chol) = factor_a(&td, model.dof()) else {
+        d.health = Health::Singular;
+        return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
+    };
+    let lambda_sq = match damping {
+        None => 0.0,
+        Some(schedule) => {
+            let sig = smallest_sigma(&td, model.dof());
+            d.sigma_min = sig;
+            damping_sq(schedule, sig)
+        }
+    };
+    let (s, r) = retained_basis(td.task.m, &[]);
+    let os = operational_space(&td, &chol, &s, r, lambda_sq);
+    d.lambda_condition = os.condition;
+    d.health = health_of(os.ok, os.condition);
+    let cmd = if os.ok { task_torque(&td, &os) + td.nle } else { td.nle };
+    let cmd = finite_or(cmd, td.nle, &mut d);
+    torque_output(cmd, d)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -551,21 +565,7 @@ impl Controller for OscDls {
         "osc-dls"
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
-        let td = tick_data(model, state, reference, &self.options.gains);
-        let mut d = base_diagnostics(&td);
-        let Some(chol) = factor_a(&td, model.dof()) else {
-            d.health = Health::Singular;
-            return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
-        };
-        let sig = smallest_sigma(&td, model.dof());
-        d.sigma_min = sig;
-        let (s, r) = retained_basis(td.task.m, &[]);
-        let os = operational_space(&td, &chol, &s, r, damping_sq(&self.options.damping, sig));
-        d.lambda_condition = os.condition;
-        d.health = health_of(os.ok, os.condition);
-        let cmd = if os.ok { task_torque(&td, &os) + td.nle } else { td.nle };
-        let cmd = finite_or(cmd, td.nle, &mut d);
-        torque_output(cmd, d)
+        full_task_tick(model, state, reference, &self.options.gains, Some(&self.options.damping))
     }
 }
 
@@ -656,8 +656,9 @@ impl Default for SrOscOptions {
 /// Within `s0 ≤ |s_k| ≤ (1 + margin) s0` the components of the reference (desired velocity and
 /// acceleration) and of the pose error along the lost direction `u_k` *toward* the singularity
 /// are scaled by `γ = smoothstep((|s_k| − s0) / (margin · s0))`, reaching 0 at the region
-/// boundary (and removed inside), so the velocity feedback `K_v (ẋ_d − ẋ)` brakes the arm. The sense of `u_k` that approaches the singularity is the sign of
-/// `sign(s_k) ∇s_k · J⁺ u_k` (negative: moving along `+u_k` decreases `|s_k|`). Motion away from
+/// boundary (and removed inside), so the velocity feedback `K_v (ẋ_d − ẋ)` brakes the arm. The
+/// sense of `u_k` that approaches the singularity is `−sign(side · ∇s_k · J⁺ u_k)`, `side` the sign
+/// of `s_k` on the side the arm came from (moving along it decreases `side · s_k`). Motion away from
 /// the boundary and the other directions are untouched, so the arm stops at the boundary of the
 /// usable workspace instead of chattering across it. The side of the singular manifold the arm
 /// was on when it came within the band is remembered: if it crosses anyway, `s_k` is measured
@@ -681,7 +682,6 @@ impl Default for WorkspaceLimit {
     }
 }
 
-/// Applies the [`WorkspaceLimit`] to `td.xdd_star` and `td.velocity_command`.
 /// `s_k(q)` of every declared singularity, evaluated once per tick.
 fn catalog_values(model: &Model, kin: &Kinematics) -> [f64; MAX_SINGULARITIES] {
     let mut v = [0.0; MAX_SINGULARITIES];
@@ -889,6 +889,16 @@ fn turning_sense(td: &TickData, d6: &Vec6, dq: &JVec) -> Option<f64> {
     }
 }
 
+/// The `sense` argument of [`potential_gradient`]: the remembered side for type I, the chosen
+/// turning sense (positive until decided) for type II.
+fn potential_sense(kind: SingularityType, side: f64, sense: f64) -> f64 {
+    match kind {
+        SingularityType::I => side,
+        SingularityType::II if sense != 0.0 => sense,
+        SingularityType::II => 1.0,
+    }
+}
+
 /// Gradient `∇v₀` of one catalog singularity's null potential (see the module docs); `sense`
 /// (±1) is the turning sense of a type II null motion near alignment.
 fn potential_gradient(model: &Model, td: &TickData, k: usize, gain: f64, sense: f64) -> JVec {
@@ -1041,12 +1051,7 @@ impl Controller for SrOsc {
                                 self.sense[k] = sense;
                             }
                         }
-                        let sense = match decl.kind {
-                            SingularityType::I => self.side[k],
-                            SingularityType::II if self.sense[k] != 0.0 => self.sense[k],
-                            SingularityType::II => 1.0,
-                        };
-                        grad += potential_gradient(model, &td, k, gain, sense) * w;
+                        grad += potential_gradient(model, &td, k, gain, potential_sense(decl.kind, self.side[k], self.sense[k])) * w;
                     }
                 }
                 tau0 = -(td.a * (grad + state.qd * (damping * wmax)));
@@ -1227,12 +1232,7 @@ impl Controller for SrRmrc {
                             }
                         }
                     }
-                    let sense = match decl.kind {
-                        SingularityType::I => self.side[k],
-                        SingularityType::II if self.sense[k] != 0.0 => self.sense[k],
-                        SingularityType::II => 1.0,
-                    };
-                    v0 -= potential_gradient(model, &td, k, gain, sense) * (1.0 - l.beta);
+                    v0 -= potential_gradient(model, &td, k, gain, potential_sense(decl.kind, self.side[k], self.sense[k])) * (1.0 - l.beta);
                 }
             }
         }
