@@ -48,7 +48,7 @@ pub struct MapArgs {
     /// Output image (PNG).
     #[arg(long)]
     out: PathBuf,
-    /// Also write the sampled values as CSV: qx,qy,s and one s_<name> column per declared
+    /// Also write the sampled values as CSV: qx,qy,s and one `s_<name>` column per declared
     /// singularity.
     #[arg(long)]
     csv: Option<PathBuf>,
