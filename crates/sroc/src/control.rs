@@ -1008,17 +1008,16 @@ impl Controller for SrOsc {
                 nb += 1;
             }
         }
-        // The operational space of each subset of blending directions (the last one, with all
-        // of them removed, is also the one the null motion is designed in).
-        let all_mask = (1usize << nb) - 1;
-        let mut spaces: [Option<(OperationalSpace, f64)>; 4] = [None; 4];
-        for (subset, slot) in spaces.iter_mut().enumerate().take(1usize << nb) {
+        // Subset `mask` of the blending directions removed (on top of the always removed
+        // ones), with its blend weight. The full subset is also the space the null motion is
+        // designed in, so it is built first and reused.
+        let subset_space = |mask: usize| -> (OperationalSpace, f64) {
             let mut w = 1.0;
             let mut dirs = [Vec6::zeros(); MAX_SINGULARITIES + 2];
             dirs[..na].copy_from_slice(&always[..na]);
             let mut nd = na;
             for (b, (dir, beta)) in blending.iter().take(nb).enumerate() {
-                if subset & (1 << b) != 0 {
+                if mask & (1 << b) != 0 {
                     w *= 1.0 - beta;
                     dirs[nd] = *dir;
                     nd += 1;
@@ -1026,15 +1025,14 @@ impl Controller for SrOsc {
                     w *= beta;
                 }
             }
-            if w <= 0.0 && subset != all_mask {
-                continue;
-            }
             let (sb, r) = retained_basis(td.task.m, &dirs[..nd]);
-            *slot = Some((operational_space(&td, &chol, &sb, r, 0.0), w));
-        }
+            (operational_space(&td, &chol, &sb, r, 0.0), w)
+        };
+        let all_mask = (1usize << nb) - 1;
+        let (os_all, w_all) = subset_space(all_mask);
         // τ₀ = −A (Σ (1−β_k) ∇v₀_k + D q̇), only when some direction is (partly) removed.
         let mut tau0 = JVec::zeros();
-        if let (NullMotion::On { gain, damping }, Some((os_all, _))) = (o.null_motion, spaces[all_mask].as_ref()) {
+        if let NullMotion::On { gain, damping } = o.null_motion {
             if nl > 0 {
                 let mut grad = JVec::zeros();
                 let mut wmax = 0.0f64;
@@ -1061,24 +1059,29 @@ impl Controller for SrOsc {
         let mut null_applied = JVec::zeros();
         let (mut worst_cond, mut all_ok) = (1.0f64, true);
         let mut top_weight = -1.0;
-        for (os, w) in spaces.iter().flatten() {
-            if *w <= 0.0 {
-                continue;
+        let mut accumulate = |os: &OperationalSpace, w: f64| {
+            if w <= 0.0 {
+                return;
             }
             all_ok &= os.ok;
             worst_cond = worst_cond.max(os.condition);
-            if *w > top_weight {
-                top_weight = *w;
+            if w > top_weight {
+                top_weight = w;
                 d.removed = td.task.m - os.r;
                 d.task_rank = os.r;
             }
             if !os.ok {
-                continue;
+                return;
             }
             let nt = if nl > 0 { os.project_null(&tau0) } else { JVec::zeros() };
-            null_applied += nt * *w;
-            cmd += (task_torque(&td, os) + nt) * *w;
+            null_applied += nt * w;
+            cmd += (task_torque(&td, os) + nt) * w;
+        };
+        for mask in 0..all_mask {
+            let (os, w) = subset_space(mask);
+            accumulate(&os, w);
         }
+        accumulate(&os_all, w_all);
         cmd += td.nle;
         d.blend = lost.iter().take(nl).map(|l| l.beta).fold(1.0, f64::min);
         d.lambda_condition = worst_cond;
