@@ -27,9 +27,11 @@ pub fn by_name(name: &str) -> Result<Model, ModelError> {
     }
 }
 
-/// Peak joint torques of the PUMA 560 (N·m, link side) as widely quoted in the literature on
+/// Peak joint torques of the PUMA 560 (N·m, link side) as commonly quoted in the literature on
 /// minimum-time and torque-limited control of this arm: `[97.6, 186.4, 89.4, 24.2, 20.1, 21.3]`.
-/// Joint torques are referred to the same physical axes in both PUMA models here.
+/// The primary source (the manufacturer's data as reproduced in that literature) could not be
+/// checked from this workplace; treat them as representative, not authoritative. Joint torques
+/// are referred to the same physical axes in both PUMA models here.
 pub const PUMA560_TORQUE_LIMITS: [f64; 6] = [97.6, 186.4, 89.4, 24.2, 20.1, 21.3];
 
 /// The AKB PUMA 560 (modified DH, Craig convention; Corke's `mdl_puma560akb`):
