@@ -785,7 +785,10 @@ impl SrOsc {
 /// One singularity taking part in a tick: its direction (packed task coordinates) and weight.
 #[derive(Debug, Clone, Copy)]
 struct Lost {
+    /// Packed task coordinates, unit.
     dir: Vec6,
+    /// Base-frame `[v; ω]` direction (catalog entries).
+    dir_base: Vec6,
     beta: f64,
     catalog: Option<usize>,
 }
@@ -803,7 +806,7 @@ fn lost_directions(
     values: &[f64; MAX_SINGULARITIES],
     d: &mut Diagnostics,
 ) -> ([Lost; MAX_SINGULARITIES], usize) {
-    let empty = Lost { dir: Vec6::zeros(), beta: 1.0, catalog: None };
+    let empty = Lost { dir: Vec6::zeros(), dir_base: Vec6::zeros(), beta: 1.0, catalog: None };
     let mut out = [empty; MAX_SINGULARITIES];
     let mut c = 0;
     let weight = |abs_s: f64, s0: f64| match opts.transition {
@@ -826,9 +829,10 @@ fn lost_directions(
             d.active[k] = s.abs() <= decl.threshold;
             let beta = weight(s.abs(), decl.threshold);
             if beta < 1.0 {
-                let dir = td.pack(&direction_base(model, &td.kin, decl));
+                let dir_base = direction_base(model, &td.kin, decl);
+                let dir = td.pack(&dir_base);
                 if dir.norm() > 1e-9 {
-                    out[c] = Lost { dir: dir.normalize(), beta, catalog: Some(k) };
+                    out[c] = Lost { dir: dir.normalize(), dir_base, beta, catalog: Some(k) };
                     c += 1;
                 }
             }
@@ -847,7 +851,7 @@ fn lost_directions(
                 for t in 0..td.task.m {
                     u[t] = sv.u[(t, k)];
                 }
-                out[c] = Lost { dir: u, beta, catalog: None };
+                out[c] = Lost { dir: u, dir_base: td.task.unpack(&u), beta, catalog: None };
                 c += 1;
             }
         }
@@ -859,7 +863,7 @@ fn lost_directions(
                     for t in 0..td.task.m {
                         u[t] = sv.u[(t, k)];
                     }
-                    out[c] = Lost { dir: u, beta: 0.0, catalog: None };
+                    out[c] = Lost { dir: u, dir_base: td.task.unpack(&u), beta: 0.0, catalog: None };
                     c += 1;
                 }
             }
@@ -901,12 +905,12 @@ fn potential_sense(kind: SingularityType, side: f64, sense: f64) -> f64 {
 
 /// Gradient `∇v₀` of one catalog singularity's null potential (see the module docs); `sense`
 /// (±1) is the turning sense of a type II null motion near alignment.
-fn potential_gradient(model: &Model, td: &TickData, k: usize, gain: f64, sense: f64) -> JVec {
+fn potential_gradient(model: &Model, td: &TickData, k: usize, value: f64, d6: &Vec6, gain: f64, sense: f64) -> JVec {
     let decl = &model.singularities()[k];
     match decl.kind {
         SingularityType::I => {
             // `sense` is the side the arm came from: drive s back to sense · s0.
-            let s = crate::singularity::measure_value(model, &td.kin, decl);
+            let s = value;
             let s0 = decl.threshold;
             let target = sense * s0;
             let g = measure_gradient(model, &td.kin, decl);
@@ -919,7 +923,7 @@ fn potential_gradient(model: &Model, td: &TickData, k: usize, gain: f64, sense: 
             g * (gain * (s - target) / g2)
         }
         SingularityType::II => {
-            let d6 = direction_base(model, &td.kin, decl);
+            let d6 = *d6;
             let rotational = d6.fixed_rows::<3>(3).norm() > d6.fixed_rows::<3>(0).norm();
             let pick = |v: &Vec6| -> Vec3 {
                 if rotational {
@@ -1041,15 +1045,18 @@ impl Controller for SrOsc {
                     wmax = wmax.max(w);
                     if let Some(k) = l.catalog {
                         let decl = &model.singularities()[k];
-                        if decl.kind == SingularityType::II && self.sense[k] == 0.0 && os_all.ok {
+                        // Exactly singular (and at rest) the sense cannot be decided: skip the test.
+                        let decidable = values[k].abs() > 1e-12 * decl.threshold;
+                        if decl.kind == SingularityType::II && self.sense[k] == 0.0 && os_all.ok && decidable {
                             let mut push = JVec::zeros();
                             push[decl.associated_joint] = 1.0;
                             let dq = chol.solve(&os_all.project_null(&(td.a * push)));
-                            if let Some(sense) = turning_sense(&td, &direction_base(model, &td.kin, decl), &dq) {
+                            if let Some(sense) = turning_sense(&td, &l.dir_base, &dq) {
                                 self.sense[k] = sense;
                             }
                         }
-                        grad += potential_gradient(model, &td, k, gain, potential_sense(decl.kind, self.side[k], self.sense[k])) * w;
+                        let sense = potential_sense(decl.kind, self.side[k], self.sense[k]);
+                        grad += potential_gradient(model, &td, k, values[k], &l.dir_base, gain, sense) * w;
                     }
                 }
                 tau0 = -(td.a * (grad + state.qd * (damping * wmax)));
@@ -1225,17 +1232,19 @@ impl Controller for SrRmrc {
             for l in lost.iter().take(nl) {
                 if let Some(k) = l.catalog {
                     let decl = &model.singularities()[k];
-                    if decl.kind == SingularityType::II && self.sense[k] == 0.0 {
+                    let decidable = values[k].abs() > 1e-12 * decl.threshold;
+                    if decl.kind == SingularityType::II && self.sense[k] == 0.0 && decidable {
                         let mut push = JVec::zeros();
                         push[decl.associated_joint] = 1.0;
                         let (_, dq, _, ok) = rmrc_solve(&td, &s_all, r_all, 0.0, &Vec6::zeros(), &push);
                         if ok {
-                            if let Some(sense) = turning_sense(&td, &direction_base(model, &td.kin, decl), &dq) {
+                            if let Some(sense) = turning_sense(&td, &l.dir_base, &dq) {
                                 self.sense[k] = sense;
                             }
                         }
                     }
-                    v0 -= potential_gradient(model, &td, k, gain, potential_sense(decl.kind, self.side[k], self.sense[k])) * (1.0 - l.beta);
+                    let sense = potential_sense(decl.kind, self.side[k], self.sense[k]);
+                    v0 -= potential_gradient(model, &td, k, values[k], &l.dir_base, gain, sense) * (1.0 - l.beta);
                 }
             }
         }
