@@ -64,10 +64,12 @@ fn states(model: &Model) -> (JVec, JVec) {
         seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((seed >> 11) as f64) / ((1u64 << 53) as f64) * 6.0 - 3.0
     };
+    // "Inside" means inside exactly one declared region (a double singularity costs more: it is
+    // not the typical case), not at its exact singular configuration.
     let score = |q: &JVec| {
         let kin = forward_kinematics(model, q);
         let st = region_state(model, &kin);
-        (st.any_active(), measures(model, &kin).sigma_min)
+        (st.active_count() == 1, st.any_active(), measures(model, &kin).sigma_min)
     };
     let (mut inside, mut outside) = (None, None);
     let mut best = (f64::INFINITY, JVec::zeros());
@@ -78,9 +80,9 @@ fn states(model: &Model) -> (JVec, JVec) {
         candidates.push(model.joint_vector("q", &v).unwrap());
     }
     for q in candidates {
-        let (active, sig) = score(&q);
-        let singular_enough = if model.singularities().is_empty() { sig < 0.02 } else { active };
-        if inside.is_none() && singular_enough && sig > 0.0 {
+        let (single, active, sig) = score(&q);
+        let singular_enough = if model.singularities().is_empty() { sig < 0.02 } else { single };
+        if inside.is_none() && singular_enough && sig > 1e-9 {
             inside = Some(q);
         }
         if outside.is_none() && !active && sig > 0.1 {
@@ -151,11 +153,27 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
             results.push((format!("tick:{name}:{region}"), ns));
         }
     }
+    let active_names = |q: &JVec| -> Vec<String> {
+        let st = region_state(&model, &forward_kinematics(&model, q));
+        st.entries().iter().filter(|e| e.active).map(|e| model.singularities()[e.index].name.clone()).collect()
+    };
+    let head = |q: &JVec| q.as_slice()[..n].to_vec();
     if a.json {
         let list: Vec<_> = results.iter().map(|(name, ns)| json!({"name": name, "ns_median": ns})).collect();
-        return args::print_json(&json!({"robot": model.name(), "results": list}));
+        return args::print_json(&json!({
+            "robot": model.name(),
+            "inside": {"q": head(&q_in), "active": active_names(&q_in)},
+            "outside": {"q": head(&q_out)},
+            "results": list,
+        }));
     }
     println!("robot {} ({} joints); median time per call, this machine", model.name(), n);
+    println!(
+        "  inside:  q = {:?} (active: {})",
+        head(&q_in).iter().map(|x| (x * 1e3).round() / 1e3).collect::<Vec<_>>(),
+        active_names(&q_in).join(", ")
+    );
+    println!("  outside: q = {:?}", head(&q_out).iter().map(|x| (x * 1e3).round() / 1e3).collect::<Vec<_>>());
     for (name, ns) in &results {
         let rate = 1e9 / ns;
         println!("  {name:<28} {ns:>10.0} ns   ({:.0} kHz max rate)", rate / 1e3);
