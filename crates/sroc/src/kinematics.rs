@@ -174,8 +174,12 @@ impl Kinematics {
             FrameId::Base => (rotation(model.base()), model.base().translation.vector),
             FrameId::Link(k) => {
                 let i = k.clamp(1, self.n) - 1;
-                let post = &model.joints()[i].joint_to_link;
-                (self.rot[i] * rotation(post), self.pos[i] + self.rot[i] * post.translation.vector)
+                let j = &model.joints()[i];
+                if j.link_identity {
+                    (self.rot[i], self.pos[i])
+                } else {
+                    (self.rot[i] * j.link_rot, self.pos[i] + self.rot[i] * j.joint_to_link.translation.vector)
+                }
             }
             FrameId::Flange => {
                 let (r, p) = self.frame(model, FrameId::Link(self.n));
@@ -192,6 +196,9 @@ impl Kinematics {
     /// World rotation and position of a point's frame.
     pub fn point_frame(&self, model: &Model, pt: &Point) -> (Mat3, Vec3) {
         let (r, p) = self.frame(model, pt.frame);
+        if pt.offset == Iso3::identity() {
+            return (r, p);
+        }
         (r * rotation(&pt.offset), p + r * pt.offset.translation.vector)
     }
     /// World position of a point (the origin of `frame · offset`), without forming any

@@ -226,46 +226,62 @@ impl<const N: usize> SmallCholesky<N> {
         SVector::<f64, N>::from_column_slice(&x)
     }
 
-    /// `Y = L⁻¹ B` for the first `c` columns of `B` (forward substitution, all columns at once).
+    /// `Y = L⁻¹ B` (forward substitution on all columns at once; rows past `k` pass through).
+    /// The `c` argument is kept for symmetry with callers that know how many columns matter;
+    /// every column is processed (whole rows vectorise better than column-by-column solves).
     #[inline]
-    pub fn forward_columns<const C: usize>(&self, b: &SMatrix<f64, N, C>, c: usize) -> SMatrix<f64, N, C> {
+    pub fn forward_columns<const C: usize>(&self, b: &SMatrix<f64, N, C>, _c: usize) -> SMatrix<f64, N, C> {
         let (l, k) = (&self.l, self.k.min(N));
-        let mut y = *b;
-        for col in 0..c.min(C) {
-            let mut x = [0.0; N];
-            for i in 0..k {
-                let mut s = y[(i, col)];
-                for p in 0..i {
-                    s -= l[i][p] * x[p];
-                }
-                x[i] = s * self.inv_diag[i];
-            }
-            for i in 0..k {
-                y[(i, col)] = x[i];
+        let mut rows = [[0.0; C]; N];
+        for i in 0..N {
+            for j in 0..C {
+                rows[i][j] = b[(i, j)];
             }
         }
-        y
+        for i in 0..k {
+            let mut acc = rows[i];
+            for p in 0..i {
+                let lip = l[i][p];
+                let rp = rows[p];
+                for j in 0..C {
+                    acc[j] -= lip * rp[j];
+                }
+            }
+            let d = self.inv_diag[i];
+            for a in acc.iter_mut() {
+                *a *= d;
+            }
+            rows[i] = acc;
+        }
+        SMatrix::<f64, N, C>::from_fn(|i, j| rows[i][j])
     }
 
-    /// `X = L⁻ᵀ Y` for the first `c` columns of `Y` (backward substitution).
+    /// `X = L⁻ᵀ Y` (backward substitution on all columns at once; rows past `k` pass through).
     #[inline]
-    pub fn backward_columns<const C: usize>(&self, y: &SMatrix<f64, N, C>, c: usize) -> SMatrix<f64, N, C> {
+    pub fn backward_columns<const C: usize>(&self, y: &SMatrix<f64, N, C>, _c: usize) -> SMatrix<f64, N, C> {
         let (l, k) = (&self.l, self.k.min(N));
-        let mut out = *y;
-        for col in 0..c.min(C) {
-            let mut x = [0.0; N];
-            for i in (0..k).rev() {
-                let mut s = y[(i, col)];
-                for p in i + 1..k {
-                    s -= l[p][i] * x[p];
-                }
-                x[i] = s * self.inv_diag[i];
-            }
-            for i in 0..k {
-                out[(i, col)] = x[i];
+        let mut rows = [[0.0; C]; N];
+        for i in 0..N {
+            for j in 0..C {
+                rows[i][j] = y[(i, j)];
             }
         }
-        out
+        for i in (0..k).rev() {
+            let mut acc = rows[i];
+            for p in i + 1..k {
+                let lpi = l[p][i];
+                let rp = rows[p];
+                for j in 0..C {
+                    acc[j] -= lpi * rp[j];
+                }
+            }
+            let d = self.inv_diag[i];
+            for a in acc.iter_mut() {
+                *a *= d;
+            }
+            rows[i] = acc;
+        }
+        SMatrix::<f64, N, C>::from_fn(|i, j| rows[i][j])
     }
 
     /// Estimate of the condition number of `M`: `(max Lᵢᵢ / min Lᵢᵢ)²` (a lower bound).

@@ -305,6 +305,10 @@ pub struct Joint {
     pub x_pos: Vec3,
     /// Joint frame → link frame (`P_i`).
     pub joint_to_link: Iso3,
+    /// Rotation matrix of `P_i` (precomputed).
+    pub link_rot: Mat3,
+    /// Whether `P_i` is the identity (modified DH), so link frame = joint frame.
+    pub link_identity: bool,
     /// Inertial parameters as given, in the link frame.
     pub inertial: Inertial,
     /// Mass (kg).
@@ -691,6 +695,8 @@ impl ModelBuilder {
                 x_rot: rotation(&x),
                 x_pos: x.translation.vector,
                 joint_to_link: post,
+                link_rot: rotation(&post),
+                link_identity: post.translation.vector == Vec3::zeros() && rotation(&post) == Mat3::identity(),
                 inertial: *inl,
                 mass: inl.mass,
                 com: post * nalgebra::Point3::from(inl.com) - nalgebra::Point3::origin(),
