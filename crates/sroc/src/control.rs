@@ -351,19 +351,9 @@ pub fn retained_basis(m: usize, removed: &[Vec6]) -> (Mat6, usize) {
 /// `λ²` added to `Λ_C⁻¹` (0 for the exact formulation). `chol_a` factors the joint-space inertia.
 pub fn operational_space(td: &TickData, chol_a: &SmallCholesky<MAX_DOF>, s: &Mat6, r: usize, damping_sq: f64) -> OperationalSpace {
     let m = td.task.m;
-    let jc = if r == m && *s == Mat6::identity() {
-        td.task.j
-    } else {
-        let mut jc = Jac::zeros();
-        for k in 0..r {
-            let mut row = nalgebra::RowSVector::<f64, MAX_DOF>::zeros();
-            for t in 0..m {
-                row += td.task.j.row(t) * s[(t, k)];
-            }
-            jc.set_row(k, &row);
-        }
-        jc
-    };
+    // S has zero columns past r and the packed J zero rows past m, so J_C = Sᵀ J is exact as
+    // one fixed-size product (rows past r zero).
+    let jc = if r == m && *s == Mat6::identity() { td.task.j } else { s.tr_mul(&td.task.j) };
     // With A = L Lᵀ and Y = L⁻¹ J_Cᵀ: Λ_C⁻¹ = Yᵀ Y and A⁻¹ J_Cᵀ = L⁻ᵀ Y.
     let y = chol_a.forward_columns(&jc.transpose(), r);
     let a_inv_jct = chol_a.backward_columns(&y, r);
@@ -384,15 +374,7 @@ fn factor_a(td: &TickData, n: usize) -> Option<SmallCholesky<MAX_DOF>> {
 
 /// `J_Cᵀ Λ_C Sᵀ (ẍ* − J̇q̇)`: the task torque of an operational space.
 fn task_torque(td: &TickData, os: &OperationalSpace) -> JVec {
-    let mut xc = Vec6::zeros();
-    let w = td.xdd_star - td.jdot_qd;
-    for k in 0..os.r {
-        let mut acc = 0.0;
-        for t in 0..td.task.m {
-            acc += os.s[(t, k)] * w[t];
-        }
-        xc[k] = acc;
-    }
+    let xc = os.s.tr_mul(&(td.xdd_star - td.jdot_qd));
     os.jc.transpose() * os.apply_lambda(&xc)
 }
 
@@ -1156,15 +1138,7 @@ pub struct DlsRmrc {
 
 /// `q̇ = J_Cᵀ (J_C J_Cᵀ + λ²I)⁻¹ x` for the retained basis; returns `(q̇, J_C⁺ J_C applied to v0)`.
 fn rmrc_solve(td: &TickData, s: &Mat6, r: usize, damping_sq: f64, x: &Vec6, v0: &JVec) -> (JVec, JVec, f64, bool) {
-    let m = td.task.m;
-    let mut jc = Jac::zeros();
-    for k in 0..r {
-        let mut row = nalgebra::RowSVector::<f64, MAX_DOF>::zeros();
-        for t in 0..m {
-            row += td.task.j.row(t) * s[(t, k)];
-        }
-        jc.set_row(k, &row);
-    }
+    let jc = s.tr_mul(&td.task.j);
     let mut g = jc * jc.transpose();
     for k in 0..6 {
         if k < r {
@@ -1177,12 +1151,7 @@ fn rmrc_solve(td: &TickData, s: &Mat6, r: usize, damping_sq: f64, x: &Vec6, v0: 
             g[(k, k)] = 1.0;
         }
     }
-    let mut xc = Vec6::zeros();
-    for k in 0..r {
-        for t in 0..m {
-            xc[k] += s[(t, k)] * x[t];
-        }
-    }
+    let xc = s.tr_mul(x);
     match SmallCholesky::factor(&g, r) {
         Some(c) => {
             let cond = c.condition_estimate();
