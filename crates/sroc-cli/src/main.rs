@@ -16,7 +16,7 @@ use std::process::ExitCode;
 
 /// Singularity-robust operational-space control of serial manipulators.
 #[derive(Parser)]
-#[command(name = "sroc", version, about, long_about = None)]
+#[command(name = "sroc", version, about = "Singularity-robust operational-space control of serial manipulators (SI units, radians, joints numbered from 1; every command that prints numbers has --json; bad input exits with code 2)", long_about = None)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -68,6 +68,11 @@ impl From<sroc_io::IoError> for CliError {
 }
 
 fn main() -> ExitCode {
+    // Die quietly, like other Unix tools, when stdout is closed early (`sroc ... | head`).
+    #[cfg(unix)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect(a) => inspect::run(&a),
