@@ -48,7 +48,7 @@
 //!   `1 − β_k`. Every term is finite in the band (`|s_k| ≥ inner·s0_k > 0`) and the weights are
 //!   C¹ in `q`, so `τ(q)` is continuous across the region boundary.
 
-use crate::dynamics::mass_matrix_and_nonlinear_effects;
+use crate::dynamics::kinematics_and_dynamics;
 use crate::kinematics::{bias_acceleration, forward_kinematics, Kinematics, Point};
 use crate::linalg::svd;
 use crate::linalg::SmallCholesky;
@@ -200,7 +200,7 @@ pub struct TickData {
 
 /// Computes [`TickData`].
 pub fn tick_data(model: &Model, state: &JointState, reference: &TaskReference, gains: &Gains) -> TickData {
-    let kin = forward_kinematics(model, &state.q);
+    let (kin, a, nle) = kinematics_and_dynamics(model, &state.q, &state.qd);
     let pt = Point::control_point(model);
     let (r, p) = kin.point_frame(model, &pt);
     let task = task_jacobian(model, &kin);
@@ -214,7 +214,6 @@ pub fn tick_data(model: &Model, state: &JointState, reference: &TaskReference, g
     for k in 0..task.m {
         jdot_qd[k] = bias[task.rows[k]];
     }
-    let (a, nle) = mass_matrix_and_nonlinear_effects(model, &state.q, &state.qd);
     let mut td =
         TickData { kin, task, jdot_qd, a, nle, error, xdd_star: Vec6::zeros(), velocity_command: Vec6::zeros(), xd, reference: *reference };
     let _ = xdd;

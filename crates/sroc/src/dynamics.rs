@@ -154,6 +154,28 @@ pub fn nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> JVec {
     rnea_impl(model, q, qd, &JVec::zeros(), &model.gravity())
 }
 
+/// Forward kinematics, `A(q)` and `b(q, q̇) + g(q)` from one computation of the relative joint
+/// transforms: everything a control tick needs from the model at a state.
+///
+/// ```
+/// use sroc::{dynamics::*, kinematics::forward_kinematics, model::robots};
+/// let p = robots::puma560();
+/// let q = p.joint_vector("q", &[0.1, -0.4, 0.2, 0.3, 0.9, -0.5]).unwrap();
+/// let qd = p.joint_vector("qd", &[0.5, -0.2, 0.1, 0.0, 1.0, 0.3]).unwrap();
+/// let (kin, a, nle) = kinematics_and_dynamics(&p, &q, &qd);
+/// let fk = forward_kinematics(&p, &q);
+/// for i in 0..6 {
+///     let ((r1, p1), (r2, p2)) = (kin.joint_frame(i), fk.joint_frame(i));
+///     assert!((r1 - r2).norm() < 1e-14 && (p1 - p2).norm() < 1e-14);
+/// }
+/// assert!((a - crba(&p, &q)).norm() < 1e-14 && (nle - nonlinear_effects(&p, &q, &qd)).norm() < 1e-12);
+/// ```
+pub fn kinematics_and_dynamics(model: &Model, q: &JVec, qd: &JVec) -> (crate::kinematics::Kinematics, JMat, JVec) {
+    let rel = relative(model, q);
+    let kin = crate::kinematics::Kinematics::from_relative(model.dof(), q, &rel.r, &rel.p);
+    (kin, crba_rel(model, &rel), rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()))
+}
+
 /// `A(q)` and `b(q, q̇) + g(q)` together ([`crba`] and [`nonlinear_effects`] sharing one
 /// computation of the relative joint transforms), as one control tick needs them.
 ///
