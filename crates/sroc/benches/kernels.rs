@@ -73,7 +73,7 @@ fn kernels(c: &mut Criterion) {
     bench!("rnea", |k| rnea(&m, black_box(&states[k].q), black_box(&states[k].qd), black_box(&states[k].qdd)));
     bench!("crba", |k| crba(&m, black_box(&states[k].q)));
     bench!("nonlinear_effects", |k| nonlinear_effects(&m, black_box(&states[k].q), black_box(&states[k].qd)));
-    bench!("forward_dynamics", |k| { forward_dynamics(&m, black_box(&states[k].q), black_box(&states[k].qd), black_box(&states[k].qdd)) });
+    bench!("forward_dynamics", |k| forward_dynamics(&m, black_box(&states[k].q), black_box(&states[k].qd), black_box(&states[k].qdd)));
     g.finish();
 }
 

@@ -21,7 +21,7 @@ fn state(m: &Model, q: &[f64], qd: &[f64]) -> JointState {
 fn reference(m: &Model, st: &JointState) -> TaskReference {
     let mut r = TaskReference::hold(m, &st.q);
     r.position += sroc::spatial::Vec3::new(0.01, -0.02, 0.015);
-    r.rotation = r.rotation * rot_x(0.05);
+    r.rotation *= rot_x(0.05);
     r.twist = Vec6::new(0.05, 0.0, -0.03, 0.2, 0.1, -0.1);
     r.accel = Vec6::new(0.1, 0.2, 0.0, 0.5, -0.3, 0.2);
     r
