@@ -208,7 +208,6 @@ pub fn tick_data(model: &Model, state: &JointState, reference: &TaskReference, g
     let dphi = orientation_error(&r, &reference.rotation);
     let dp = reference.position - p;
     let error = Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z);
-    let xdd = Vec6::zeros();
     let bias = bias_acceleration(model, &kin, &state.qd, &pt);
     let mut jdot_qd = Vec6::zeros();
     for k in 0..task.m {
@@ -216,7 +215,6 @@ pub fn tick_data(model: &Model, state: &JointState, reference: &TaskReference, g
     }
     let mut td =
         TickData { kin, task, jdot_qd, a, nle, error, xdd_star: Vec6::zeros(), velocity_command: Vec6::zeros(), xd, reference: *reference };
-    let _ = xdd;
     td.command(gains);
     td
 }
@@ -694,7 +692,6 @@ fn apply_workspace_limit(
     side: &[f64; MAX_SINGULARITIES],
 ) {
     let WorkspaceLimit::On { margin } = limit else { return };
-    let n = model.dof();
     for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
         if !decl.boundary {
             continue;
@@ -718,7 +715,7 @@ fn apply_workspace_limit(
         let qd_u = j.transpose() * c.solve(&u);
         let grad = measure_gradient(model, &td.kin, decl) * side[k];
         let mut toward = -(grad.dot(&qd_u)).signum();
-        if toward == 0.0 || n == 0 {
+        if toward == 0.0 {
             toward = 1.0;
         }
         let gamma = if s <= s0 { 0.0 } else { smoothstep((s - s0) / (margin.max(1e-9) * s0)) };
@@ -735,7 +732,6 @@ fn apply_workspace_limit(
         clip(&mut td.reference.twist);
         clip(&mut td.reference.accel);
         clip(&mut td.error);
-        let _ = u;
     }
     td.command(gains);
 }
