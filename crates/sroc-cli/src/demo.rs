@@ -1,12 +1,13 @@
 //! `sroc demo`: the paper's experiment (§8, Fig. 10–11). Runs the `wrist-escape` scenario with
-//! four controllers — `sr-osc` (null motion on), `sr-osc-no-null` (the same with null motion
-//! off), `osc-dls` and plain `osc` — in parallel, writes each run's `simulate` outputs to a
-//! subfolder, and compares them: `fig11.png` (the paper's figure), `comparison.png` (all four),
+//! the paper's comparison — `sr-osc` (null motion on), `sr-osc-no-null` (the same with null
+//! motion off), `osc-dls` and plain `osc` — and the other controllers (`sr-osc-svd`, `sr-rmrc`,
+//! `dls-rmrc`) in parallel, writes each run's `simulate` outputs to a
+//! subfolder, and compares them: `fig11.png` (the paper's figure), `comparison.png` (every run),
 //! `joints.png` (the wrist joints q4, q5, q6), `comparison.md` (table and findings, generated
 //! from the numbers) and `summary.json` (every run's summary, keyed by run).
 //!
 //! The scenario is read from `scenarios/wrist-escape.toml` in the current directory when it
-//! exists, else from a copy embedded in the binary. All four runs use the scenario's options
+//! exists, else from a copy embedded in the binary. All runs use the scenario's options
 //! (gains, rates, plant); only the controller name and, for the two `sr-osc` runs, the
 //! `null_motion` switch are overridden.
 
@@ -39,9 +40,9 @@ const SCENARIO_PATH: &str = "scenarios/wrist-escape.toml";
 /// Fallback copy.
 const EMBEDDED: &str = include_str!("../../../scenarios/wrist-escape.toml");
 /// The runs, in table order.
-pub const RUNS: [&str; 4] = ["sr-osc", "sr-osc-no-null", "osc-dls", "osc"];
+pub const RUNS: [&str; 7] = ["sr-osc", "sr-osc-no-null", "osc-dls", "osc", "sr-osc-svd", "sr-rmrc", "dls-rmrc"];
 /// Line colour of each run.
-const COLOURS: [RGBColor; 4] = [PALETTE[0], PALETTE[1], PALETTE[2], PALETTE[4]];
+const COLOURS: [RGBColor; 7] = [PALETTE[0], PALETTE[1], PALETTE[2], PALETTE[4], PALETTE[3], PALETTE[5], PALETTE[6]];
 
 /// Loads the scenario; returns it and a description of where it came from.
 fn load_scenario() -> Result<(Scenario, String), CliError> {
@@ -302,7 +303,7 @@ fn markdown(scenario: &Scenario, source: &str, runs: &[RunData]) -> String {
     let desc = scenario.description.split_whitespace().collect::<Vec<_>>().join(" ");
     let robot = runs.first().map_or("?", |d| d.robot.as_str());
     let dt = runs.first().map_or(0.0, |d| d.control_dt);
-    let _ = writeln!(o, "# {}: sr-osc with and without null motion, osc-dls, osc\n", scenario.name);
+    let _ = writeln!(o, "# {}: sr-osc with and without null motion, osc-dls, osc, and the other controllers\n", scenario.name);
     let _ = writeln!(o, "Scenario `{}` ({source}), robot {robot}, control period {} ms. {desc}\n", scenario.name, 1e3 * dt);
     o.push_str(&table(runs));
     let _ = writeln!(
@@ -314,7 +315,7 @@ fn markdown(scenario: &Scenario, source: &str, runs: &[RunData]) -> String {
     );
     let _ = writeln!(o, "## What the paper claims and what these runs show\n");
     let _ = writeln!(o, "{}\n", findings(runs));
-    let _ = writeln!(o, "Figures: `fig11.png` (the paper's Fig. 11: sr-osc with and without null motion), `comparison.png` (all four runs, log scale), `joints.png` (q4, q5, q6).");
+    let _ = writeln!(o, "Figures: `fig11.png` (the paper's Fig. 11: sr-osc with and without null motion), `comparison.png` (every run, log scale), `joints.png` (q4, q5, q6).");
     let _ = writeln!(
         o,
         "Per-run outputs (timeseries.csv, summary.json, errors.png, joints.png, torques.png): {}.",
@@ -409,7 +410,7 @@ fn comparison(scenario: &str, runs: &[RunData]) -> Figure {
     }
     let all: Vec<&RunData> = runs.iter().collect();
     Figure {
-        title: format!("{scenario}: tracking errors of the four controllers"),
+        title: format!("{scenario}: tracking errors of every controller"),
         subtitle: Some(
             "values below the axis are drawn on it; dashed verticals: each run's region exit, in its colour; sr-osc drawn wide underneath"
                 .into(),

@@ -220,8 +220,16 @@ fn demo_writes_four_runs_figures_and_comparison() {
     let file: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(printed, file);
     let keys: Vec<&String> = file.as_object().unwrap().keys().collect();
-    assert_eq!(keys.len(), 4, "{keys:?}");
-    for (run, controller) in [("sr-osc", "sr-osc"), ("sr-osc-no-null", "sr-osc"), ("osc-dls", "osc-dls"), ("osc", "osc")] {
+    assert_eq!(keys.len(), 7, "{keys:?}");
+    for (run, controller) in [
+        ("sr-osc", "sr-osc"),
+        ("sr-osc-no-null", "sr-osc"),
+        ("osc-dls", "osc-dls"),
+        ("osc", "osc"),
+        ("sr-osc-svd", "sr-osc-svd"),
+        ("sr-rmrc", "sr-rmrc"),
+        ("dls-rmrc", "dls-rmrc"),
+    ] {
         let v = &file[run];
         check_summary(v);
         assert_eq!(v["controller"], controller);
