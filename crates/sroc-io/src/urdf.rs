@@ -101,13 +101,100 @@ pub fn load_urdf(path: &Path, options: &UrdfOptions) -> Result<Model, IoError> {
 ///
 /// `origin` (usually the file name) starts every error message.
 pub fn parse_urdf(text: &str, origin: &str, options: &UrdfOptions) -> Result<Model, IoError> {
+    let (b, chain) = import(text, origin, None, options.gravity)?;
+    let b = match &options.control_link {
+        None => b,
+        Some(cl) => match chain.link_frame(cl) {
+            None => {
+                return Err(chain.err("control link", format!("expected the name of a link, got '{cl}' (links: {})", chain.link_names())))
+            }
+            Some((frame, t)) => b.control_point(cl.clone(), frame, t),
+        },
+    };
+    chain.build(b)
+}
+
+/// Imports the URDF text as a [`ModelBuilder`] with the chain's joints, the tool transform to
+/// the end of the chain, `gravity` and the control point at the end link (named after it), and
+/// the [`UrdfChain`] that resolves link names and maps the builder's errors back to URDF
+/// elements. `name` overrides the URDF robot name.
+///
+/// The caller may change the builder (gravity, control point, task axes, poses, singularities)
+/// before [`UrdfChain::build`].
+pub(crate) fn import(text: &str, origin: &str, name: Option<String>, gravity: [f64; 3]) -> Result<(ModelBuilder, UrdfChain), IoError> {
     let robot = urdf_rs::read_from_string(text).map_err(|e| IoError::Syntax {
         origin: origin.to_string(),
         message: format!("invalid URDF: {e}"),
         line: None,
         column: None,
     })?;
-    Importer::new(&robot, origin)?.build(options)
+    Importer::new(&robot, origin)?.chain(name, gravity)
+}
+
+/// What [`import`] learnt about a URDF chain besides the [`ModelBuilder`]: where its links are
+/// in the model and which URDF joint is which model joint.
+#[derive(Debug)]
+pub(crate) struct UrdfChain {
+    /// The origin of error messages (the URDF file).
+    origin: String,
+    /// The URDF robot name.
+    robot: String,
+    /// Per movable joint (model joint order): the URDF joint's name and its child link.
+    joints: Vec<(String, String)>,
+    /// Per link: the body it is welded to (0 = base, k = k-th moving link) and its pose there.
+    frames: HashMap<String, (usize, Iso3)>,
+    /// The end of the chain (the flange).
+    end: String,
+    /// All link names, sorted.
+    links: Vec<String>,
+}
+
+impl UrdfChain {
+    /// Number of movable joints.
+    pub(crate) fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// The model frame the URDF link `link` is rigidly attached to and the link frame's pose in
+    /// it: the end of the chain is the flange; other links are placed in the base or link frame
+    /// of the body they are welded to. `None` for an unknown link.
+    pub(crate) fn link_frame(&self, link: &str) -> Option<(FrameId, Iso3)> {
+        if link == self.end {
+            return Some((FrameId::Flange, Iso3::identity()));
+        }
+        self.frames.get(link).map(|(k, t)| (if *k == 0 { FrameId::Base } else { FrameId::Link(*k) }, *t))
+    }
+
+    /// The link names, sorted and comma-separated (for error messages).
+    pub(crate) fn link_names(&self) -> String {
+        self.links.join(", ")
+    }
+
+    fn err(&self, key: impl Into<String>, message: impl Into<String>) -> IoError {
+        IoError::invalid(&self.origin, key, message)
+    }
+
+    /// Builds the model, naming the URDF joint in the builder's errors.
+    pub(crate) fn build(&self, b: ModelBuilder) -> Result<Model, IoError> {
+        b.build().map_err(|e| self.map_model_error(e))
+    }
+
+    /// Names the URDF joint in a [`ModelError`] from the builder (`joint 2 mass` →
+    /// `joint 'elbow'`).
+    pub(crate) fn map_model_error(&self, e: ModelError) -> IoError {
+        match e {
+            ModelError::Invalid { field, reason } => {
+                if let Some((num, what)) = field.strip_prefix("joint ").and_then(|r| r.split_once(' ')) {
+                    if let Some((joint, link)) = num.parse::<usize>().ok().and_then(|k| self.joints.get(k.wrapping_sub(1))) {
+                        return self
+                            .err(joint_key(joint), format!("{what} (of link '{link}' and what is welded to it): expected {reason}"));
+                    }
+                }
+                self.err(field, format!("expected {reason}"))
+            }
+            other => self.err(format!("robot '{}'", self.robot), other.to_string()),
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -384,7 +471,7 @@ impl<'a> Importer<'a> {
         Ok((out, damping))
     }
 
-    fn build(&self, options: &UrdfOptions) -> Result<Model, IoError> {
+    fn chain(&self, name: Option<String>, gravity: [f64; 3]) -> Result<(ModelBuilder, UrdfChain), IoError> {
         // Walk the main path from the root. Body 0 is the base; body k the k-th moving link.
         let mut frames: HashMap<&str, (usize, Iso3)> = HashMap::new();
         let mut moving: Vec<Moving> = Vec::new();
@@ -450,8 +537,8 @@ impl<'a> Importer<'a> {
         }
         let end = link;
 
-        let name = if self.robot.name.is_empty() { self.origin.to_string() } else { self.robot.name.clone() };
-        let mut b = ModelBuilder::new(name).gravity(options.gravity).tool(pending);
+        let robot = if self.robot.name.is_empty() { self.origin.to_string() } else { self.robot.name.clone() };
+        let mut b = ModelBuilder::new(name.unwrap_or_else(|| robot.clone())).gravity(gravity).tool(pending);
         for m in &moving {
             let (limits, damping) = self.limits(m.joint)?;
             // The builder wants the link's inertial in its link frame, which is the body frame.
@@ -466,39 +553,18 @@ impl<'a> Importer<'a> {
                 limits,
             });
         }
-        b = match &options.control_link {
-            None => b.control_point(end, FrameId::Flange, Iso3::identity()),
-            Some(cl) => match frames.get(cl.as_str()) {
-                None => {
-                    let mut known: Vec<&str> = self.robot.links.iter().map(|l| l.name.as_str()).collect();
-                    known.sort_unstable();
-                    return Err(self.err("control link", format!("expected the name of a link, got '{cl}' (links: {})", known.join(", "))));
-                }
-                Some(_) if cl == end => b.control_point(cl.clone(), FrameId::Flange, Iso3::identity()),
-                Some((0, t)) => b.control_point(cl.clone(), FrameId::Base, *t),
-                Some((k, t)) => b.control_point(cl.clone(), FrameId::Link(*k), *t),
-            },
+        b = b.control_point(end, FrameId::Flange, Iso3::identity());
+        let mut links: Vec<String> = self.robot.links.iter().map(|l| l.name.clone()).collect();
+        links.sort_unstable();
+        let chain = UrdfChain {
+            origin: self.origin.to_string(),
+            robot,
+            joints: moving.iter().map(|m| (m.joint.name.clone(), m.joint.child.link.clone())).collect(),
+            frames: frames.into_iter().map(|(l, f)| (l.to_string(), f)).collect(),
+            end: end.to_string(),
+            links,
         };
-        b.build().map_err(|e| self.map_model_error(e, &moving))
-    }
-
-    /// Names the URDF joint in a [`ModelError`] from the builder (`joint 2 mass` →
-    /// `joint 'elbow'`).
-    fn map_model_error(&self, e: ModelError, moving: &[Moving]) -> IoError {
-        match e {
-            ModelError::Invalid { field, reason } => {
-                if let Some((num, what)) = field.strip_prefix("joint ").and_then(|r| r.split_once(' ')) {
-                    if let Some(m) = num.parse::<usize>().ok().and_then(|k| moving.get(k.wrapping_sub(1))) {
-                        return self.err(
-                            joint_key(&m.joint.name),
-                            format!("{what} (of link '{}' and what is welded to it): expected {reason}", m.joint.child.link),
-                        );
-                    }
-                }
-                self.err(field, format!("expected {reason}"))
-            }
-            other => self.err(format!("robot '{}'", self.robot.name), other.to_string()),
-        }
+        Ok((b, chain))
     }
 }
 

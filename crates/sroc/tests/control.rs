@@ -8,10 +8,8 @@ use sroc::singularity::*;
 use sroc::spatial::{rot_x, JVec, Vec6};
 use sroc::Model;
 
-fn lcg(seed: &mut u64) -> f64 {
-    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-    ((*seed >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
-}
+mod common;
+use common::lcg;
 
 fn state(m: &Model, q: &[f64], qd: &[f64]) -> JointState {
     JointState { q: m.joint_vector("q", q).unwrap(), qd: m.joint_vector("qd", qd).unwrap() }
@@ -28,27 +26,7 @@ fn reference(m: &Model, st: &JointState) -> TaskReference {
 }
 
 fn singular_configs() -> Vec<(&'static str, [f64; 6])> {
-    let (a2, a3, d4) = (0.4318f64, -0.0203f64, 0.4331f64);
-    let elbow = -(a3.atan2(d4)) + std::f64::consts::FRAC_PI_2;
-    let q2 = -1.2f64;
-    let f = |q3: f64| d4 * (q2 + q3).sin() + a2 * q2.cos() + a3 * (q2 + q3).cos();
-    let (mut lo, mut hi) = (0.0f64, 3.0f64);
-    for _ in 0..80 {
-        let mid = 0.5 * (lo + hi);
-        if f(mid).signum() == f(lo).signum() {
-            lo = mid
-        } else {
-            hi = mid
-        }
-    }
-    vec![
-        ("elbow", [0.4, -0.6, elbow, 0.5, 1.0, -0.3]),
-        ("head", [0.4, q2, lo, 0.5, 1.0, -0.3]),
-        ("wrist", [0.4, -0.6, 0.9, 0.5, 0.0, -0.3]),
-        ("wrist-at-zero", [0.0; 6]),
-        ("head+wrist", [0.4, q2, lo, 0.5, 0.0, -0.3]),
-        ("elbow+wrist", [0.4, -0.6, elbow, 0.5, 0.0, -0.3]),
-    ]
+    common::puma_exact_singularities()
 }
 
 /// `J_C A⁻¹ N_Cᵀ = 0` with the catalog's directions removed, at random and singular states.

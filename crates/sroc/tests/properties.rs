@@ -6,10 +6,8 @@ use sroc::kinematics::*;
 use sroc::model::{robots, Model};
 use sroc::spatial::{JVec, Mat6};
 
-fn lcg(seed: &mut u64) -> f64 {
-    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-    ((*seed >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
-}
+mod common;
+use common::lcg;
 
 fn random(model: &Model, seed: &mut u64, scale: f64) -> JVec {
     let v: Vec<f64> = (0..model.dof()).map(|_| scale * lcg(seed)).collect();

@@ -5,10 +5,8 @@ use sroc::model::{robots, SingularityType};
 use sroc::singularity::*;
 use sroc::spatial::{JVec, Mat3, Vec6};
 
-fn lcg(seed: &mut u64) -> f64 {
-    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-    ((*seed >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
-}
+mod common;
+use common::lcg;
 
 fn index(model: &sroc::Model, name: &str) -> usize {
     model.singularities().iter().position(|s| s.name == name).unwrap()
@@ -96,29 +94,9 @@ fn head_direction_is_translation_along_y1() {
 }
 
 /// Exact single singularities of each kind for the PUMA: `[q]` with the factor zero.
+/// The three single exact singularities of the PUMA (see `common`).
 fn exact_singular_configs() -> Vec<(&'static str, [f64; 6])> {
-    let p = robots::puma560();
-    let (a2, a3, d4) = (0.4318f64, -0.0203f64, 0.4331f64);
-    let elbow = -(a3.atan2(d4)) + std::f64::consts::FRAC_PI_2; // d4 c3 − a3 s3 = 0
-                                                               // Head: choose q2, solve d4 s23 + a2 c2 + a3 c23 = 0 for q3 by bisection.
-    let q2 = -1.2f64;
-    let f = |q3: f64| d4 * (q2 + q3).sin() + a2 * q2.cos() + a3 * (q2 + q3).cos();
-    let (mut lo, mut hi) = (0.0f64, 3.0f64);
-    assert!(f(lo).signum() != f(hi).signum());
-    for _ in 0..80 {
-        let mid = 0.5 * (lo + hi);
-        if f(mid).signum() == f(lo).signum() {
-            lo = mid
-        } else {
-            hi = mid
-        }
-    }
-    let _ = p;
-    vec![
-        ("elbow", [0.4, -0.6, elbow, 0.5, 1.0, -0.3]),
-        ("head", [0.4, q2, lo, 0.5, 1.0, -0.3]),
-        ("wrist", [0.4, -0.6, 0.9, 0.5, 0.0, -0.3]),
-    ]
+    common::puma_exact_singularities().into_iter().take(3).collect()
 }
 
 #[test]
