@@ -4,6 +4,7 @@
 //!
 //! * [`robot_file`]: TOML robot files (Denavit–Hartenberg parameters, inertia, drives,
 //!   limits, control point, task axes, named poses, singularity catalog): [`load_robot`], [`parse_robot_toml`].
+//!   A robot file may instead wrap a URDF (`urdf = "arm.urdf"`) and add the rest to it.
 //! * [`urdf`]: URDF serial chains: [`load_urdf`], [`parse_urdf`] with [`UrdfOptions`].
 //! * [`resolve_robot`]: a built-in robot name or a `.toml` / `.urdf` file, as command-line
 //!   tools take it.

@@ -1,9 +1,11 @@
-//! Robot files: a serial chain described by Denavit–Hartenberg parameters in TOML.
+//! Robot files: a serial chain described by Denavit–Hartenberg parameters in TOML, or a URDF
+//! wrapped by a TOML file that adds what URDF cannot say ([below](#wrapping-a-urdf)).
 //!
 //! [`load_robot`] reads a file, [`parse_robot_toml`] parses text; both return a validated
 //! [`sroc::Model`] built with [`sroc::model::ModelBuilder`]. The shipped examples are
-//! `robots/puma560.toml` (the AKB PUMA 560, identical to the built-in `puma560`) and
-//! `robots/planar3.toml` (a planar three-link arm); `robots/README.md` repeats this reference.
+//! `robots/puma560.toml` (the AKB PUMA 560, identical to the built-in `puma560`),
+//! `robots/planar3.toml` (a planar three-link arm) and `robots/planar2-urdf.toml` (the built-in
+//! `planar2`, wrapping `robots/planar2.urdf`); `robots/README.md` repeats this reference.
 //!
 //! # Format
 //!
@@ -140,8 +142,53 @@
 //!
 //! Schema errors inside a singularity (an unknown `kind`, a key the kind does not take) are
 //! TOML errors with line and column, like an unknown key anywhere else.
+//!
+//! # Wrapping a URDF
+//!
+//! With a `urdf` key the chain (joints, inertia, limits, base and tool) comes from a URDF,
+//! imported as by [`crate::urdf`], and the TOML file adds gravity, the task, the control point,
+//! named poses and the singularity catalog:
+//!
+//! ```toml
+//! name = "my-arm"                 # optional: default the URDF robot name
+//! urdf = "my_arm.urdf"            # required: path relative to this file's directory
+//! gravity = [0.0, -9.81, 0.0]     # optional, root-link frame; default [0, 0, -9.81]
+//! task_axes = ["vx", "vy"]        # optional, default all six
+//!
+//! [control_point]                 # optional; default: the end of the chain, named after its link
+//! link = "tool0"                  # a URDF link (name default: the link name), or else
+//!                                 #   frame = k / "flange" / "base" as in any robot file
+//! xyz = [0, 0, 0.05]              # optional offset in that link's (or frame's) axes
+//! rpy = [0, 0, 0]                 # optional
+//!
+//! [[poses]]                       # optional, as above (one entry per movable joint)
+//! [[singularities]]               # optional, as above
+//! ```
+//!
+//! * `convention`, `joints`, `base` and `tool` must be absent (an error naming the key).
+//! * Model frames: link frame `k` is the URDF frame of the child link of the `k`-th movable
+//!   joint, `0` (`"base"`) the root link, `"flange"` the end of the chain; joints are numbered
+//!   1, 2, … along the movable joints. Singularities and `control_point.frame` use these
+//!   numbers; `control_point.link` takes any link, also one welded by fixed joints.
+//! * Errors in the TOML file name its keys as elsewhere (an unknown link is
+//!   `control_point.link`, an unreadable URDF `urdf`); errors in the URDF name its elements
+//!   and both files, e.g. `robots/arm.urdf (urdf of robots/arm.toml): joint 'wrist': …`.
+//! * [`parse_robot_toml`] resolves `urdf` relative to the directory of its `origin` argument
+//!   read as a path.
+//!
+//! ```
+//! let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/planar2-urdf.toml");
+//! let arm = sroc_io::load_robot(&path).unwrap();
+//! assert_eq!((arm.dof(), arm.control_point().name.as_str()), (2, "tip"));
+//! assert_eq!(arm.singularities()[0].name, "elbow");
+//!
+//! let text = "urdf = \"planar2.urdf\"\n[[joints]]\ntype = \"revolute\"\n";
+//! let e = sroc_io::parse_robot_toml(text, "robots/arm.toml").unwrap_err();
+//! assert!(e.to_string().starts_with("robots/arm.toml: joints: expected no `joints` with `urdf`"), "{e}");
+//! ```
 
 use crate::error::{line_column, IoError};
+use crate::urdf::UrdfChain;
 use serde::de::{self, Deserializer, Visitor};
 use serde::Deserialize;
 use sroc::model::{
@@ -166,12 +213,13 @@ use std::path::Path;
 pub fn load_robot(path: &Path) -> Result<Model, IoError> {
     let origin = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| IoError::Read { path: origin.clone(), source })?;
-    parse_robot_toml(&text, &origin)
+    parse_in(&text, &origin, path.parent().unwrap_or(Path::new("")))
 }
 
 /// Parses the text of a TOML robot file (format in the [module documentation](self)).
 ///
-/// `origin` (usually the file name) starts every error message.
+/// `origin` (usually the file name) starts every error message. A `urdf` path is resolved
+/// relative to the directory of `origin` read as a path (the working directory if it has none).
 ///
 /// ```
 /// let text = r#"
@@ -194,7 +242,33 @@ pub fn load_robot(path: &Path) -> Result<Model, IoError> {
 /// assert!(m.joints()[0].limits.torque.is_infinite());
 /// ```
 pub fn parse_robot_toml(text: &str, origin: &str) -> Result<Model, IoError> {
-    let file: RobotFile = toml::from_str(text).map_err(|e| {
+    parse_in(text, origin, Path::new(origin).parent().unwrap_or(Path::new("")))
+}
+
+/// The keys a robot file wrapping a URDF must not have: the URDF defines the chain.
+const CHAIN_KEYS: [&str; 4] = ["convention", "joints", "base", "tool"];
+
+/// Parses a robot file whose `urdf` path is relative to `dir`.
+fn parse_in(text: &str, origin: &str, dir: &Path) -> Result<Model, IoError> {
+    let table: toml::Table = from_toml(text, origin)?;
+    if !table.contains_key("urdf") {
+        let file: RobotFile = from_toml(text, origin)?;
+        return file.into_model(origin);
+    }
+    if let Some(key) = CHAIN_KEYS.iter().find(|k| table.contains_key(**k)) {
+        return Err(IoError::invalid(
+            origin,
+            *key,
+            format!("expected no `{key}` with `urdf`: the URDF defines the chain (joints, base and tool); remove one of them"),
+        ));
+    }
+    let file: UrdfRobotFile = from_toml(text, origin)?;
+    file.into_model(origin, dir)
+}
+
+/// Deserialises TOML text, keeping the parser's message, line and column.
+fn from_toml<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> Result<T, IoError> {
+    toml::from_str(text).map_err(|e| {
         let (line, column) = match e.span() {
             Some(span) => {
                 let (l, c) = line_column(text, span.start);
@@ -203,8 +277,7 @@ pub fn parse_robot_toml(text: &str, origin: &str) -> Result<Model, IoError> {
             None => (None, None),
         };
         IoError::Syntax { origin: origin.to_string(), message: e.to_string().trim_end().to_string(), line, column }
-    })?;
-    file.into_model(origin)
+    })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -226,6 +299,24 @@ struct RobotFile {
     task_axes: Option<Vec<Axis>>,
     control_point: Option<ControlPointFile>,
     joints: Vec<JointFile>,
+    #[serde(default)]
+    poses: Vec<NamedPoseFile>,
+    #[serde(default)]
+    singularities: Vec<SingularityFile>,
+}
+
+/// A robot file wrapping a URDF (`urdf = "..."`): the URDF gives the chain, the file the rest.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct UrdfRobotFile {
+    /// Path of the URDF, relative to the robot file.
+    urdf: String,
+    /// Default: the URDF robot name.
+    name: Option<String>,
+    #[serde(default = "default_gravity")]
+    gravity: [f64; 3],
+    task_axes: Option<Vec<Axis>>,
+    control_point: Option<ControlPointFile>,
     #[serde(default)]
     poses: Vec<NamedPoseFile>,
     #[serde(default)]
@@ -264,8 +355,10 @@ struct PoseFile {
 #[serde(deny_unknown_fields)]
 struct ControlPointFile {
     name: Option<String>,
-    #[serde(default)]
-    frame: FrameRef,
+    /// A URDF link name (robot files with `urdf` only); excludes `frame`.
+    link: Option<String>,
+    /// Default: the flange.
+    frame: Option<FrameRef>,
     #[serde(default)]
     xyz: [f64; 3],
     #[serde(default)]
@@ -518,52 +611,113 @@ impl RobotFile {
         if let Some(p) = &self.tool {
             b = b.tool(c.transform("tool", p)?);
         }
-        if let Some(axes) = &self.task_axes {
-            let mut sel = [false; 6];
-            for (i, a) in axes.iter().enumerate() {
-                let k = *a as usize;
-                if sel[k] {
-                    return Err(c.err(format!("task_axes[{i}]"), format!("expected each axis at most once, got '{}' again", axis_name(*a))));
-                }
-                sel[k] = true;
-            }
-            b = b.task_axes(TaskAxes(sel));
-        }
         if let Some(cp) = &self.control_point {
-            c.finite("control_point.xyz", &cp.xyz)?;
-            c.finite("control_point.rpy", &cp.rpy)?;
-            let (frame, default_name) = match cp.frame {
-                FrameRef::Base => (FrameId::Base, "base".to_string()),
-                FrameRef::Link(k) => (FrameId::Link(k), format!("link{k}")),
-                FrameRef::Flange => (FrameId::Flange, "flange".to_string()),
-            };
-            let name = cp.name.clone().unwrap_or(default_name);
-            b = b.control_point(name, frame, xyz_rpy(cp.xyz, cp.rpy));
+            let (name, frame, offset) = control_point(&c, cp, None)?;
+            b = b.control_point(name, frame, offset);
         }
         for (i, j) in self.joints.iter().enumerate() {
             b = b.joint(joint_spec(&c, i, j, convention)?);
         }
-        for (i, p) in self.poses.iter().enumerate() {
-            if let Some(k) = self.poses[..i].iter().position(|o| o.name == p.name) {
-                return Err(c.err(format!("poses[{i}].name"), format!("expected a unique pose name, got '{}' (also poses[{k}])", p.name)));
-            }
-            if p.q.len() != n {
-                return Err(c.err(format!("poses[{i}].q"), format!("expected {n} entries (one per joint), got {}", p.q.len())));
-            }
-            c.finite(&format!("poses[{i}].q"), &p.q)?;
-            b = b.pose(p.name.clone(), &p.q);
-        }
-        if self.singularities.len() > MAX_SINGULARITIES {
-            return Err(
-                c.err("singularities", format!("expected at most {MAX_SINGULARITIES} singularities, got {}", self.singularities.len()))
-            );
-        }
-        for i in 0..self.singularities.len() {
-            b = b.singularity(singularity_decl(&c, i, &self.singularities, n)?);
-        }
+        let b = add_task(&c, b, self.task_axes.as_deref(), &self.poses, &self.singularities, n)?;
         let names: Vec<&str> = self.singularities.iter().map(|s| s.name.as_str()).collect();
         b.build().map_err(|e| map_model_error(origin, e, &names))
     }
+}
+
+impl UrdfRobotFile {
+    /// The URDF at `dir/urdf` with this file's additions; URDF errors name the URDF (and this
+    /// file), errors of the additions this file's keys.
+    fn into_model(self, origin: &str, dir: &Path) -> Result<Model, IoError> {
+        let c = Checker { origin };
+        if self.urdf.is_empty() {
+            return Err(c.err("urdf", "expected the path of a URDF file, got \"\""));
+        }
+        c.finite("gravity", &self.gravity)?;
+        let path = dir.join(&self.urdf);
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| c.err("urdf", format!("expected a readable URDF file, cannot read '{shown}': {e}")))?;
+        let urdf_origin = format!("{shown} (urdf of {origin})");
+        let (mut b, chain) = crate::urdf::import(&text, &urdf_origin, self.name, self.gravity)?;
+        if let Some(cp) = &self.control_point {
+            let (name, frame, offset) = control_point(&c, cp, Some(&chain))?;
+            b = b.control_point(name, frame, offset);
+        }
+        let b = add_task(&c, b, self.task_axes.as_deref(), &self.poses, &self.singularities, chain.dof())?;
+        let names: Vec<&str> = self.singularities.iter().map(|s| s.name.as_str()).collect();
+        b.build().map_err(|e| match &e {
+            // The chain's own values are the URDF's.
+            ModelError::Invalid { field, .. } if field.starts_with("joint") || field == "base transform" || field == "tool transform" => {
+                chain.map_model_error(e)
+            }
+            _ => map_model_error(origin, e, &names),
+        })
+    }
+}
+
+/// The control point `(name, frame, offset)` of `[control_point]`; `chain` resolves `link`
+/// (robot files wrapping a URDF only).
+fn control_point(c: &Checker, cp: &ControlPointFile, chain: Option<&UrdfChain>) -> Result<(String, FrameId, Iso3), IoError> {
+    c.finite("control_point.xyz", &cp.xyz)?;
+    c.finite("control_point.rpy", &cp.rpy)?;
+    let offset = xyz_rpy(cp.xyz, cp.rpy);
+    let Some(link) = &cp.link else {
+        let (frame, default_name) = match cp.frame.unwrap_or_default() {
+            FrameRef::Base => (FrameId::Base, "base".to_string()),
+            FrameRef::Link(k) => (FrameId::Link(k), format!("link{k}")),
+            FrameRef::Flange => (FrameId::Flange, "flange".to_string()),
+        };
+        return Ok((cp.name.clone().unwrap_or(default_name), frame, offset));
+    };
+    if cp.frame.is_some() {
+        return Err(c.err("control_point.link", "expected either `link` or `frame`, not both"));
+    }
+    let Some(chain) = chain else {
+        return Err(c.err("control_point.link", "expected `frame`: a link name needs a URDF (`urdf = \"...\"`)"));
+    };
+    match chain.link_frame(link) {
+        None => Err(c.err("control_point.link", format!("expected the name of a URDF link, got '{link}' (links: {})", chain.link_names()))),
+        Some((frame, t)) => Ok((cp.name.clone().unwrap_or_else(|| link.clone()), frame, t * offset)),
+    }
+}
+
+/// Applies `task_axes`, `[[poses]]` and `[[singularities]]` (validated; `n` joints) to `b`.
+fn add_task(
+    c: &Checker,
+    mut b: ModelBuilder,
+    task_axes: Option<&[Axis]>,
+    poses: &[NamedPoseFile],
+    singularities: &[SingularityFile],
+    n: usize,
+) -> Result<ModelBuilder, IoError> {
+    if let Some(axes) = task_axes {
+        let mut sel = [false; 6];
+        for (i, a) in axes.iter().enumerate() {
+            let k = *a as usize;
+            if sel[k] {
+                return Err(c.err(format!("task_axes[{i}]"), format!("expected each axis at most once, got '{}' again", axis_name(*a))));
+            }
+            sel[k] = true;
+        }
+        b = b.task_axes(TaskAxes(sel));
+    }
+    for (i, p) in poses.iter().enumerate() {
+        if let Some(k) = poses[..i].iter().position(|o| o.name == p.name) {
+            return Err(c.err(format!("poses[{i}].name"), format!("expected a unique pose name, got '{}' (also poses[{k}])", p.name)));
+        }
+        if p.q.len() != n {
+            return Err(c.err(format!("poses[{i}].q"), format!("expected {n} entries (one per joint), got {}", p.q.len())));
+        }
+        c.finite(&format!("poses[{i}].q"), &p.q)?;
+        b = b.pose(p.name.clone(), &p.q);
+    }
+    if singularities.len() > MAX_SINGULARITIES {
+        return Err(c.err("singularities", format!("expected at most {MAX_SINGULARITIES} singularities, got {}", singularities.len())));
+    }
+    for i in 0..singularities.len() {
+        b = b.singularity(singularity_decl(c, i, singularities, n)?);
+    }
+    Ok(b)
 }
 
 fn axis_name(a: Axis) -> &'static str {

@@ -38,7 +38,9 @@
 //!   the control point, which is the frame of a named link, or by default the flange: the end
 //!   of the chain, i.e. the last link reached by following single child joints past the last
 //!   movable joint (the tool transform is the fixed transform from the last moving link to it).
-//!   All six task axes are controlled; no poses are defined.
+//!   All six task axes are controlled; no poses are defined. A TOML robot file with a `urdf`
+//!   key wraps a URDF and adds all of these, plus a singularity catalog (see
+//!   [`crate::robot_file`], section *Wrapping a URDF*).
 //!
 //! ```
 //! let urdf = r#"<robot name="pendulum">
