@@ -63,6 +63,20 @@ fn shipped_scenarios_run_with_sr_osc_without_diverging() {
     }
 }
 
+/// The SVD direction source (robots without a catalog) handles the type I boundary too: the
+/// workspace limit on `σ_min` and its null potential keep the arm from flailing at full stretch
+/// (before they existed, planar-elbow saturated 44 % of the ticks and drifted 2.9 rad in the hold).
+#[test]
+fn svd_source_holds_type_i_boundaries() {
+    for name in ["planar-elbow", "elbow-reach", "head-crossing"] {
+        let sc = scenario(name);
+        let s = run(&sc, "sr-osc-svd", false);
+        assert!(!s.diverged, "{name}: {:?}", s.diagnosis);
+        assert!(s.saturated_fraction < 0.01, "{name}: saturated {}", s.saturated_fraction);
+        assert!(s.hold_drift_rad.unwrap() < 1e-2, "{name}: hold drift {:?}", s.hold_drift_rad);
+    }
+}
+
 #[test]
 fn perturbed_plant_with_noise_and_delay_still_escapes() {
     let mut sc = scenario("wrist-escape");

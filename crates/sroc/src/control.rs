@@ -50,10 +50,10 @@
 
 use crate::dynamics::kinematics_and_dynamics;
 use crate::kinematics::{bias_acceleration, forward_kinematics, Kinematics, Point};
-use crate::linalg::svd;
 use crate::linalg::SmallCholesky;
+use crate::linalg::{svd, Svd};
 use crate::model::{LostDirection, Model, SingularityType};
-use crate::singularity::{direction_base, measure_gradient, task_jacobian, TaskJacobian, MAX_SINGULARITIES};
+use crate::singularity::{direction_base, measure_gradient, singular_value_gradient, task_jacobian, TaskJacobian, MAX_SINGULARITIES};
 use crate::spatial::{orientation_error, JMat, JVec, Jac, Mat3, Mat6, Vec3, Vec6, MAX_DOF};
 use nalgebra::SMatrix;
 
@@ -596,7 +596,12 @@ impl Default for Transition {
 pub enum DirectionSource {
     /// The robot's declared catalog (DH singular frames); falls back to the SVD if empty.
     Catalog,
-    /// The SVD alone: directions of `U` with `σ < sigma0` (region `σ_min ≤ sigma0`).
+    /// The SVD alone: directions of `U` with `σ < sigma0` (region `σ_min ≤ sigma0`). With no
+    /// catalog type to go by, the null potential drives `σ_min` back up to `sigma0`
+    /// (`∇v₀ = k_N (σ_min − σ0) ∇σ_min/|∇σ_min|²`, the gradient from
+    /// [`crate::singularity::singular_value_gradient`]) and the [`WorkspaceLimit`] acts along
+    /// `u_min` with `σ_min` as the measure (band capped at `2 σ0`). Robots without a catalog get
+    /// this source from `Catalog` too.
     Svd {
         /// Region threshold on the singular values.
         sigma0: f64,
@@ -770,23 +775,10 @@ struct Lost {
     catalog: Option<usize>,
 }
 
-fn smoothstep(x: f64) -> f64 {
-    let x = x.clamp(0.0, 1.0);
-    x * x * (3.0 - 2.0 * x)
-}
-
-/// Collects the lost directions and their weights `β` (1 = fully controlled).
-fn lost_directions(
-    model: &Model,
-    td: &TickData,
-    opts: &SrOscOptions,
-    values: &[f64; MAX_SINGULARITIES],
-    d: &mut Diagnostics,
-) -> ([Lost; MAX_SINGULARITIES], usize) {
-    let empty = Lost { dir: Vec6::zeros(), dir_base: Vec6::zeros(), beta: 1.0, catalog: None };
-    let mut out = [empty; MAX_SINGULARITIES];
-    let mut c = 0;
-    let weight = |abs_s: f64, s0: f64| match opts.transition {
+/// Weight `β` of the fully controlled task at `|s|` for region threshold `s0` (1 outside, 0 deep
+/// inside; see [`Transition`]).
+fn region_weight(transition: Transition, abs_s: f64, s0: f64) -> f64 {
+    match transition {
         Transition::Switch => {
             if abs_s <= s0 {
                 0.0
@@ -798,7 +790,86 @@ fn lost_directions(
             let inner = inner.clamp(0.0, 0.999);
             smoothstep((abs_s - inner * s0) / ((1.0 - inner) * s0))
         }
+    }
+}
+
+/// The smallest singular pair of the task Jacobian and the gradient of `σ_min`, for the SVD
+/// direction source (robots without a catalog): what the SVD-based workspace limit and null
+/// potential need.
+#[derive(Debug, Clone, Copy)]
+struct SigmaMin {
+    sigma: f64,
+    /// `u` as a base-frame `[v; ω]` 6-vector.
+    u6: Vec6,
+    v: JVec,
+    grad: JVec,
+}
+
+/// Largest slowing band of the SVD-based workspace limit, as a multiple of `σ0`: singular values
+/// mix units and are small over much of the workspace, so the band is kept narrow.
+const SVD_MARGIN: f64 = 1.0;
+
+fn sigma_min_pair(model: &Model, td: &TickData, sv: &Svd) -> Option<SigmaMin> {
+    let (m, n) = (td.task.m, model.dof());
+    if m > n || m == 0 {
+        return None;
+    }
+    let k = m - 1;
+    let mut u = Vec6::zeros();
+    for t in 0..m {
+        u[t] = sv.u[(t, k)];
+    }
+    let u6 = td.task.unpack(&u);
+    let v = sv.v.column(k).into_owned();
+    Some(SigmaMin { sigma: sv.sigma[k], u6, v, grad: singular_value_gradient(model, &td.kin, &u6, &v) })
+}
+
+/// The [`WorkspaceLimit`] for the SVD source: the same clipping of the reference toward the
+/// singularity, along `u_min`, with `σ_min` as the measure (band `σ0 ≤ σ_min ≤ (1 + margin) σ0`).
+/// Moving along `+u_min` takes `q̇ = J⁺ u_min = v_min/σ_min`, so it approaches the singularity
+/// when `∇σ_min · v_min < 0`.
+fn apply_svd_workspace_limit(td: &mut TickData, gains: &Gains, limit: WorkspaceLimit, sigma0: f64, sm: &SigmaMin) {
+    let WorkspaceLimit::On { margin } = limit else { return };
+    let margin = margin.min(SVD_MARGIN);
+    if sm.sigma >= (1.0 + margin) * sigma0 {
+        return;
+    }
+    let rate = sm.grad.dot(&sm.v);
+    if rate == 0.0 {
+        return;
+    }
+    let gamma = if sm.sigma <= sigma0 { 0.0 } else { smoothstep((sm.sigma - sigma0) / (margin.max(1e-9) * sigma0)) };
+    let dir = sm.u6 * -rate.signum();
+    let clip = |x: &mut Vec6| {
+        let c = x.dot(&dir);
+        if c > 0.0 {
+            *x -= dir * (c * (1.0 - gamma));
+        }
     };
+    clip(&mut td.reference.twist);
+    clip(&mut td.reference.accel);
+    clip(&mut td.error);
+    td.command(gains);
+}
+
+fn smoothstep(x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
+/// Collects the lost directions and their weights `β` (1 = fully controlled).
+fn lost_directions(
+    model: &Model,
+    td: &TickData,
+    opts: &SrOscOptions,
+    values: &[f64; MAX_SINGULARITIES],
+    sv: Option<&Svd>,
+    d: &mut Diagnostics,
+) -> ([Lost; MAX_SINGULARITIES], usize) {
+    let empty = Lost { dir: Vec6::zeros(), dir_base: Vec6::zeros(), beta: 1.0, catalog: None };
+    let mut out = [empty; MAX_SINGULARITIES];
+    let mut c = 0;
+    let weight = |abs_s: f64, s0: f64| region_weight(opts.transition, abs_s, s0);
     let use_catalog = matches!(opts.source, DirectionSource::Catalog) && !model.singularities().is_empty();
     if use_catalog {
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
@@ -819,7 +890,14 @@ fn lost_directions(
             DirectionSource::Svd { sigma0 } => sigma0,
             DirectionSource::Catalog => 0.02,
         };
-        let sv = svd(&td.task.j, td.task.m, model.dof());
+        let computed;
+        let sv = match sv {
+            Some(sv) => sv,
+            None => {
+                computed = svd(&td.task.j, td.task.m, model.dof());
+                &computed
+            }
+        };
         d.sigma_min = sv.sigma_min();
         for k in 0..td.task.m.min(model.dof()) {
             let beta = weight(sv.sigma[k], sigma0);
@@ -960,7 +1038,16 @@ impl Controller for SrOsc {
         let mut td = tick_data(model, state, reference, &o.gains);
         let values = catalog_values(model, &td.kin);
         update_sides(model, &values, o.workspace_limit, &mut self.side);
-        if matches!(o.source, DirectionSource::Catalog) {
+        let svd_mode = !matches!(o.source, DirectionSource::Catalog) || model.singularities().is_empty();
+        let sigma0 = match o.source {
+            DirectionSource::Svd { sigma0 } => sigma0,
+            DirectionSource::Catalog => 0.02,
+        };
+        let sv = if svd_mode { Some(svd(&td.task.j, td.task.m, model.dof())) } else { None };
+        let sm = sv.as_ref().and_then(|sv| sigma_min_pair(model, &td, sv));
+        if let Some(sm) = &sm {
+            apply_svd_workspace_limit(&mut td, &o.gains, o.workspace_limit, sigma0, sm);
+        } else {
             apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &values, &self.side);
         }
         let mut d = base_diagnostics(&td);
@@ -968,7 +1055,7 @@ impl Controller for SrOsc {
             d.health = Health::Singular;
             return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
         };
-        let (lost, nl) = lost_directions(model, &td, &o, &values, &mut d);
+        let (lost, nl) = lost_directions(model, &td, &o, &values, sv.as_ref(), &mut d);
         // Forget the turning sense of singularities no longer taking part.
         for k in 0..MAX_SINGULARITIES {
             if !lost.iter().take(nl).any(|l| l.catalog == Some(k)) {
@@ -1034,6 +1121,14 @@ impl Controller for SrOsc {
                         }
                         let sense = potential_sense(decl.kind, self.side[k], self.sense[k]);
                         grad += potential_gradient(model, &td, k, values[k], &l.dir_base, gain, sense) * w;
+                    }
+                }
+                // SVD source: drive σ_min back up to σ0 (the type I potential on σ_min).
+                if let Some(sm) = &sm {
+                    let w = 1.0 - region_weight(o.transition, sm.sigma, sigma0);
+                    let g2 = sm.grad.norm_squared();
+                    if w > 0.0 && g2 > 1e-18 {
+                        grad += sm.grad * (w * gain * (sm.sigma - sigma0) / g2);
                     }
                 }
                 tau0 = -(td.a * (grad + state.qd * (damping * wmax)));
@@ -1180,7 +1275,7 @@ impl Controller for SrRmrc {
             source: DirectionSource::Catalog,
             workspace_limit: o.workspace_limit,
         };
-        let (lost, nl) = lost_directions(model, &td, &sro, &values, &mut d);
+        let (lost, nl) = lost_directions(model, &td, &sro, &values, None, &mut d);
         for k in 0..MAX_SINGULARITIES {
             if !lost.iter().take(nl).any(|l| l.catalog == Some(k)) {
                 self.sense[k] = 0.0;

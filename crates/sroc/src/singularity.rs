@@ -171,6 +171,57 @@ fn square_det(j: &Jac, n: usize) -> f64 {
     det
 }
 
+/// Gradient of a singular value of the task Jacobian: `∂σ/∂qᵢ = uᵀ (∂J/∂qᵢ) v` for the pair
+/// `J v = σ u` (`u` as a base-frame `[v; ω]` 6-vector with zeros outside the task rows, `v` a
+/// unit joint vector), from the closed-form derivative of the geometric Jacobian:
+/// `(∂J/∂qᵢ) v = [ zᵢ × Σ_{j≥i} v_j J_{v,j} + (Σ_{j<i} v_j J_{ω,j}) × J_{v,i} ; zᵢ × Σ_{j≥i} v_j J_{ω,j} ]`
+/// with `zᵢ` replaced by 0 for a prismatic joint `i`. Valid for a simple singular value.
+///
+/// ```
+/// use sroc::{kinematics::forward_kinematics, model::robots, singularity::*};
+/// let p = robots::puma560();
+/// let q = p.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 0.2, -0.4]).unwrap();
+/// let m = measures(&p, &forward_kinematics(&p, &q));
+/// let k = 5;
+/// let u = m.task.unpack(&m.svd.u.column(k).into_owned());
+/// let g = singular_value_gradient(&p, &forward_kinematics(&p, &q), &u, &m.svd.v.column(k).into_owned());
+/// let h = 1e-6;
+/// for i in 0..6 {
+///     let (mut qp, mut qm) = (q, q);
+///     qp[i] += h;
+///     qm[i] -= h;
+///     let fd = (measures(&p, &forward_kinematics(&p, &qp)).sigma_min - measures(&p, &forward_kinematics(&p, &qm)).sigma_min) / (2.0 * h);
+///     assert!((fd - g[i]).abs() < 1e-6, "joint {}: {fd} vs {}", i + 1, g[i]);
+/// }
+/// ```
+pub fn singular_value_gradient(model: &Model, kin: &Kinematics, u: &Vec6, v: &JVec) -> JVec {
+    let n = model.dof();
+    let j = jacobian(model, kin, &Point::control_point(model), Expressed::Base);
+    let col_v = |c: usize| Vec3::new(j[(0, c)], j[(1, c)], j[(2, c)]);
+    let col_w = |c: usize| Vec3::new(j[(3, c)], j[(4, c)], j[(5, c)]);
+    // Suffix sums Σ_{j≥i} v_j J_{v,j}, Σ_{j≥i} v_j J_{ω,j}, and the running prefix Σ_{j<i} v_j J_{ω,j}.
+    let mut suf_v = [Vec3::zeros(); MAX_DOF + 1];
+    let mut suf_w = [Vec3::zeros(); MAX_DOF + 1];
+    for c in (0..n).rev() {
+        suf_v[c] = suf_v[c + 1] + col_v(c) * v[c];
+        suf_w[c] = suf_w[c + 1] + col_w(c) * v[c];
+    }
+    let (uv, uw) = (Vec3::new(u[0], u[1], u[2]), Vec3::new(u[3], u[4], u[5]));
+    let mut pre_w = Vec3::zeros();
+    let mut g = JVec::zeros();
+    for i in 0..n {
+        let z = match model.joints()[i].kind {
+            JointKind::Revolute => kin.joint_frame(i).0.column(2).into_owned(),
+            JointKind::Prismatic => Vec3::zeros(),
+        };
+        let dv = z.cross(&suf_v[i]) + pre_w.cross(&col_v(i));
+        let dw = z.cross(&suf_w[i]);
+        g[i] = uv.dot(&dv) + uw.dot(&dw);
+        pre_w += col_w(i) * v[i];
+    }
+    g
+}
+
 /// Value of a declared factor `s_k(q)`.
 pub fn measure_value(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> f64 {
     match d.measure {
