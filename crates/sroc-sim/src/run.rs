@@ -179,6 +179,22 @@ impl Rng {
 }
 
 /// Runs the simulation; returns the per-tick records and the summary.
+///
+/// ```
+/// use sroc::{control::SrOsc, model::robots, spatial::Vec3};
+/// use sroc_sim::{simulate, trajectory::{MoveFrame, Segment, Trajectory}, Simulation};
+/// let arm = robots::planar2();
+/// let q0 = arm.pose("bent").unwrap();
+/// let path = [
+///     Segment::Cartesian { duration: 0.5, translation: Vec3::new(0.05, 0.0, 0.0), axis: Vec3::z(), angle: 0.0, frame: MoveFrame::Base },
+///     Segment::Hold { duration: 1.0 },
+/// ];
+/// let trajectory = Trajectory::new(&arm, &q0, &path);
+/// let mut sim = Simulation::new(arm, q0, Box::new(SrOsc::default()), trajectory);
+/// let (records, summary) = simulate(&mut sim).unwrap();
+/// assert_eq!(records.len(), 1501); // 1.5 s at 1 kHz, both ends
+/// assert!(!summary.diverged && summary.max_position_error_m < 1e-3);
+/// ```
 pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError> {
     let invalid = |key: &str, message: String| SimError::Invalid { key: key.into(), message };
     if !(sim.control_dt > 0.0 && sim.plant_dt > 0.0 && sim.plant_dt <= sim.control_dt) {

@@ -166,6 +166,19 @@ pub struct Output {
 
 /// A task-space controller. One `tick` per control period; implementations never allocate and
 /// never return non-finite commands for finite inputs.
+///
+/// ```
+/// use sroc::control::{by_name, JointState, TaskReference, NAMES};
+/// let puma = sroc::model::robots::puma560();
+/// let q = puma.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 1.1, -0.4]).unwrap();
+/// let state = JointState { q, qd: sroc::JVec::zeros() };
+/// let reference = TaskReference::hold(&puma, &q);
+/// for name in NAMES {
+///     let mut c = by_name(name).unwrap();
+///     let out = c.tick(&puma, &state, &reference);
+///     assert!(out.command.iter().all(|x| x.is_finite()), "{name}");
+/// }
+/// ```
 pub trait Controller {
     /// Name as used by the CLI and scenario files.
     fn name(&self) -> &'static str;
@@ -199,6 +212,17 @@ pub struct TickData {
 }
 
 /// Computes [`TickData`].
+///
+/// ```
+/// use sroc::control::{tick_data, Gains, JointState, TaskReference};
+/// let puma = sroc::model::robots::puma560();
+/// let q = puma.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 1.1, -0.4]).unwrap();
+/// let mut r = TaskReference::hold(&puma, &q);
+/// r.position.x += 0.01; // 1 cm ahead along base x
+/// let td = tick_data(&puma, &JointState { q, qd: sroc::JVec::zeros() }, &r, &Gains::default());
+/// assert!((td.error[0] - 0.01).abs() < 1e-12);
+/// assert!((td.xdd_star[0] - 400.0 * 0.01).abs() < 1e-9); // ẍ* = K_p e at rest
+/// ```
 pub fn tick_data(model: &Model, state: &JointState, reference: &TaskReference, gains: &Gains) -> TickData {
     let (kin, a, nle) = kinematics_and_dynamics(model, &state.q, &state.qd);
     let pt = Point::control_point(model);
@@ -298,6 +322,16 @@ impl OperationalSpace {
 /// reflecting them onto the first `d` axes, the last `m − d` columns of `Q` span their orthogonal
 /// complement. Directions (numerically) spanned by earlier ones are skipped. Returns `(S, r)`;
 /// with nothing removed, `S = I`.
+///
+/// ```
+/// use sroc::{control::retained_basis, spatial::Vec6};
+/// let lost = Vec6::new(0.0, 0.0, 0.0, 1.0, 0.0, 0.0); // rotation about x lost
+/// let (s, r) = retained_basis(6, &[lost]);
+/// assert_eq!(r, 5);
+/// let s5 = s.fixed_view::<6, 5>(0, 0);
+/// assert!((s5.transpose() * lost).norm() < 1e-15);
+/// assert!((s5.transpose() * s5 - nalgebra::Matrix5::identity()).norm() < 1e-14);
+/// ```
 pub fn retained_basis(m: usize, removed: &[Vec6]) -> (Mat6, usize) {
     let m = m.min(6);
     if removed.is_empty() {
@@ -346,6 +380,21 @@ pub fn retained_basis(m: usize, removed: &[Vec6]) -> (Mat6, usize) {
 
 /// Builds the operational space of the task retained by basis `s` (`r` columns), with damping
 /// `λ²` added to `Λ_C⁻¹` (0 for the exact formulation). `chol_a` factors the joint-space inertia.
+///
+/// ```
+/// use sroc::control::*;
+/// use sroc::linalg::SmallCholesky;
+/// let puma = sroc::model::robots::puma560();
+/// let q = puma.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 1.1, -0.4]).unwrap();
+/// let td = tick_data(&puma, &JointState { q, qd: sroc::JVec::zeros() }, &TaskReference::hold(&puma, &q), &Gains::default());
+/// let chol = SmallCholesky::factor(&td.a, 6).unwrap();
+/// let (s, r) = retained_basis(6, &[]);
+/// let os = operational_space(&td, &chol, &s, r, 0.0);
+/// // Λ = (J A⁻¹ Jᵀ)⁻¹: Λ (J A⁻¹ Jᵀ) = I.
+/// let a_inv = td.a.try_inverse().unwrap();
+/// let linv = os.jc * a_inv * os.jc.transpose();
+/// assert!((os.lambda() * linv - sroc::spatial::Mat6::identity()).norm() < 1e-9);
+/// ```
 pub fn operational_space(td: &TickData, chol_a: &SmallCholesky<MAX_DOF>, s: &Mat6, r: usize, damping_sq: f64) -> OperationalSpace {
     let m = td.task.m;
     // S has zero columns past r and the packed J zero rows past m, so J_C = Sᵀ J is exact as
