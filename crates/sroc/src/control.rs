@@ -48,7 +48,7 @@
 //!   `1 − β_k`. Every term is finite in the band (`|s_k| ≥ inner·s0_k > 0`) and the weights are
 //!   C¹ in `q`, so `τ(q)` is continuous across the region boundary.
 
-use crate::dynamics::kinematics_and_dynamics;
+use crate::dynamics::kinematics_and_dynamics_into;
 use crate::kinematics::{bias_acceleration, forward_kinematics, Kinematics, Point};
 use crate::linalg::SmallCholesky;
 use crate::linalg::{svd, Svd};
@@ -224,23 +224,49 @@ pub struct TickData {
 /// assert!((td.xdd_star[0] - 400.0 * 0.01).abs() < 1e-9); // ẍ* = K_p e at rest
 /// ```
 pub fn tick_data(model: &Model, state: &JointState, reference: &TaskReference, gains: &Gains) -> TickData {
-    let (kin, a, nle) = kinematics_and_dynamics(model, &state.q, &state.qd);
-    let pt = Point::control_point(model);
-    let (r, p) = kin.point_frame(model, &pt);
-    let task = task_jacobian(model, &kin);
-    let xd = task.full * state.qd;
-    let dphi = orientation_error(&r, &reference.rotation);
-    let dp = reference.position - p;
-    let error = Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z);
-    let bias = bias_acceleration(model, &kin, &state.qd, &pt);
-    let mut jdot_qd = Vec6::zeros();
-    for k in 0..task.m {
-        jdot_qd[k] = bias[task.rows[k]];
-    }
-    let mut td =
-        TickData { kin, task, jdot_qd, a, nle, error, xdd_star: Vec6::zeros(), velocity_command: Vec6::zeros(), xd, reference: *reference };
-    td.command(gains);
+    let mut td = TickData::default();
+    td.fill(model, state, reference, gains);
     td
+}
+
+impl Default for TickData {
+    /// An empty value (no joints) to be filled by [`TickData::fill`].
+    fn default() -> Self {
+        TickData {
+            kin: Kinematics::empty(),
+            task: TaskJacobian { m: 0, rows: [0; 6], j: Jac::zeros(), full: Jac::zeros() },
+            jdot_qd: Vec6::zeros(),
+            a: JMat::identity(),
+            nle: JVec::zeros(),
+            error: Vec6::zeros(),
+            xdd_star: Vec6::zeros(),
+            velocity_command: Vec6::zeros(),
+            xd: Vec6::zeros(),
+            reference: TaskReference { position: Vec3::zeros(), rotation: Mat3::identity(), twist: Vec6::zeros(), accel: Vec6::zeros() },
+        }
+    }
+}
+
+impl TickData {
+    /// [`tick_data`] in place: controllers keep one `TickData` as their workspace, so the tick
+    /// writes its intermediate results where they stay instead of moving kilobytes around.
+    pub fn fill(&mut self, model: &Model, state: &JointState, reference: &TaskReference, gains: &Gains) {
+        kinematics_and_dynamics_into(model, &state.q, &state.qd, &mut self.kin, &mut self.a, &mut self.nle);
+        let pt = Point::control_point(model);
+        let (r, p) = self.kin.point_frame(model, &pt);
+        self.task = task_jacobian(model, &self.kin);
+        self.xd = self.task.full * state.qd;
+        let dphi = orientation_error(&r, &reference.rotation);
+        let dp = reference.position - p;
+        self.error = Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z);
+        let bias = bias_acceleration(model, &self.kin, &state.qd, &pt);
+        self.jdot_qd = Vec6::zeros();
+        for k in 0..self.task.m {
+            self.jdot_qd[k] = bias[self.task.rows[k]];
+        }
+        self.reference = *reference;
+        self.command(gains);
+    }
 }
 
 impl TickData {
@@ -396,22 +422,51 @@ pub fn retained_basis(m: usize, removed: &[Vec6]) -> (Mat6, usize) {
 /// assert!((os.lambda() * linv - sroc::spatial::Mat6::identity()).norm() < 1e-9);
 /// ```
 pub fn operational_space(td: &TickData, chol_a: &SmallCholesky<MAX_DOF>, s: &Mat6, r: usize, damping_sq: f64) -> OperationalSpace {
-    let m = td.task.m;
-    // S has zero columns past r and the packed J zero rows past m, so J_C = Sᵀ J is exact as
-    // one fixed-size product (rows past r zero).
-    let jc = if r == m && *s == Mat6::identity() { td.task.j } else { s.tr_mul(&td.task.j) };
-    // With A = L Lᵀ and Y = L⁻¹ J_Cᵀ: Λ_C⁻¹ = Yᵀ Y and A⁻¹ J_Cᵀ = L⁻ᵀ Y.
-    let y = chol_a.forward_columns(&jc.transpose(), r);
-    let a_inv_jct = chol_a.backward_columns(&y, r);
-    let mut linv = y.tr_mul(&y);
-    for i in 0..6 {
-        if i < r {
-            linv[(i, i)] += damping_sq;
+    let mut os = OperationalSpace::default();
+    operational_space_into(&mut os, td, chol_a, s, r, damping_sq);
+    os
+}
+
+impl Default for OperationalSpace {
+    /// An empty space (rank 0), to be filled by [`operational_space_into`].
+    fn default() -> Self {
+        OperationalSpace {
+            r: 0,
+            s: Mat6::identity(),
+            jc: Jac::zeros(),
+            a_inv_jct: JacT::zeros(),
+            lambda_inv: None,
+            condition: 1.0,
+            ok: false,
         }
     }
-    let lambda_inv = SmallCholesky::factor(&linv, r);
-    let condition = lambda_inv.map_or(f64::INFINITY, |c| c.condition_estimate());
-    OperationalSpace { r, s: *s, jc, a_inv_jct, lambda_inv, condition, ok: lambda_inv.is_some() }
+}
+
+/// [`operational_space`] written into an existing value (a controller's workspace).
+pub fn operational_space_into(
+    os: &mut OperationalSpace,
+    td: &TickData,
+    chol_a: &SmallCholesky<MAX_DOF>,
+    s: &Mat6,
+    r: usize,
+    damping_sq: f64,
+) {
+    let m = td.task.m;
+    os.r = r;
+    os.s = *s;
+    // S has zero columns past r and the packed J zero rows past m, so J_C = Sᵀ J is exact as
+    // one fixed-size product (rows past r zero).
+    os.jc = if r == m && *s == Mat6::identity() { td.task.j } else { s.tr_mul(&td.task.j) };
+    // With A = L Lᵀ and Y = L⁻¹ J_Cᵀ: Λ_C⁻¹ = Yᵀ Y and A⁻¹ J_Cᵀ = L⁻ᵀ Y.
+    let y = chol_a.forward_columns(&os.jc.transpose(), r);
+    os.a_inv_jct = chol_a.backward_columns(&y, r);
+    let mut linv = y.tr_mul(&y);
+    for i in 0..r.min(6) {
+        linv[(i, i)] += damping_sq;
+    }
+    os.lambda_inv = SmallCholesky::factor(&linv, r);
+    os.condition = os.lambda_inv.as_ref().map_or(f64::INFINITY, |c| c.condition_estimate());
+    os.ok = os.lambda_inv.is_some();
 }
 
 fn factor_a(td: &TickData, n: usize) -> Option<SmallCholesky<MAX_DOF>> {
@@ -800,12 +855,22 @@ pub struct SrOsc {
     pub options: SrOscOptions,
     sense: [f64; MAX_SINGULARITIES],
     side: [f64; MAX_SINGULARITIES],
+    /// Workspace: the tick's intermediate results, written in place each tick.
+    ws: TickData,
+    /// Workspace: the fully collapsed operational space of the tick.
+    os_all: OperationalSpace,
 }
 
 impl SrOsc {
     /// A controller with the given options.
     pub fn new(options: SrOscOptions) -> Self {
-        SrOsc { options, sense: [0.0; MAX_SINGULARITIES], side: [0.0; MAX_SINGULARITIES] }
+        SrOsc {
+            options,
+            sense: [0.0; MAX_SINGULARITIES],
+            side: [0.0; MAX_SINGULARITIES],
+            ws: TickData::default(),
+            os_all: OperationalSpace::default(),
+        }
     }
     /// `sr-osc-svd`: lost directions from the SVD (generic robots).
     pub fn svd(sigma0: f64) -> Self {
@@ -1084,31 +1149,32 @@ impl Controller for SrOsc {
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
-        let mut td = tick_data(model, state, reference, &o.gains);
+        let SrOsc { sense: self_sense, side: self_side, ws: td, os_all, .. } = self;
+        td.fill(model, state, reference, &o.gains);
         let values = catalog_values(model, &td.kin);
-        update_sides(model, &values, o.workspace_limit, &mut self.side);
+        update_sides(model, &values, o.workspace_limit, self_side);
         let svd_mode = !matches!(o.source, DirectionSource::Catalog) || model.singularities().is_empty();
         let sigma0 = match o.source {
             DirectionSource::Svd { sigma0 } => sigma0,
             DirectionSource::Catalog => 0.02,
         };
         let sv = if svd_mode { Some(svd(&td.task.j, td.task.m, model.dof())) } else { None };
-        let sm = sv.as_ref().and_then(|sv| sigma_min_pair(model, &td, sv));
+        let sm = sv.as_ref().and_then(|sv| sigma_min_pair(model, td, sv));
         if let Some(sm) = &sm {
-            apply_svd_workspace_limit(&mut td, &o.gains, o.workspace_limit, sigma0, sm);
+            apply_svd_workspace_limit(td, &o.gains, o.workspace_limit, sigma0, sm);
         } else {
-            apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &values, &self.side);
+            apply_workspace_limit(model, td, &o.gains, o.workspace_limit, &values, &*self_side);
         }
-        let mut d = base_diagnostics(&td);
-        let Some(chol) = factor_a(&td, model.dof()) else {
+        let mut d = base_diagnostics(td);
+        let Some(chol) = factor_a(td, model.dof()) else {
             d.health = Health::Singular;
             return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
         };
-        let (lost, nl) = lost_directions(model, &td, &o, &values, sv.as_ref(), &mut d);
+        let (lost, nl) = lost_directions(model, td, &o, &values, sv.as_ref(), &mut d);
         // Forget the turning sense of singularities no longer taking part.
         for k in 0..MAX_SINGULARITIES {
             if !lost.iter().take(nl).any(|l| l.catalog == Some(k)) {
-                self.sense[k] = 0.0;
+                self_sense[k] = 0.0;
             }
         }
         // Always removed (β = 0) and blending (0 < β < 1) directions.
@@ -1128,7 +1194,7 @@ impl Controller for SrOsc {
         // Subset `mask` of the blending directions removed (on top of the always removed
         // ones), with its blend weight. The full subset is also the space the null motion is
         // designed in, so it is built first and reused.
-        let subset_space = |mask: usize| -> (OperationalSpace, f64) {
+        let subset_space = |mask: usize, os: &mut OperationalSpace| -> f64 {
             let mut w = 1.0;
             let mut dirs = [Vec6::zeros(); MAX_SINGULARITIES + 2];
             dirs[..na].copy_from_slice(&always[..na]);
@@ -1143,10 +1209,12 @@ impl Controller for SrOsc {
                 }
             }
             let (sb, r) = retained_basis(td.task.m, &dirs[..nd]);
-            (operational_space(&td, &chol, &sb, r, 0.0), w)
+            operational_space_into(os, td, &chol, &sb, r, 0.0);
+            w
         };
         let all_mask = (1usize << nb) - 1;
-        let (os_all, w_all) = subset_space(all_mask);
+        let w_all = subset_space(all_mask, os_all);
+        let os_all: &OperationalSpace = os_all;
         // τ₀ = −A (Σ (1−β_k) ∇v₀_k + D q̇), only when some direction is (partly) removed.
         let mut tau0 = JVec::zeros();
         if let NullMotion::On { gain, damping } = o.null_motion {
@@ -1160,16 +1228,16 @@ impl Controller for SrOsc {
                         let decl = &model.singularities()[k];
                         // Exactly singular (and at rest) the sense cannot be decided: skip the test.
                         let decidable = values[k].abs() > 1e-12 * decl.threshold;
-                        if decl.kind == SingularityType::II && self.sense[k] == 0.0 && os_all.ok && decidable {
+                        if decl.kind == SingularityType::II && self_sense[k] == 0.0 && os_all.ok && decidable {
                             let mut push = JVec::zeros();
                             push[decl.associated_joint] = 1.0;
                             let dq = chol.solve(&os_all.project_null(&(td.a * push)));
-                            if let Some(sense) = turning_sense(&td, &l.dir_base, &dq) {
-                                self.sense[k] = sense;
+                            if let Some(sense) = turning_sense(td, &l.dir_base, &dq) {
+                                self_sense[k] = sense;
                             }
                         }
-                        let sense = potential_sense(decl.kind, self.side[k], self.sense[k]);
-                        grad += potential_gradient(model, &td, k, values[k], &l.dir_base, gain, sense) * w;
+                        let sense = potential_sense(decl.kind, self_side[k], self_sense[k]);
+                        grad += potential_gradient(model, td, k, values[k], &l.dir_base, gain, sense) * w;
                     }
                 }
                 // SVD source: drive σ_min back up to σ0 (the type I potential on σ_min).
@@ -1203,13 +1271,16 @@ impl Controller for SrOsc {
             }
             let nt = if nl > 0 { os.project_null(&tau0) } else { JVec::zeros() };
             null_applied += nt * w;
-            cmd += (task_torque(&td, os) + nt) * w;
+            cmd += (task_torque(td, os) + nt) * w;
         };
-        for mask in 0..all_mask {
-            let (os, w) = subset_space(mask);
-            accumulate(&os, w);
+        if all_mask > 0 {
+            let mut os = OperationalSpace::default();
+            for mask in 0..all_mask {
+                let w = subset_space(mask, &mut os);
+                accumulate(&os, w);
+            }
         }
-        accumulate(&os_all, w_all);
+        accumulate(os_all, w_all);
         cmd += td.nle;
         d.blend = lost.iter().take(nl).map(|l| l.beta).fold(1.0, f64::min);
         d.lambda_condition = worst_cond;

@@ -171,9 +171,26 @@ pub fn nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> JVec {
 /// assert!((a - crba(&p, &q)).norm() < 1e-14 && (nle - nonlinear_effects(&p, &q, &qd)).norm() < 1e-12);
 /// ```
 pub fn kinematics_and_dynamics(model: &Model, q: &JVec, qd: &JVec) -> (crate::kinematics::Kinematics, JMat, JVec) {
+    let mut kin = crate::kinematics::Kinematics::empty();
+    let (mut a, mut nle) = (JMat::zeros(), JVec::zeros());
+    kinematics_and_dynamics_into(model, q, qd, &mut kin, &mut a, &mut nle);
+    (kin, a, nle)
+}
+
+/// [`kinematics_and_dynamics`] writing into existing values (no moves of large results).
+#[inline]
+pub(crate) fn kinematics_and_dynamics_into(
+    model: &Model,
+    q: &JVec,
+    qd: &JVec,
+    kin: &mut crate::kinematics::Kinematics,
+    a: &mut JMat,
+    nle: &mut JVec,
+) {
     let rel = relative(model, q);
-    let kin = crate::kinematics::Kinematics::from_relative(model.dof(), q, &rel.r, &rel.p);
-    (kin, crba_rel(model, &rel), rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()))
+    kin.fill_from_relative(model.dof(), q, &rel.r, &rel.p);
+    *a = crba_rel(model, &rel);
+    *nle = rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity());
 }
 
 /// `A(q)` and `b(q, q̇) + g(q)` together ([`crba`] and [`nonlinear_effects`] sharing one

@@ -156,18 +156,23 @@ pub(crate) fn mul_rz(r: &Mat3, s: f64, c: f64) -> Mat3 {
 }
 
 impl Kinematics {
+    /// An empty value (no joints), to be filled in place.
+    pub(crate) fn empty() -> Kinematics {
+        Kinematics { n: 0, q: JVec::zeros(), rot: [Mat3::identity(); MAX_DOF], pos: [Vec3::zeros(); MAX_DOF] }
+    }
+
     /// Builds the world poses from relative joint transforms `ⁱ⁻¹R_i`, `ⁱ⁻¹p_i` (as the dynamics
-    /// compute them), so one pass of sines and cosines serves both.
-    pub(crate) fn from_relative(n: usize, q: &JVec, rel_r: &[Mat3; MAX_DOF], rel_p: &[Vec3; MAX_DOF]) -> Kinematics {
-        let mut k = Kinematics { n, q: *q, rot: [Mat3::identity(); MAX_DOF], pos: [Vec3::zeros(); MAX_DOF] };
+    /// compute them), in place, so one pass of sines and cosines serves both.
+    pub(crate) fn fill_from_relative(&mut self, n: usize, q: &JVec, rel_r: &[Mat3; MAX_DOF], rel_p: &[Vec3; MAX_DOF]) {
+        self.n = n;
+        self.q = *q;
         let (mut r, mut p) = (Mat3::identity(), Vec3::zeros());
         for i in 0..n {
             p += r * rel_p[i];
             r *= rel_r[i];
-            k.rot[i] = r;
-            k.pos[i] = p;
+            self.rot[i] = r;
+            self.pos[i] = p;
         }
-        k
     }
 
     /// Number of joints.
