@@ -1172,9 +1172,9 @@ impl Controller for SrOsc {
         };
         let (lost, nl) = lost_directions(model, td, &o, &values, sv.as_ref(), &mut d);
         // Forget the turning sense of singularities no longer taking part.
-        for k in 0..MAX_SINGULARITIES {
+        for (k, sense) in self_sense.iter_mut().enumerate() {
             if !lost.iter().take(nl).any(|l| l.catalog == Some(k)) {
-                self_sense[k] = 0.0;
+                *sense = 0.0;
             }
         }
         // Always removed (β = 0) and blending (0 < β < 1) directions.
