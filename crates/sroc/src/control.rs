@@ -770,13 +770,31 @@ impl Default for WorkspaceLimit {
     }
 }
 
-/// `s_k(q)` of every declared singularity, evaluated once per tick.
-fn catalog_values(model: &Model, kin: &Kinematics) -> [f64; MAX_SINGULARITIES] {
-    let mut v = [0.0; MAX_SINGULARITIES];
-    for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
-        v[k] = crate::singularity::measure_value(model, kin, decl);
+/// Per-tick evaluation of the declared catalog: every factor `s_k(q)` once, and a factor's lost
+/// direction and gradient on first use, so the workspace limit, the region collapse and the null
+/// potential never evaluate the same thing twice in a tick.
+struct CatalogEval {
+    values: [f64; MAX_SINGULARITIES],
+    dirs: [Option<Vec6>; MAX_SINGULARITIES],
+    grads: [Option<JVec>; MAX_SINGULARITIES],
+}
+
+impl CatalogEval {
+    fn new(model: &Model, kin: &Kinematics) -> Self {
+        let mut values = [0.0; MAX_SINGULARITIES];
+        for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
+            values[k] = crate::singularity::measure_value(model, kin, decl);
+        }
+        CatalogEval { values, dirs: [None; MAX_SINGULARITIES], grads: [None; MAX_SINGULARITIES] }
     }
-    v
+    /// Lost direction of singularity `k`, base frame.
+    fn direction(&mut self, model: &Model, kin: &Kinematics, k: usize) -> Vec6 {
+        *self.dirs[k].get_or_insert_with(|| direction_base(model, kin, &model.singularities()[k]))
+    }
+    /// `∇s_k`.
+    fn gradient(&mut self, model: &Model, kin: &Kinematics, k: usize) -> JVec {
+        *self.grads[k].get_or_insert_with(|| measure_gradient(model, kin, &model.singularities()[k]))
+    }
 }
 
 fn update_sides(model: &Model, values: &[f64; MAX_SINGULARITIES], limit: WorkspaceLimit, side: &mut [f64; MAX_SINGULARITIES]) {
@@ -797,7 +815,7 @@ fn apply_workspace_limit(
     td: &mut TickData,
     gains: &Gains,
     limit: WorkspaceLimit,
-    values: &[f64; MAX_SINGULARITIES],
+    cat: &mut CatalogEval,
     side: &[f64; MAX_SINGULARITIES],
 ) {
     let WorkspaceLimit::On { margin } = limit else { return };
@@ -806,12 +824,12 @@ fn apply_workspace_limit(
             continue;
         }
         // Signed distance on the side the arm came from (negative once it has crossed).
-        let s = values[k] * side[k];
+        let s = cat.values[k] * side[k];
         let s0 = decl.threshold;
         if s >= (1.0 + margin) * s0 {
             continue;
         }
-        let u6 = direction_base(model, &td.kin, decl);
+        let u6 = cat.direction(model, &td.kin, k);
         let u = td.pack(&u6);
         if u.norm() < 1e-9 {
             continue;
@@ -822,7 +840,7 @@ fn apply_workspace_limit(
         let g = j * j.transpose();
         let Some(c) = SmallCholesky::factor(&g, td.task.m) else { continue };
         let qd_u = j.transpose() * c.solve(&u);
-        let grad = measure_gradient(model, &td.kin, decl) * side[k];
+        let grad = cat.gradient(model, &td.kin, k) * side[k];
         let mut toward = -(grad.dot(&qd_u)).signum();
         if toward == 0.0 {
             toward = 1.0;
@@ -976,7 +994,7 @@ fn lost_directions(
     model: &Model,
     td: &TickData,
     opts: &SrOscOptions,
-    values: &[f64; MAX_SINGULARITIES],
+    cat: &mut CatalogEval,
     sv: Option<&Svd>,
     d: &mut Diagnostics,
 ) -> ([Lost; MAX_SINGULARITIES], usize) {
@@ -987,11 +1005,11 @@ fn lost_directions(
     let use_catalog = matches!(opts.source, DirectionSource::Catalog) && !model.singularities().is_empty();
     if use_catalog {
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
-            let s = values[k];
+            let s = cat.values[k];
             d.active[k] = s.abs() <= decl.threshold;
             let beta = weight(s.abs(), decl.threshold);
             if beta < 1.0 {
-                let dir_base = direction_base(model, &td.kin, decl);
+                let dir_base = cat.direction(model, &td.kin, k);
                 let dir = td.pack(&dir_base);
                 if dir.norm() > 1e-9 {
                     out[c] = Lost { dir: dir.normalize(), dir_base, beta, catalog: Some(k) };
@@ -1074,15 +1092,15 @@ fn potential_sense(kind: SingularityType, side: f64, sense: f64) -> f64 {
 
 /// Gradient `∇v₀` of one catalog singularity's null potential (see the module docs); `sense`
 /// (±1) is the turning sense of a type II null motion near alignment.
-fn potential_gradient(model: &Model, td: &TickData, k: usize, value: f64, d6: &Vec6, gain: f64, sense: f64) -> JVec {
+fn potential_gradient(model: &Model, td: &TickData, k: usize, cat: &mut CatalogEval, d6: &Vec6, gain: f64, sense: f64) -> JVec {
     let decl = &model.singularities()[k];
     match decl.kind {
         SingularityType::I => {
             // `sense` is the side the arm came from: drive s back to sense · s0.
-            let s = value;
+            let s = cat.values[k];
             let s0 = decl.threshold;
             let target = sense * s0;
-            let g = measure_gradient(model, &td.kin, decl);
+            let g = cat.gradient(model, &td.kin, k);
             let g2 = g.norm_squared();
             if g2 < 1e-18 {
                 return JVec::zeros();
@@ -1151,8 +1169,8 @@ impl Controller for SrOsc {
         let o = self.options;
         let SrOsc { sense: self_sense, side: self_side, ws: td, os_all, .. } = self;
         td.fill(model, state, reference, &o.gains);
-        let values = catalog_values(model, &td.kin);
-        update_sides(model, &values, o.workspace_limit, self_side);
+        let mut cat = CatalogEval::new(model, &td.kin);
+        update_sides(model, &cat.values, o.workspace_limit, self_side);
         let svd_mode = !matches!(o.source, DirectionSource::Catalog) || model.singularities().is_empty();
         let sigma0 = match o.source {
             DirectionSource::Svd { sigma0 } => sigma0,
@@ -1163,14 +1181,14 @@ impl Controller for SrOsc {
         if let Some(sm) = &sm {
             apply_svd_workspace_limit(td, &o.gains, o.workspace_limit, sigma0, sm);
         } else {
-            apply_workspace_limit(model, td, &o.gains, o.workspace_limit, &values, &*self_side);
+            apply_workspace_limit(model, td, &o.gains, o.workspace_limit, &mut cat, &*self_side);
         }
         let mut d = base_diagnostics(td);
         let Some(chol) = factor_a(td, model.dof()) else {
             d.health = Health::Singular;
             return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
         };
-        let (lost, nl) = lost_directions(model, td, &o, &values, sv.as_ref(), &mut d);
+        let (lost, nl) = lost_directions(model, td, &o, &mut cat, sv.as_ref(), &mut d);
         // Forget the turning sense of singularities no longer taking part.
         for (k, sense) in self_sense.iter_mut().enumerate() {
             if !lost.iter().take(nl).any(|l| l.catalog == Some(k)) {
@@ -1227,7 +1245,7 @@ impl Controller for SrOsc {
                     if let Some(k) = l.catalog {
                         let decl = &model.singularities()[k];
                         // Exactly singular (and at rest) the sense cannot be decided: skip the test.
-                        let decidable = values[k].abs() > 1e-12 * decl.threshold;
+                        let decidable = cat.values[k].abs() > 1e-12 * decl.threshold;
                         if decl.kind == SingularityType::II && self_sense[k] == 0.0 && os_all.ok && decidable {
                             let mut push = JVec::zeros();
                             push[decl.associated_joint] = 1.0;
@@ -1237,7 +1255,7 @@ impl Controller for SrOsc {
                             }
                         }
                         let sense = potential_sense(decl.kind, self_side[k], self_sense[k]);
-                        grad += potential_gradient(model, td, k, values[k], &l.dir_base, gain, sense) * w;
+                        grad += potential_gradient(model, td, k, &mut cat, &l.dir_base, gain, sense) * w;
                     }
                 }
                 // SVD source: drive σ_min back up to σ0 (the type I potential on σ_min).
@@ -1384,9 +1402,9 @@ impl Controller for SrRmrc {
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
         let mut td = tick_data(model, state, reference, &o.gains);
-        let values = catalog_values(model, &td.kin);
-        update_sides(model, &values, o.workspace_limit, &mut self.side);
-        apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &values, &self.side);
+        let mut cat = CatalogEval::new(model, &td.kin);
+        update_sides(model, &cat.values, o.workspace_limit, &mut self.side);
+        apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &mut cat, &self.side);
         let mut d = base_diagnostics(&td);
         let sro = SrOscOptions {
             gains: o.gains,
@@ -1395,7 +1413,7 @@ impl Controller for SrRmrc {
             source: DirectionSource::Catalog,
             workspace_limit: o.workspace_limit,
         };
-        let (lost, nl) = lost_directions(model, &td, &sro, &values, None, &mut d);
+        let (lost, nl) = lost_directions(model, &td, &sro, &mut cat, None, &mut d);
         for k in 0..MAX_SINGULARITIES {
             if !lost.iter().take(nl).any(|l| l.catalog == Some(k)) {
                 self.sense[k] = 0.0;
@@ -1411,7 +1429,7 @@ impl Controller for SrRmrc {
             for l in lost.iter().take(nl) {
                 if let Some(k) = l.catalog {
                     let decl = &model.singularities()[k];
-                    let decidable = values[k].abs() > 1e-12 * decl.threshold;
+                    let decidable = cat.values[k].abs() > 1e-12 * decl.threshold;
                     if decl.kind == SingularityType::II && self.sense[k] == 0.0 && decidable {
                         let mut push = JVec::zeros();
                         push[decl.associated_joint] = 1.0;
@@ -1423,7 +1441,7 @@ impl Controller for SrRmrc {
                         }
                     }
                     let sense = potential_sense(decl.kind, self.side[k], self.sense[k]);
-                    v0 -= potential_gradient(model, &td, k, values[k], &l.dir_base, gain, sense) * (1.0 - l.beta);
+                    v0 -= potential_gradient(model, &td, k, &mut cat, &l.dir_base, gain, sense) * (1.0 - l.beta);
                 }
             }
         }

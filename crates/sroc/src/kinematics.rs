@@ -358,7 +358,6 @@ mod tests {
             let pt = Point::control_point(&m);
             let kin = forward_kinematics(&m, &q0);
             let j = jacobian(&m, &kin, &pt, Expressed::Base);
-            let t0 = kin.pose(&m, &pt);
             let h = 1e-6;
             for i in 0..n {
                 let (mut qp, mut qm) = (q0, q0);
@@ -372,7 +371,6 @@ mod tests {
                 assert!((dv - col.fixed_rows::<3>(0)).norm() < 1e-8, "{} v col {i}", m.name());
                 assert!((dr - col.fixed_rows::<3>(3)).norm() < 1e-8, "{} w col {i}", m.name());
             }
-            let _ = t0;
         }
     }
 

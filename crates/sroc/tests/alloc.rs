@@ -1,12 +1,16 @@
-//! Proves that the kinematics and dynamics kernels never touch the heap.
+//! Proves that the kinematics and dynamics kernels, the singularity identification functions and
+//! every controller tick never touch the heap.
 //!
 //! A counting `#[global_allocator]` wraps the system allocator. Counting is per thread (a
 //! thread-local flag and count) and enabled only around the calls under test, so neither the
 //! test harness nor other test threads can interfere; models and inputs are built beforehand.
 
+use sroc::control::{by_name, JointState, TaskReference, NAMES};
 use sroc::dynamics::{coriolis_torque, crba, forward_dynamics, gravity_torque, kinetic_energy, nonlinear_effects, potential_energy, rnea};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
 use sroc::model::{robots, Model};
+use sroc::singularity::{classify, measures, region_state};
+use sroc::spatial::Vec6;
 use sroc::JVec;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -101,5 +105,35 @@ fn kernels_do_not_allocate() {
         assert_no_alloc(m, "forward_dynamics", || forward_dynamics(m, black_box(&q), &qd, &tau).unwrap());
         assert_no_alloc(m, "kinetic_energy", || kinetic_energy(m, black_box(&q), &qd));
         assert_no_alloc(m, "potential_energy", || potential_energy(m, black_box(&q)));
+    }
+}
+
+#[test]
+fn control_ticks_and_identification_do_not_allocate() {
+    let p = robots::puma560();
+    let a = robots::planar2();
+    let cases = [
+        (&p, vec![0.3, -0.5, 0.4, 0.7, 1.1, -0.4]),    // outside every region
+        (&p, vec![0.3, -0.5, 0.4, 0.7, 0.03, -0.4]),   // inside wrist lock
+        (&p, vec![0.0; 6]),                            // exactly in wrist lock
+        (&p, vec![0.4, -0.6, 1.6177, 0.5, 0.0, -0.3]), // elbow and wrist
+        (&a, vec![0.3, 1.2]),
+        (&a, vec![0.3, 0.0]), // exactly stretched
+    ];
+    for (m, q) in &cases {
+        let st = JointState { q: m.joint_vector("q", q).unwrap(), qd: m.joint_vector("qd", &vec![0.1; m.dof()]).unwrap() };
+        let mut r = TaskReference::hold(m, &st.q);
+        r.twist = Vec6::new(0.01, 0.02, 0.0, 0.1, 0.0, 0.0);
+        let kin = forward_kinematics(m, &st.q);
+        assert_eq!(allocations(|| measures(m, &kin)), 0, "measures");
+        assert_eq!(allocations(|| region_state(m, &kin)), 0, "region_state");
+        let d = &m.singularities()[0];
+        assert_eq!(allocations(|| classify(m, &st.q, d, 1e-9)), 0, "classify");
+        for name in NAMES {
+            let mut c = by_name(name).unwrap();
+            // Two ticks: the first may set controller state; neither may allocate.
+            assert_eq!(allocations(|| c.tick(m, &st, &r)), 0, "{name} at {q:?}");
+            assert_eq!(allocations(|| c.tick(m, &st, &r)), 0, "{name} at {q:?}");
+        }
     }
 }

@@ -40,7 +40,8 @@ proptest! {
         }
         let m = measures(&p, &kin);
         prop_assert!(m.s.is_finite() && m.sigma_min.is_finite());
-        let _ = region_state(&p, &kin);
+        let st = region_state(&p, &kin);
+        prop_assert!(st.entries().iter().all(|e| e.value.is_finite() && e.direction_base.iter().all(|x| x.is_finite())));
         let st = JointState { q, qd };
         let mut r = TaskReference::hold(&p, &q);
         r.position += Vec3::new(dp[0], dp[1], dp[2]);

@@ -3,7 +3,7 @@
 use sroc::kinematics::*;
 use sroc::model::{robots, SingularityType};
 use sroc::singularity::*;
-use sroc::spatial::{JVec, Mat3, Vec6};
+use sroc::spatial::{Mat3, Vec6};
 
 mod common;
 use common::lcg;
@@ -181,7 +181,6 @@ fn planar_arm_generic_measures() {
     assert!((m.s - 0.5 * 0.4 * 1.2f64.sin()).abs() < 1e-12, "det J = a1 a2 sin q2, got {}", m.s);
     let st = region_state(&a, &forward_kinematics(&a, &q));
     assert!((st.entries()[0].value - m.s).abs() < 1e-12);
-    let _ = JVec::zeros();
 }
 
 fn puma_without_shoulder_offset() -> sroc::Model {

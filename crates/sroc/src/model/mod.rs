@@ -458,24 +458,10 @@ impl Model {
         for (i, j) in out.joints.iter_mut().enumerate() {
             let (mut inl, mut b) = (j.inertial, j.viscous);
             f(i, &mut inl, &mut b);
-            let fld = |w: &str| format!("joint {} {w}", i + 1);
-            check_finite(&fld("mass"), &[inl.mass])?;
-            if inl.mass < 0.0 {
-                return Err(invalid(fld("mass"), format!("a mass ≥ 0 kg, got {}", inl.mass)));
-            }
-            check_finite(&fld("centre of mass"), inl.com.as_slice())?;
-            check_finite(&fld("inertia"), inl.inertia.as_slice())?;
-            check_inertia(&fld("inertia"), &inl.inertia)?;
-            check_finite(&fld("viscous friction"), &[b])?;
-            if b < 0.0 {
-                return Err(invalid(fld("viscous friction"), format!("≥ 0, got {b}")));
-            }
-            let post = j.joint_to_link;
-            let rp = rotation(&post);
+            check_link_dynamics(i, &inl, b)?;
+            (j.com, j.inertia_com) = inertial_in_joint_frame(&j.joint_to_link, &inl);
             j.inertial = inl;
             j.mass = inl.mass;
-            j.com = post * nalgebra::Point3::from(inl.com) - nalgebra::Point3::origin();
-            j.inertia_com = rp * inl.inertia * rp.transpose();
             j.viscous = b;
         }
         Ok(out)
@@ -662,20 +648,10 @@ impl ModelBuilder {
             let x = prev_post * pre;
             prev_post = post;
             let inl = &s.inertial;
-            check_finite(&f("mass"), &[inl.mass])?;
-            if inl.mass < 0.0 {
-                return Err(invalid(f("mass"), format!("a mass ≥ 0 kg, got {}", inl.mass)));
-            }
-            check_finite(&f("centre of mass"), inl.com.as_slice())?;
-            check_finite(&f("inertia"), inl.inertia.as_slice())?;
-            check_inertia(&f("inertia"), &inl.inertia)?;
+            check_link_dynamics(i, inl, s.viscous)?;
             check_finite(&f("rotor inertia"), &[s.drive.rotor_inertia, s.drive.gear_ratio])?;
             if s.drive.rotor_inertia < 0.0 {
                 return Err(invalid(f("rotor inertia"), format!("≥ 0, got {}", s.drive.rotor_inertia)));
-            }
-            check_finite(&f("viscous friction"), &[s.viscous])?;
-            if s.viscous < 0.0 {
-                return Err(invalid(f("viscous friction"), format!("≥ 0, got {}", s.viscous)));
             }
             let l = &s.limits;
             if l.lower.is_nan() || l.upper.is_nan() || l.lower > l.upper {
@@ -688,6 +664,7 @@ impl ModelBuilder {
                 return Err(invalid(f("torque limit"), format!("> 0, got {}", l.torque)));
             }
             let rp = rotation(&post);
+            let (com, inertia_com) = inertial_in_joint_frame(&post, inl);
             joints.push(Joint {
                 name: if s.name.is_empty() { format!("joint{}", i + 1) } else { s.name.clone() },
                 kind: s.kind,
@@ -695,12 +672,12 @@ impl ModelBuilder {
                 x_rot: rotation(&x),
                 x_pos: x.translation.vector,
                 joint_to_link: post,
-                link_rot: rotation(&post),
-                link_identity: post.translation.vector == Vec3::zeros() && rotation(&post) == Mat3::identity(),
+                link_rot: rp,
+                link_identity: post.translation.vector == Vec3::zeros() && rp == Mat3::identity(),
                 inertial: *inl,
                 mass: inl.mass,
-                com: post * nalgebra::Point3::from(inl.com) - nalgebra::Point3::origin(),
-                inertia_com: rp * inl.inertia * rp.transpose(),
+                com,
+                inertia_com,
                 drive: s.drive,
                 armature: s.drive.gear_ratio * s.drive.gear_ratio * s.drive.rotor_inertia,
                 viscous: s.viscous,
@@ -785,6 +762,30 @@ impl ModelBuilder {
         }
         Ok(Model { poses: self.poses, singularities: self.singularities, ..model })
     }
+}
+
+/// Validates a link's inertial parameters and viscous friction (joint `i`, 0-based).
+fn check_link_dynamics(i: usize, inl: &Inertial, viscous: f64) -> Result<(), ModelError> {
+    let f = |w: &str| format!("joint {} {w}", i + 1);
+    check_finite(&f("mass"), &[inl.mass])?;
+    if inl.mass < 0.0 {
+        return Err(invalid(f("mass"), format!("a mass ≥ 0 kg, got {}", inl.mass)));
+    }
+    check_finite(&f("centre of mass"), inl.com.as_slice())?;
+    check_finite(&f("inertia"), inl.inertia.as_slice())?;
+    check_inertia(&f("inertia"), &inl.inertia)?;
+    check_finite(&f("viscous friction"), &[viscous])?;
+    if viscous < 0.0 {
+        return Err(invalid(f("viscous friction"), format!("≥ 0, got {viscous}")));
+    }
+    Ok(())
+}
+
+/// Centre of mass and inertia about it, moved from the link frame into the joint frame
+/// (`P_i` = joint → link).
+fn inertial_in_joint_frame(joint_to_link: &Iso3, inl: &Inertial) -> (Vec3, Mat3) {
+    let rp = rotation(joint_to_link);
+    (joint_to_link * nalgebra::Point3::from(inl.com) - nalgebra::Point3::origin(), rp * inl.inertia * rp.transpose())
 }
 
 fn check_frame(field: &str, f: FrameId, n: usize) -> Result<(), ModelError> {
