@@ -6,7 +6,7 @@ use crate::args::{self};
 use crate::CliError;
 use clap::Args;
 use serde_json::json;
-use sroc::control::{by_name, JointState, TaskReference, NAMES};
+use sroc::control::{by_name, names, JointState, TaskReference};
 use sroc::dynamics::{crba, forward_dynamics, rnea};
 use sroc::kinematics::{forward_kinematics, jacobian, Expressed, Point};
 use sroc::singularity::{measures, region_state};
@@ -145,7 +145,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         let st = JointState { q, qd: v(0.1) };
         let mut r = TaskReference::hold(&model, &q);
         r.twist = Vec6::new(0.02, 0.01, 0.0, 0.1, 0.0, 0.0);
-        for name in NAMES {
+        for name in names() {
             let mut c = by_name(name)?;
             let ns = time(budget, || {
                 black_box(c.tick(&model, black_box(&st), &r));

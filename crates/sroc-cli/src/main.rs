@@ -61,6 +61,12 @@ impl From<sroc::ModelError> for CliError {
     }
 }
 
+impl From<sroc::control::OptionsError> for CliError {
+    fn from(e: sroc::control::OptionsError) -> Self {
+        CliError::Input(e.to_string())
+    }
+}
+
 impl From<sroc_io::IoError> for CliError {
     fn from(e: sroc_io::IoError) -> Self {
         CliError::Input(e.to_string())

@@ -16,7 +16,7 @@ fn bench_json_lists_kernels_and_every_controller_tick() {
     for k in ["fk", "jacobian", "rnea", "crba", "forward_dynamics"] {
         assert!(names.iter().any(|n| n == k), "missing {k} in {names:?}");
     }
-    for c in sroc::control::NAMES {
+    for c in sroc::control::names() {
         for region in ["inside", "outside"] {
             let n = format!("tick:{c}:{region}");
             assert!(names.contains(&n), "missing {n}");

@@ -9,5 +9,5 @@ pub mod scenario;
 
 pub mod trajectory;
 
-pub use run::{simulate, Record, SimError, Simulation, Summary};
+pub use run::{simulate, Record, SimError, Simulation, Summary, Timing};
 pub use scenario::{Scenario, ScenarioError};

@@ -196,22 +196,8 @@ impl Rng {
 /// assert!(!summary.diverged && summary.max_position_error_m < 1e-3);
 /// ```
 pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError> {
-    let invalid = |key: &str, message: String| SimError::Invalid { key: key.into(), message };
-    if !(sim.control_dt > 0.0 && sim.plant_dt > 0.0 && sim.plant_dt <= sim.control_dt) {
-        return Err(invalid("rates", format!("0 < plant_dt ≤ control_dt, got {} and {}", sim.plant_dt, sim.control_dt)));
-    }
-    let substeps = (sim.control_dt / sim.plant_dt).round() as usize;
-    if ((substeps as f64) * sim.plant_dt - sim.control_dt).abs() > 1e-9 * sim.control_dt {
-        return Err(invalid("rates.plant_dt", "plant_dt must divide control_dt".into()));
-    }
-    if !(sim.duration > 0.0 && sim.duration.is_finite()) {
-        return Err(invalid("duration", format!("a positive number of seconds, got {}", sim.duration)));
-    }
-    if sim.delay_ticks > 1 {
-        return Err(invalid("plant.delay_ticks", format!("0 or 1, got {}", sim.delay_ticks)));
-    }
+    let Timing { substeps, ticks } = sim.validate()?;
     let n = sim.model.dof();
-    let ticks = (sim.duration / sim.control_dt).round() as usize;
     let cp = Point::control_point(&sim.model);
     let axes = sim.model.task_axes();
     let mut rng = Rng(sim.noise.seed.max(1).wrapping_mul(0x9E3779B97F4A7C15) | 1);
@@ -391,7 +377,51 @@ fn summarise(sim: &Simulation, rec: &[Record], diagnosis: Option<String>, satura
     }
 }
 
+/// The step counts of a validated [`Simulation`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Timing {
+    /// Plant steps per control tick (`control_dt / plant_dt`).
+    pub substeps: usize,
+    /// Control ticks after the initial one (`duration / control_dt`).
+    pub ticks: usize,
+}
+
 impl Simulation {
+    /// Checks the settings (the one place they are validated; keys as in scenario files): both
+    /// periods in `(0, 0.1]` s with `plant_dt` dividing `control_dt`, a finite positive
+    /// duration, at most one tick of delay.
+    ///
+    /// ```
+    /// use sroc::{control::SrOsc, model::robots};
+    /// use sroc_sim::{trajectory::{Segment, Trajectory}, Simulation};
+    /// let arm = robots::planar2();
+    /// let q0 = arm.pose("bent").unwrap();
+    /// let trajectory = Trajectory::new(&arm, &q0, &[Segment::Hold { duration: 1.0 }]);
+    /// let mut sim = Simulation::new(arm, q0, Box::new(SrOsc::default()), trajectory);
+    /// assert_eq!(sim.validate().unwrap().substeps, 5); // 1 ms control, 0.2 ms plant
+    /// sim.plant_dt = 3e-4;
+    /// assert!(sim.validate().unwrap_err().to_string().starts_with("rates.plant_dt"));
+    /// ```
+    pub fn validate(&self) -> Result<Timing, SimError> {
+        let invalid = |key: &str, message: String| SimError::Invalid { key: key.into(), message };
+        for (k, v) in [("rates.control_dt", self.control_dt), ("rates.plant_dt", self.plant_dt)] {
+            if !(v.is_finite() && v > 0.0 && v <= 0.1) {
+                return Err(invalid(k, format!("a period in (0, 0.1] s, got {v}")));
+            }
+        }
+        let sub = self.control_dt / self.plant_dt;
+        if (sub - sub.round()).abs() > 1e-9 * sub || sub.round() < 1.0 {
+            return Err(invalid("rates.plant_dt", format!("must divide control_dt = {} s", self.control_dt)));
+        }
+        if !(self.duration > 0.0 && self.duration.is_finite()) {
+            return Err(invalid("duration", format!("a positive number of seconds, got {}", self.duration)));
+        }
+        if self.delay_ticks > 1 {
+            return Err(invalid("plant.delay_ticks", format!("0 or 1, got {}", self.delay_ticks)));
+        }
+        Ok(Timing { substeps: sub.round() as usize, ticks: (self.duration / self.control_dt).round() as usize })
+    }
+
     /// A simulation with common defaults: RK4 plant identical to the model, 1 kHz control,
     /// 0.2 ms plant step, saturation at the limits, no noise, no delay.
     pub fn new(model: Model, q0: JVec, controller: Box<dyn Controller + Send>, trajectory: Trajectory) -> Self {

@@ -64,15 +64,12 @@
 //! must come before Cartesian ones.
 
 use crate::plant::{Integrator, Perturbation, Plant};
-use crate::run::{Noise, Saturation, Simulation};
+use crate::run::{Noise, Saturation, SimError, Simulation};
 use crate::trajectory::{MoveFrame, Segment, Trajectory};
 use serde::Deserialize;
-use sroc::control::{
-    self, Controller, Damping, DirectionSource, Gains, NullMotion, OscDlsOptions, OscOptions, RmrcOptions, SrOscOptions, Transition,
-    WorkspaceLimit,
-};
+use sroc::control::{self, BoxedController, ControllerSpec, OptionsError};
 use sroc::model::{FrameId, Model};
-use sroc::spatial::{Vec3, Vec6};
+use sroc::spatial::Vec3;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -115,25 +112,6 @@ pub enum ScenarioError {
     },
 }
 
-/// One number or six (per task axis).
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(untagged)]
-pub enum PerAxis {
-    /// The same value on every axis.
-    Scalar(f64),
-    /// Per axis `[x, y, z, rx, ry, rz]`.
-    Axes([f64; 6]),
-}
-
-impl PerAxis {
-    fn vec(&self) -> Vec6 {
-        match self {
-            PerAxis::Scalar(x) => Vec6::repeat(*x),
-            PerAxis::Axes(a) => Vec6::from_column_slice(a),
-        }
-    }
-}
-
 /// `[initial]`.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -160,40 +138,6 @@ impl Default for Rates {
     fn default() -> Self {
         Rates { control_dt: 1e-3, plant_dt: 2e-4, integrator: "rk4".into() }
     }
-}
-
-/// `[controller]`.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct ControllerSpec {
-    /// Controller name.
-    pub name: String,
-    /// Stiffness.
-    pub kp: Option<PerAxis>,
-    /// Damping.
-    pub kv: Option<PerAxis>,
-    /// `on` / `off`.
-    pub null_motion: Option<String>,
-    /// Null potential gain.
-    pub null_gain: Option<f64>,
-    /// Null joint damping.
-    pub null_damping: Option<f64>,
-    /// `blend` / `switch`.
-    pub transition: Option<String>,
-    /// Blend inner fraction.
-    pub blend_inner: Option<f64>,
-    /// `adaptive` / `constant`.
-    pub damping: Option<String>,
-    /// λ.
-    pub lambda: Option<f64>,
-    /// ε.
-    pub epsilon: Option<f64>,
-    /// σ₀ for `sr-osc-svd`.
-    pub sigma0: Option<f64>,
-    /// `on` / `off`: software workspace limit at boundary singularities.
-    pub workspace_limit: Option<String>,
-    /// Its margin (fraction of s0).
-    pub workspace_margin: Option<f64>,
 }
 
 /// `[plant]`.
@@ -364,71 +308,18 @@ impl Scenario {
         sroc_io::resolve_robot(&resolved).map_err(|source| ScenarioError::Robot { origin: self.origin.clone(), source })
     }
 
-    /// The controller of the scenario (or `name_override`), with the scenario's options.
-    pub fn controller(&self, name_override: Option<&str>) -> Result<Box<dyn Controller + Send>, ScenarioError> {
-        let c = &self.controller;
-        let name = name_override.unwrap_or(&c.name);
-        let mut gains = Gains::default();
-        if let Some(kp) = &c.kp {
-            gains.kp = kp.vec();
+    /// The controller of the scenario (or `name_override`), with the scenario's options
+    /// ([`ControllerSpec`]: every key's default and range is that of the controller's options).
+    pub fn controller(&self, name_override: Option<&str>) -> Result<BoxedController, ScenarioError> {
+        let mut spec = self.controller.clone();
+        if let Some(name) = name_override {
+            spec.name = name.to_string();
         }
-        if let Some(kv) = &c.kv {
-            gains.kv = kv.vec();
-        }
-        if gains.kp.iter().chain(gains.kv.iter()).any(|x| !(x.is_finite() && *x > 0.0)) {
-            return Err(self.invalid("controller.kp/kv", "finite gains > 0"));
-        }
-        let positive = |key: &str, v: Option<f64>, default: f64| -> Result<f64, ScenarioError> {
-            match v {
-                None => Ok(default),
-                Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
-                Some(x) => Err(self.invalid(format!("controller.{key}"), format!("a finite value ≥ 0, got {x}"))),
+        control::from_spec(&spec).map_err(|e| match e {
+            OptionsError::UnknownController { .. } => {
+                self.invalid(if name_override.is_some() { "--controller" } else { "controller.name" }, e.expected())
             }
-        };
-        let torque_level = matches!(name, "sr-osc" | "sr-osc-svd");
-        let (ng, nd) = if torque_level { (25.0, 10.0) } else { (2.0, 0.0) };
-        let null_motion = match c.null_motion.as_deref().unwrap_or("on") {
-            "on" => {
-                NullMotion::On { gain: positive("null_gain", c.null_gain, ng)?, damping: positive("null_damping", c.null_damping, nd)? }
-            }
-            "off" => NullMotion::Off,
-            x => return Err(self.invalid("controller.null_motion", format!("\"on\" or \"off\", got \"{x}\""))),
-        };
-        let transition = match c.transition.as_deref().unwrap_or("blend") {
-            "switch" => Transition::Switch,
-            "blend" => {
-                let inner = positive("blend_inner", c.blend_inner, 0.5)?;
-                if !(inner > 0.0 && inner < 1.0) {
-                    return Err(self.invalid("controller.blend_inner", format!("0 < blend_inner < 1, got {inner}")));
-                }
-                Transition::Blend { inner }
-            }
-            x => return Err(self.invalid("controller.transition", format!("\"blend\" or \"switch\", got \"{x}\""))),
-        };
-        let lambda = positive("lambda", c.lambda, 0.05)?;
-        let damping = match c.damping.as_deref().unwrap_or("adaptive") {
-            "adaptive" => Damping::Adaptive { lambda_max: lambda, epsilon: positive("epsilon", c.epsilon, 0.05)? },
-            "constant" => Damping::Constant(lambda),
-            x => return Err(self.invalid("controller.damping", format!("\"adaptive\" or \"constant\", got \"{x}\""))),
-        };
-        let sigma0 = positive("sigma0", c.sigma0, 0.02)?;
-        let workspace_limit = match c.workspace_limit.as_deref().unwrap_or("on") {
-            "on" => WorkspaceLimit::On { margin: positive("workspace_margin", c.workspace_margin, 4.0)? },
-            "off" => WorkspaceLimit::Off,
-            x => return Err(self.invalid("controller.workspace_limit", format!("\"on\" or \"off\", got \"{x}\""))),
-        };
-        let sr = |source| SrOscOptions { gains, null_motion, transition, source, workspace_limit };
-        Ok(match name {
-            "osc" => Box::new(control::Osc { options: OscOptions { gains } }),
-            "osc-dls" => Box::new(control::OscDls { options: OscDlsOptions { gains, damping } }),
-            "sr-osc" => Box::new(control::SrOsc::new(sr(DirectionSource::Catalog))),
-            "sr-osc-svd" => Box::new(control::SrOsc::new(sr(DirectionSource::Svd { sigma0 }))),
-            "sr-rmrc" => Box::new(control::SrRmrc::new(RmrcOptions { gains, null_motion, transition, damping, workspace_limit })),
-            "dls-rmrc" => Box::new(control::DlsRmrc { options: RmrcOptions { gains, null_motion, transition, damping, workspace_limit } }),
-            x => {
-                let key = if name_override.is_some() { "--controller" } else { "controller.name" };
-                return Err(self.invalid(key, format!("one of {}, got \"{x}\"", control::NAMES.join(", "))));
-            }
+            OptionsError::Invalid { key, message } => self.invalid(format!("controller.{key}"), message),
         })
     }
 
@@ -504,11 +395,6 @@ impl Scenario {
             "semi-implicit-euler" => Integrator::SemiImplicitEuler,
             x => return Err(self.invalid("rates.integrator", format!("\"rk4\" or \"semi-implicit-euler\", got \"{x}\""))),
         };
-        for (k, v) in [("rates.control_dt", r.control_dt), ("rates.plant_dt", r.plant_dt)] {
-            if !(v.is_finite() && v > 0.0 && v <= 0.1) {
-                return Err(self.invalid(k, format!("a period in (0, 0.1] s, got {v}")));
-            }
-        }
         let p = &self.plant;
         for (k, v) in [("plant.mass_scale", p.mass_scale), ("plant.inertia_scale", p.inertia_scale)] {
             if !(v.is_finite() && v > 0.0) {
@@ -523,9 +409,6 @@ impl Scenario {
         if !p.extra_viscous.is_empty() && p.extra_viscous.len() != n {
             return Err(self.invalid("plant.extra_viscous", format!("{n} values (one per joint), got {}", p.extra_viscous.len())));
         }
-        if p.delay_ticks > 1 {
-            return Err(self.invalid("plant.delay_ticks", format!("0 or 1, got {}", p.delay_ticks)));
-        }
         let saturation = match p.saturation.as_str() {
             "limits" => Saturation::AtLimits,
             "none" => Saturation::None,
@@ -539,11 +422,7 @@ impl Scenario {
         };
         let plant_model = pert.apply(&model).map_err(|e| self.invalid("plant", e.to_string()))?;
         let trajectory = Trajectory::new(&model, &q0, &segments);
-        let duration = match self.duration {
-            None => trajectory.duration(),
-            Some(d) if d.is_finite() && d > 0.0 => d,
-            Some(d) => return Err(self.invalid("duration", format!("> 0 s, got {d}"))),
-        };
+        let duration = self.duration.unwrap_or(trajectory.duration());
         let controller = self.controller(controller_override)?;
         let mut sim = Simulation::new(model, q0, controller, trajectory);
         sim.plant = Plant { model: plant_model, q: q0, qd: sroc::JVec::zeros(), integrator };
@@ -553,10 +432,9 @@ impl Scenario {
         sim.saturation = saturation;
         sim.noise = Noise { q_std: p.noise_q, qd_std: p.noise_qd, seed: p.seed };
         sim.delay_ticks = p.delay_ticks;
-        let sub = r.control_dt / r.plant_dt;
-        if (sub - sub.round()).abs() > 1e-9 * sub || sub.round() < 1.0 {
-            return Err(self.invalid("rates.plant_dt", format!("must divide control_dt = {} s", r.control_dt)));
-        }
+        sim.validate().map_err(|e| match e {
+            SimError::Invalid { key, message } => self.invalid(key, message),
+        })?;
         Ok(sim)
     }
 }

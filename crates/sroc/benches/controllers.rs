@@ -2,7 +2,7 @@
 //! (wrist lock, |sin q5| = 0.03 < s0 = 0.1), with a moving reference.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use sroc::control::{by_name, JointState, TaskReference, NAMES};
+use sroc::control::{by_name, names, JointState, TaskReference};
 use sroc::model::robots;
 use sroc::spatial::Vec6;
 use std::time::Duration;
@@ -16,7 +16,7 @@ fn ticks(c: &mut Criterion) {
         let mut r = TaskReference::hold(&p, &st.q);
         r.position.x += 0.01;
         r.twist = Vec6::new(0.05, 0.0, -0.03, 0.2, 0.1, -0.1);
-        for name in NAMES {
+        for name in names() {
             let mut ctl = by_name(name).unwrap();
             g.bench_function(format!("{name}/{region}"), |b| b.iter(|| black_box(ctl.tick(&p, black_box(&st), black_box(&r)))));
         }

@@ -5,7 +5,7 @@
 //! thread-local flag and count) and enabled only around the calls under test, so neither the
 //! test harness nor other test threads can interfere; models and inputs are built beforehand.
 
-use sroc::control::{by_name, JointState, TaskReference, NAMES};
+use sroc::control::{by_name, names, JointState, TaskReference};
 use sroc::dynamics::{coriolis_torque, crba, forward_dynamics, gravity_torque, kinetic_energy, nonlinear_effects, potential_energy, rnea};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
 use sroc::model::{robots, Model};
@@ -129,7 +129,7 @@ fn control_ticks_and_identification_do_not_allocate() {
         assert_eq!(allocations(|| region_state(m, &kin)), 0, "region_state");
         let d = &m.singularities()[0];
         assert_eq!(allocations(|| classify(m, &st.q, d, 1e-9)), 0, "classify");
-        for name in NAMES {
+        for name in names() {
             let mut c = by_name(name).unwrap();
             // Two ticks: the first may set controller state; neither may allocate.
             assert_eq!(allocations(|| c.tick(m, &st, &r)), 0, "{name} at {q:?}");

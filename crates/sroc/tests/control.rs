@@ -44,24 +44,24 @@ fn dynamic_consistency_of_the_collapsed_task() {
     for (ci, q) in configs.into_iter().enumerate() {
         let st = state(&p, &q, &[0.0; 6]);
         let td = tick_data(&p, &st, &TaskReference::hold(&p, &st.q), &Gains::default());
-        let chol = sroc::linalg::SmallCholesky::factor(&td.a, 6).unwrap();
+        let chol = sroc::linalg::SmallCholesky::factor(td.inertia(), 6).unwrap();
         // Remove every declared direction (the strongest collapse) and each one singly.
-        let dirs: Vec<Vec6> = p.singularities().iter().map(|d| td.pack(&direction_base(&p, &td.kin, d))).collect();
+        let dirs: Vec<Vec6> = p.singularities().iter().map(|d| td.pack(&direction_base(&p, td.kinematics(), d))).collect();
         // At a singular state: the active set (removing a direction that is not lost would leave
         // a singular task); at random states any subset.
         let active: Vec<Vec6> =
-            region_state(&p, &td.kin).entries().iter().filter(|e| e.active).map(|e| td.pack(&e.direction_base)).collect();
+            region_state(&p, td.kinematics()).entries().iter().filter(|e| e.active).map(|e| td.pack(&e.direction_base)).collect();
         let sets = if ci < 6 { vec![active] } else { vec![dirs.clone(), vec![dirs[0]], vec![dirs[1]], vec![dirs[2]]] };
         for removed in sets {
-            let (s, r) = retained_basis(td.task.m, &removed);
+            let (s, r) = retained_basis(td.task().m, &removed);
             assert_eq!(r, 6 - removed.len());
             let os = operational_space(&td, &chol, &s, r, 0.0);
-            assert!(os.ok);
-            let a_inv = td.a.try_inverse().unwrap();
-            let res = (os.jc * a_inv * os.null_projector_t()).norm() / (os.jc * a_inv).norm();
+            assert!(os.is_factorised());
+            let a_inv = td.inertia().try_inverse().unwrap();
+            let res = (os.jc() * a_inv * os.null_projector_t()).norm() / (os.jc() * a_inv).norm();
             // The residual is rounding amplified by the conditioning of Λ_C⁻¹ (random states
             // can be close to another singularity): bound it relative to that condition number.
-            let linv = os.jc * a_inv * os.jc.transpose();
+            let linv = os.jc() * a_inv * os.jc().transpose();
             let eig = linv.fixed_view::<6, 6>(0, 0).into_owned().symmetric_eigenvalues();
             let ev: Vec<f64> = eig.iter().copied().take(6).collect::<Vec<_>>();
             let mut ev = ev;
@@ -103,14 +103,14 @@ fn outside_regions_the_commanded_acceleration_is_achieved() {
         let out = c.tick(&p, &st, &r);
         assert_eq!(out.diagnostics.removed, 0, "{}", c.name());
         let a = task_accel(&p, &st, &out.command);
-        assert!((a - td.xdd_star).norm() < 1e-9 * td.xdd_star.norm(), "{}: {a} vs {}", c.name(), td.xdd_star);
+        assert!((a - td.xdd_star()).norm() < 1e-9 * td.xdd_star().norm(), "{}: {a} vs {}", c.name(), td.xdd_star());
     }
 }
 
 /// Inside a region the retained directions get exactly the commanded acceleration, with or
 /// without null motion (the null-space torque changes none of them).
 #[test]
-fn inside_regions_retained_directions_are_exact_and_null_torque_is_invisible() {
+fn inside_regions_retained_directions_are_exact_and_null_command_is_invisible() {
     let p = robots::puma560();
     for (name, q) in singular_configs() {
         // Slightly off the exact singularity, deep inside the region.
@@ -123,15 +123,15 @@ fn inside_regions_retained_directions_are_exact_and_null_torque_is_invisible() {
         let without = SrOsc::new(SrOscOptions { transition: Transition::Switch, null_motion: NullMotion::Off, ..Default::default() })
             .tick(&p, &st, &r);
         assert!(with.diagnostics.removed >= 1, "{name}: nothing removed");
-        assert!(with.diagnostics.null_torque.norm() > 1e-6, "{name}: null torque should act");
+        assert!(with.diagnostics.null_command.norm() > 1e-6, "{name}: null torque should act");
         let kin = forward_kinematics(&p, &st.q);
         let removed: Vec<Vec6> = region_state(&p, &kin).entries().iter().filter(|e| e.active).map(|e| td.pack(&e.direction_base)).collect();
-        let (s, rr) = retained_basis(td.task.m, &removed);
+        let (s, rr) = retained_basis(td.task().m, &removed);
         let st6 = s.fixed_view::<6, 6>(0, 0).transpose();
         for out in [&with, &without] {
             let a = task_accel(&p, &st, &out.command);
             let got = (st6 * a).rows(0, rr).into_owned();
-            let want = (st6 * td.xdd_star).rows(0, rr).into_owned();
+            let want = (st6 * td.xdd_star()).rows(0, rr).into_owned();
             assert!((&got - &want).norm() < 1e-8 * (1.0 + want.norm()), "{name}: retained {got} vs {want}");
         }
         let diff = (with.command - without.command).norm();
@@ -147,7 +147,7 @@ fn finite_bounded_commands_at_exact_singularities() {
     for (name, q) in singular_configs() {
         let st = state(&p, &q, &[0.1, 0.1, -0.1, 0.2, 0.1, 0.1]);
         let r = reference(&p, &st);
-        for cname in NAMES {
+        for cname in names() {
             let mut c = by_name(cname).unwrap();
             let out = c.tick(&p, &st, &r);
             assert!(out.command.iter().all(|x| x.is_finite()), "{cname} at {name}: non-finite");

@@ -2,7 +2,7 @@
 //! and never return a non-finite command (they report instead).
 
 use proptest::prelude::*;
-use sroc::control::{by_name, JointState, TaskReference, NAMES};
+use sroc::control::{by_name, names, JointState, TaskReference};
 use sroc::dynamics::{crba, forward_dynamics, rnea};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
 use sroc::model::robots;
@@ -46,7 +46,7 @@ proptest! {
         let mut r = TaskReference::hold(&p, &q);
         r.position += Vec3::new(dp[0], dp[1], dp[2]);
         r.twist = Vec6::from_column_slice(&tw);
-        for name in NAMES {
+        for name in names() {
             let mut c = by_name(name).unwrap();
             for _ in 0..2 {
                 let out = c.tick(&p, &st, &r);

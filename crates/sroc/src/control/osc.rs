@@ -1,0 +1,80 @@
+//! `osc`: Khatib's operational space formulation on the full task (eq. 9–12),
+//!
+//! `τ = Jᵀ Λ (ẍ* − J̇ q̇) + b + g`,  `Λ = (J A⁻¹ Jᵀ)⁻¹`,
+//!
+//! and the tick it shares with `osc-dls` (`Λ = (J A⁻¹ Jᵀ + λ² I)⁻¹`, [`super::OscDls`]).
+
+use super::task::{
+    base_diagnostics, factor_a, finite_or, health_of, operational_space, retained_basis, smallest_sigma, task_torque, tick_data,
+    torque_output,
+};
+use super::{Controller, Damping, Gains, Health, JointState, OptionsError, OscOptions, Output, TaskReference};
+use crate::model::Model;
+use crate::spatial::JVec;
+
+/// `osc`: Khatib's operational space formulation with the full task Jacobian. Near a
+/// singularity `Λ` blows up: the diagnostics report `IllConditioned` (condition > 1e8) and, if
+/// `Λ⁻¹` cannot be factorised, `Singular` with the command falling back to `b + g`.
+///
+/// ```
+/// use sroc::control::{Controller, Health, JointState, Osc, TaskReference};
+/// let puma = sroc::model::robots::puma560();
+/// let q = puma.pose("qz").unwrap(); // wrist lock: Λ does not exist
+/// let out = Osc::default().tick(&puma, &JointState { q, qd: sroc::JVec::zeros() }, &TaskReference::hold(&puma, &q));
+/// assert_ne!(out.diagnostics.health, Health::Ok);
+/// assert!(out.command.iter().all(|t| t.is_finite()));
+/// ```
+#[derive(Debug, Clone, Default)]
+pub struct Osc {
+    /// Options.
+    pub options: OscOptions,
+}
+
+impl Osc {
+    /// A controller with the given options, validated.
+    pub fn new(options: OscOptions) -> Result<Self, OptionsError> {
+        options.validate()?;
+        Ok(Osc { options })
+    }
+}
+
+impl Controller for Osc {
+    fn name(&self) -> &'static str {
+        "osc"
+    }
+    fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
+        full_task_tick(model, state, reference, &self.options.gains, None)
+    }
+}
+
+/// The operational-space tick on the full task, shared by `osc` (`damping = None`) and
+/// `osc-dls`: `τ = Jᵀ Λ (ẍ* − J̇ q̇) + b + g` with `Λ = (J A⁻¹ Jᵀ + λ² I)⁻¹`.
+pub(crate) fn full_task_tick(
+    model: &Model,
+    state: &JointState,
+    reference: &TaskReference,
+    gains: &Gains,
+    damping: Option<&Damping>,
+) -> Output {
+    let td = tick_data(model, state, reference, gains);
+    let mut d = base_diagnostics(&td);
+    let Some(chol) = factor_a(&td, model.dof()) else {
+        d.health = Health::Singular;
+        return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
+    };
+    let lambda_sq = match damping {
+        None => 0.0,
+        Some(schedule) => {
+            let sig = smallest_sigma(&td, model.dof());
+            d.sigma_min = sig;
+            schedule.lambda_sq(sig)
+        }
+    };
+    let (s, r) = retained_basis(td.task.m, &[]);
+    let os = operational_space(&td, &chol, &s, r, lambda_sq);
+    d.condition = os.condition;
+    d.health = health_of(os.ok, os.condition);
+    let cmd = if os.ok { task_torque(&td, &os) + td.nle } else { td.nle };
+    let cmd = finite_or(cmd, td.nle, &mut d);
+    torque_output(cmd, d)
+}

@@ -1,0 +1,427 @@
+//! Region bookkeeping shared by every singularity-robust controller (`sr-osc`, `sr-osc-svd`,
+//! `sr-rmrc`): the per-tick catalog evaluation, the lost directions with their blend weights, the
+//! partition into always-removed and blending directions with the multilinear subset weights,
+//! the software workspace limit, and the one piece of memory these controllers keep
+//! ([`RegionTracker`]: the turning sense of each type II singularity and the side of each
+//! boundary singularity the arm came from).
+//!
+//! # Blend weights
+//!
+//! `β_k = smoothstep((|s_k| − inner·s0_k) / ((1 − inner) s0_k))` (1 outside the region, 0 deep
+//! inside; a step at `s0_k` for the hard switch). Directions with `β = 0` are always removed;
+//! up to [`MAX_BLENDING`] directions with `0 < β < 1` blend: the command is
+//! `Σ_R w_R · u(R removed)` over the subsets `R` of blending directions, with
+//! `w_R = Π_{k∈R}(1−β_k) Π_{k∉R} β_k` (`Σ_R w_R = 1`). Further blending directions (a triple
+//! blend) count as always removed.
+
+use super::task::TickData;
+use super::{Diagnostics, Gains, SrOscOptions, Transition, WorkspaceLimit, DEFAULT_SIGMA0, MAX_SINGULARITIES};
+use crate::kinematics::Kinematics;
+use crate::linalg::{svd, SmallCholesky, Svd};
+use crate::model::{Model, SingularityType};
+use crate::singularity::{direction_base, measure_gradient, measure_value, singular_value_gradient};
+use crate::spatial::{JVec, Vec6};
+
+/// Largest number of directions blended at once (the others count as removed).
+pub(crate) const MAX_BLENDING: usize = 2;
+
+/// Largest slowing band of the SVD-based workspace limit, as a multiple of `σ0`: singular values
+/// mix units and are small over much of the workspace, so the band is kept narrow.
+const SVD_MARGIN: f64 = 1.0;
+
+/// `3x² − 2x³` on `[0, 1]` (clamped): C¹, 0 at 0, 1 at 1.
+pub(crate) fn smoothstep(x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
+/// Per-tick evaluation of the declared catalog: every factor `s_k(q)` once, and a factor's lost
+/// direction and gradient on first use, so the workspace limit, the region collapse and the null
+/// potential never evaluate the same thing twice in a tick.
+pub(crate) struct CatalogEval {
+    pub(crate) values: [f64; MAX_SINGULARITIES],
+    dirs: [Option<Vec6>; MAX_SINGULARITIES],
+    grads: [Option<JVec>; MAX_SINGULARITIES],
+}
+
+impl CatalogEval {
+    pub(crate) fn new(model: &Model, kin: &Kinematics) -> Self {
+        let mut values = [0.0; MAX_SINGULARITIES];
+        for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
+            values[k] = measure_value(model, kin, decl);
+        }
+        CatalogEval { values, dirs: [None; MAX_SINGULARITIES], grads: [None; MAX_SINGULARITIES] }
+    }
+    /// Lost direction of singularity `k`, base frame.
+    pub(crate) fn direction(&mut self, model: &Model, kin: &Kinematics, k: usize) -> Vec6 {
+        *self.dirs[k].get_or_insert_with(|| direction_base(model, kin, &model.singularities()[k]))
+    }
+    /// `∇s_k`.
+    pub(crate) fn gradient(&mut self, model: &Model, kin: &Kinematics, k: usize) -> JVec {
+        *self.grads[k].get_or_insert_with(|| measure_gradient(model, kin, &model.singularities()[k]))
+    }
+}
+
+/// One direction taking part in a tick: its direction (packed task coordinates) and weight.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Lost {
+    /// Packed task coordinates, unit.
+    pub(crate) dir: Vec6,
+    /// Base-frame `[v; ω]` direction (catalog entries).
+    pub(crate) dir_base: Vec6,
+    /// Weight of the fully controlled task (1 outside, 0 deep inside).
+    pub(crate) beta: f64,
+    /// The catalog entry, or `None` for an SVD direction.
+    pub(crate) catalog: Option<usize>,
+}
+
+/// The lost directions of a tick (at most [`MAX_SINGULARITIES`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LostSet {
+    items: [Lost; MAX_SINGULARITIES],
+    len: usize,
+}
+
+impl LostSet {
+    fn new() -> Self {
+        let empty = Lost { dir: Vec6::zeros(), dir_base: Vec6::zeros(), beta: 1.0, catalog: None };
+        LostSet { items: [empty; MAX_SINGULARITIES], len: 0 }
+    }
+    fn push(&mut self, l: Lost) {
+        if self.len < MAX_SINGULARITIES {
+            self.items[self.len] = l;
+            self.len += 1;
+        }
+    }
+    /// The directions, in catalog (or singular-value) order.
+    pub(crate) fn as_slice(&self) -> &[Lost] {
+        &self.items[..self.len]
+    }
+    /// Whether any direction is (partly) removed.
+    pub(crate) fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    /// Smallest `β` (1 when nothing is removed): [`Diagnostics::blend`].
+    pub(crate) fn blend(&self) -> f64 {
+        self.as_slice().iter().map(|l| l.beta).fold(1.0, f64::min)
+    }
+    /// The partition into always-removed and blending directions.
+    pub(crate) fn partition(&self) -> Partition {
+        let mut p = Partition { always: [Vec6::zeros(); MAX_SINGULARITIES], na: 0, blending: [(Vec6::zeros(), 0.0); MAX_BLENDING], nb: 0 };
+        for l in self.as_slice() {
+            if l.beta <= 0.0 || p.nb == MAX_BLENDING {
+                p.always[p.na] = l.dir;
+                p.na += 1;
+            } else {
+                p.blending[p.nb] = (l.dir, l.beta);
+                p.nb += 1;
+            }
+        }
+        p
+    }
+}
+
+/// Always-removed and blending directions of a tick, and the subsets of the multilinear blend
+/// (see the module docs).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Partition {
+    always: [Vec6; MAX_SINGULARITIES],
+    na: usize,
+    blending: [(Vec6, f64); MAX_BLENDING],
+    nb: usize,
+}
+
+/// The removed directions of one blend term, at most `MAX_SINGULARITIES + MAX_BLENDING`.
+pub(crate) struct Removed {
+    dirs: [Vec6; MAX_SINGULARITIES + MAX_BLENDING],
+    len: usize,
+}
+
+impl Removed {
+    /// The directions.
+    pub(crate) fn as_slice(&self) -> &[Vec6] {
+        &self.dirs[..self.len]
+    }
+}
+
+impl Partition {
+    /// The mask of the subset removing every blending direction (the fully collapsed term, the
+    /// space the null motion is designed in). Subsets are `0..=all_mask()`.
+    pub(crate) fn all_mask(&self) -> usize {
+        (1usize << self.nb) - 1
+    }
+    /// The removed directions of subset `mask` (always-removed ones, then the blending ones
+    /// whose bit is set) and its weight `w_R`.
+    pub(crate) fn subset(&self, mask: usize) -> (Removed, f64) {
+        let mut w = 1.0;
+        let mut r = Removed { dirs: [Vec6::zeros(); MAX_SINGULARITIES + MAX_BLENDING], len: self.na };
+        r.dirs[..self.na].copy_from_slice(&self.always[..self.na]);
+        for (b, (dir, beta)) in self.blending.iter().take(self.nb).enumerate() {
+            if mask & (1 << b) != 0 {
+                w *= 1.0 - beta;
+                r.dirs[r.len] = *dir;
+                r.len += 1;
+            } else {
+                w *= beta;
+            }
+        }
+        (r, w)
+    }
+}
+
+/// Weight `β` of the fully controlled task at `|s|` for region threshold `s0` (1 outside, 0 deep
+/// inside; see [`Transition`]).
+pub(crate) fn region_weight(transition: Transition, abs_s: f64, s0: f64) -> f64 {
+    match transition {
+        Transition::Switch => {
+            if abs_s <= s0 {
+                0.0
+            } else {
+                1.0
+            }
+        }
+        Transition::Blend { inner } => {
+            let inner = inner.clamp(0.0, 0.999);
+            smoothstep((abs_s - inner * s0) / ((1.0 - inner) * s0))
+        }
+    }
+}
+
+/// The SVD region threshold of the options (`σ0` of [`super::DirectionSource::Svd`], else the
+/// default used when a robot declares no catalog).
+pub(crate) fn svd_threshold(opts: &SrOscOptions) -> f64 {
+    match opts.source {
+        super::DirectionSource::Svd { sigma0 } => sigma0,
+        super::DirectionSource::Catalog => DEFAULT_SIGMA0,
+    }
+}
+
+/// Collects the lost directions and their weights `β`, from the catalog or (`sv` given) the SVD,
+/// and marks the active catalog entries in `d`.
+pub(crate) fn lost_directions(
+    model: &Model,
+    td: &TickData,
+    opts: &SrOscOptions,
+    cat: &mut CatalogEval,
+    sv: Option<&Svd>,
+    d: &mut Diagnostics,
+) -> LostSet {
+    let mut out = LostSet::new();
+    let weight = |abs_s: f64, s0: f64| region_weight(opts.transition, abs_s, s0);
+    let Some(sv) = sv else {
+        for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
+            let s = cat.values[k];
+            d.active[k] = s.abs() <= decl.threshold;
+            let beta = weight(s.abs(), decl.threshold);
+            if beta < 1.0 {
+                let dir_base = cat.direction(model, &td.kin, k);
+                let dir = td.pack(&dir_base);
+                if dir.norm() > 1e-9 {
+                    out.push(Lost { dir: dir.normalize(), dir_base, beta, catalog: Some(k) });
+                }
+            }
+        }
+        return out;
+    };
+    let sigma0 = svd_threshold(opts);
+    d.sigma_min = sv.sigma_min();
+    let column = |k: usize| {
+        let mut u = Vec6::zeros();
+        for t in 0..td.task.m {
+            u[t] = sv.u[(t, k)];
+        }
+        u
+    };
+    for k in 0..td.task.m.min(model.dof()) {
+        let beta = weight(sv.sigma[k], sigma0);
+        if beta < 1.0 {
+            let u = column(k);
+            out.push(Lost { dir: u, dir_base: td.task.unpack(&u), beta, catalog: None });
+        }
+    }
+    // More task rows than joints: never full rank; those directions are always lost.
+    for k in model.dof()..td.task.m {
+        let u = column(k);
+        out.push(Lost { dir: u, dir_base: td.task.unpack(&u), beta: 0.0, catalog: None });
+    }
+    out
+}
+
+/// The smallest singular pair of the task Jacobian and the gradient of `σ_min`, for the SVD
+/// direction source (robots without a catalog): what the SVD-based workspace limit and null
+/// potential need.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SigmaMin {
+    pub(crate) sigma: f64,
+    /// `u` as a base-frame `[v; ω]` 6-vector.
+    pub(crate) u6: Vec6,
+    pub(crate) v: JVec,
+    pub(crate) grad: JVec,
+}
+
+/// The SVD of the task Jacobian and its smallest pair.
+pub(crate) fn sigma_min_pair(model: &Model, td: &TickData) -> (Svd, Option<SigmaMin>) {
+    let sv = svd(&td.task.j, td.task.m, model.dof());
+    let (m, n) = (td.task.m, model.dof());
+    if m > n || m == 0 {
+        return (sv, None);
+    }
+    let k = m - 1;
+    let mut u = Vec6::zeros();
+    for t in 0..m {
+        u[t] = sv.u[(t, k)];
+    }
+    let u6 = td.task.unpack(&u);
+    let v = sv.v.column(k).into_owned();
+    let pair = SigmaMin { sigma: sv.sigma[k], u6, v, grad: singular_value_gradient(model, &td.kin, &u6, &v) };
+    (sv, Some(pair))
+}
+
+/// Removes the share `1 − γ` of the component of `v` along `dir` when it is positive (motion
+/// toward the singularity).
+fn clip_toward(v: &mut Vec6, dir: &Vec6, gamma: f64) {
+    let c = v.dot(dir);
+    if c > 0.0 {
+        *v -= dir * (c * (1.0 - gamma));
+    }
+}
+
+/// Applies [`clip_toward`] to the reference's twist and acceleration and to the pose error.
+fn clip_reference(td: &mut TickData, dir: &Vec6, gamma: f64) {
+    clip_toward(&mut td.reference.twist, dir, gamma);
+    clip_toward(&mut td.reference.accel, dir, gamma);
+    clip_toward(&mut td.error, dir, gamma);
+}
+
+/// The state the singularity-robust controllers keep between ticks, one entry per catalog
+/// singularity: the turning sense `σ = ±1` chosen for a type II null motion while it takes part
+/// (0 = undecided), and the side (`±1`) of a boundary singularity the arm came from.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct RegionTracker {
+    sense: [f64; MAX_SINGULARITIES],
+    side: [f64; MAX_SINGULARITIES],
+}
+
+impl RegionTracker {
+    /// Start of a tick: records the side of every singularity the arm is well away from (beyond
+    /// the slowing band of the workspace limit), or seen for the first time.
+    pub(crate) fn update_sides(&mut self, model: &Model, cat: &CatalogEval, limit: WorkspaceLimit) {
+        let margin = limit.margin();
+        for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
+            let s = cat.values[k];
+            if s.abs() >= (1.0 + margin) * decl.threshold || self.side[k] == 0.0 {
+                self.side[k] = if s < 0.0 { -1.0 } else { 1.0 };
+            }
+        }
+    }
+
+    /// Forgets the turning sense of singularities no longer taking part.
+    pub(crate) fn forget_departed(&mut self, lost: &LostSet) {
+        for (k, sense) in self.sense.iter_mut().enumerate() {
+            if !lost.as_slice().iter().any(|l| l.catalog == Some(k)) {
+                *sense = 0.0;
+            }
+        }
+    }
+
+    /// Decides the turning sense of type II singularity `k` if it is undecided and decidable:
+    /// `null_push()` gives the joint motion that a positive push on the associated joint
+    /// produces in the null space of the collapsed task (`None` if that space cannot be
+    /// formed); see [`super::potential::turning_sense`].
+    pub(crate) fn decide_sense(
+        &mut self,
+        model: &Model,
+        cat: &CatalogEval,
+        td: &TickData,
+        l: &Lost,
+        null_push: impl FnOnce(usize) -> Option<JVec>,
+    ) {
+        let Some(k) = l.catalog else { return };
+        let decl = &model.singularities()[k];
+        // Exactly singular (and at rest) the sense cannot be decided: skip the test.
+        let decidable = cat.values[k].abs() > 1e-12 * decl.threshold;
+        if decl.kind == SingularityType::II && self.sense[k] == 0.0 && decidable {
+            if let Some(dq) = null_push(decl.associated_joint) {
+                if let Some(sense) = super::potential::turning_sense(td, &l.dir_base, &dq) {
+                    self.sense[k] = sense;
+                }
+            }
+        }
+    }
+
+    /// The `sense` argument of the null potential of singularity `k`: the remembered side for
+    /// type I, the chosen turning sense (positive until decided) for type II.
+    pub(crate) fn potential_sense(&self, model: &Model, k: usize) -> f64 {
+        match model.singularities()[k].kind {
+            SingularityType::I => self.side[k],
+            SingularityType::II if self.sense[k] != 0.0 => self.sense[k],
+            SingularityType::II => 1.0,
+        }
+    }
+
+    /// The software workspace limit of the catalog's boundary singularities (see
+    /// [`WorkspaceLimit`]): clips the reference toward each one within its slowing band and
+    /// recomputes the commands.
+    pub(crate) fn apply_workspace_limit(
+        &self,
+        model: &Model,
+        td: &mut TickData,
+        gains: &Gains,
+        limit: WorkspaceLimit,
+        cat: &mut CatalogEval,
+    ) {
+        let WorkspaceLimit::On { margin } = limit else { return };
+        for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
+            if !decl.boundary {
+                continue;
+            }
+            // Signed distance on the side the arm came from (negative once it has crossed).
+            let s = cat.values[k] * self.side[k];
+            let s0 = decl.threshold;
+            if s >= (1.0 + margin) * s0 {
+                continue;
+            }
+            let u6 = cat.direction(model, &td.kin, k);
+            let u = td.pack(&u6);
+            if u.norm() < 1e-9 {
+                continue;
+            }
+            let u = u.normalize();
+            // J⁺ u = Jᵀ (J Jᵀ)⁻¹ u (packed task rows); skipped where J Jᵀ cannot be factorised.
+            let j = &td.task.j;
+            let g = j * j.transpose();
+            let Some(c) = SmallCholesky::factor(&g, td.task.m) else { continue };
+            let qd_u = j.transpose() * c.solve(&u);
+            let grad = cat.gradient(model, &td.kin, k) * self.side[k];
+            let mut toward = -(grad.dot(&qd_u)).signum();
+            if toward == 0.0 {
+                toward = 1.0;
+            }
+            let gamma = if s <= s0 { 0.0 } else { smoothstep((s - s0) / (margin.max(1e-9) * s0)) };
+            // `dir` approaches the singularity: scale the reference's components along it (desired
+            // velocity, acceleration and the error) by γ, so that the velocity feedback brakes the
+            // arm to rest at the boundary.
+            clip_reference(td, &(u6 * toward), gamma);
+        }
+        td.command(gains);
+    }
+}
+
+/// The [`WorkspaceLimit`] for the SVD source: the same clipping of the reference toward the
+/// singularity, along `u_min`, with `σ_min` as the measure (band `σ0 ≤ σ_min ≤ (1 + margin) σ0`).
+/// Moving along `+u_min` takes `q̇ = J⁺ u_min = v_min/σ_min`, so it approaches the singularity
+/// when `∇σ_min · v_min < 0`.
+pub(crate) fn apply_svd_workspace_limit(td: &mut TickData, gains: &Gains, limit: WorkspaceLimit, sigma0: f64, sm: &SigmaMin) {
+    let WorkspaceLimit::On { margin } = limit else { return };
+    let margin = margin.min(SVD_MARGIN);
+    if sm.sigma >= (1.0 + margin) * sigma0 {
+        return;
+    }
+    let rate = sm.grad.dot(&sm.v);
+    if rate == 0.0 {
+        return;
+    }
+    let gamma = if sm.sigma <= sigma0 { 0.0 } else { smoothstep((sm.sigma - sigma0) / (margin.max(1e-9) * sigma0)) };
+    clip_reference(td, &(sm.u6 * -rate.signum()), gamma);
+    td.command(gains);
+}

@@ -1,0 +1,199 @@
+//! Velocity-level (resolved-rate) controllers for position-controlled arms: the commanded task
+//! velocity `ẋ* = ẋ_d + (K_p/K_v) e` is resolved into joint velocities.
+//!
+//! * `sr-rmrc`: the singularity-robust region logic of `sr-osc` at velocity level,
+//!   `q̇ = J_C⁺ Sᵀ ẋ* + (I − J_C⁺ J_C) q̇₀`, `J_C = Sᵀ J`, `J_C⁺ = J_Cᵀ (J_C J_Cᵀ)⁻¹`,
+//!   `q̇₀ = −Σ_k (1 − β_k) ∇v₀_k` (gain `k_N` in 1/s), blended over the subsets of blending
+//!   directions like `sr-osc`;
+//! * `dls-rmrc`: damped least squares, `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ*` (Nakamura–Hanafusa, Wampler).
+
+use super::potential::potential_gradient;
+use super::region::{lost_directions, CatalogEval, RegionTracker};
+use super::task::{base_diagnostics, finite_or, health_of, retained_basis, smallest_sigma, tick_data, velocity_output, TickData};
+use super::{Controller, DirectionSource, JointState, NullMotion, OptionsError, Output, RmrcOptions, SrOscOptions, TaskReference};
+use crate::linalg::{svd, SmallCholesky};
+use crate::model::Model;
+use crate::spatial::{JVec, Mat6, Vec6};
+
+/// `sr-rmrc`: resolved-rate control with the region logic of `sr-osc`:
+/// `q̇ = J_C⁺ ẋ*_C + (I − J_C⁺ J_C) q̇₀`, `J_C⁺ = J_Cᵀ (J_C J_Cᵀ)⁻¹`, `q̇₀ = −Σ(1−β_k)∇v₀_k`.
+///
+/// ```
+/// use sroc::control::{CommandKind, Controller, JointState, SrRmrc, TaskReference};
+/// let puma = sroc::model::robots::puma560();
+/// let q = puma.pose("qz").unwrap();
+/// let out = SrRmrc::default().tick(&puma, &JointState { q, qd: sroc::JVec::zeros() }, &TaskReference::hold(&puma, &q));
+/// assert_eq!(out.kind, CommandKind::Velocity);
+/// assert_eq!(out.diagnostics.task_rank, 5);
+/// ```
+#[derive(Debug, Clone, Default)]
+pub struct SrRmrc {
+    /// Options.
+    pub options: RmrcOptions,
+    region: RegionTracker,
+}
+
+impl SrRmrc {
+    /// A controller with the given options (not validated: see [`SrRmrc::try_new`]).
+    pub fn new(options: RmrcOptions) -> Self {
+        SrRmrc { options, region: RegionTracker::default() }
+    }
+    /// A controller with the given options, validated.
+    pub fn try_new(options: RmrcOptions) -> Result<Self, OptionsError> {
+        options.validate()?;
+        Ok(SrRmrc::new(options))
+    }
+}
+
+/// `dls-rmrc`: damped least squares `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ*`.
+///
+/// ```
+/// use sroc::control::{Controller, DlsRmrc, JointState, TaskReference};
+/// let puma = sroc::model::robots::puma560();
+/// let q = puma.pose("qz").unwrap();
+/// let out = DlsRmrc::default().tick(&puma, &JointState { q, qd: sroc::JVec::zeros() }, &TaskReference::hold(&puma, &q));
+/// assert!(out.command.norm() < 1e-12); // holding: nothing to resolve
+/// ```
+#[derive(Debug, Clone, Default)]
+pub struct DlsRmrc {
+    /// Options.
+    pub options: RmrcOptions,
+}
+
+impl DlsRmrc {
+    /// A controller with the given options, validated.
+    pub fn new(options: RmrcOptions) -> Result<Self, OptionsError> {
+        options.validate()?;
+        Ok(DlsRmrc { options })
+    }
+}
+
+/// One resolved-rate solve in the retained basis `s` (`r` columns).
+struct RateSolve {
+    /// `q̇ = J_Cᵀ (J_C J_Cᵀ + λ² I)⁻¹ Sᵀ x`.
+    qd: JVec,
+    /// `(I − J_C⁺ J_C) v₀`: the part of `v₀` that moves no retained task direction.
+    null: JVec,
+    /// Condition estimate of `J_C J_Cᵀ + λ² I`.
+    condition: f64,
+    /// Whether it was factorised (otherwise `qd` and `null` are zero).
+    ok: bool,
+}
+
+/// Solves `q̇ = J_Cᵀ (J_C J_Cᵀ + λ² I)⁻¹ Sᵀ x` and projects `v₀` onto the null space of `J_C`,
+/// `(I − J_C⁺ J_C) v₀` (undamped `J_C⁺` when `λ = 0`).
+fn rmrc_solve(td: &TickData, s: &Mat6, r: usize, damping_sq: f64, x: &Vec6, v0: &JVec) -> RateSolve {
+    let jc = s.tr_mul(&td.task.j);
+    let mut g = jc * jc.transpose();
+    for k in 0..6 {
+        if k < r {
+            g[(k, k)] += damping_sq;
+        } else {
+            for l in 0..6 {
+                g[(k, l)] = 0.0;
+                g[(l, k)] = 0.0;
+            }
+            g[(k, k)] = 1.0;
+        }
+    }
+    let xc = s.tr_mul(x);
+    match SmallCholesky::factor(&g, r) {
+        Some(c) => {
+            let condition = c.condition_estimate();
+            let qd = jc.transpose() * c.solve(&xc);
+            let pv = jc.transpose() * c.solve(&(jc * v0));
+            RateSolve { qd, null: v0 - pv, condition, ok: true }
+        }
+        None => RateSolve { qd: JVec::zeros(), null: JVec::zeros(), condition: f64::INFINITY, ok: false },
+    }
+}
+
+impl Controller for SrRmrc {
+    fn name(&self) -> &'static str {
+        "sr-rmrc"
+    }
+    fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
+        let o = self.options;
+        let mut td = tick_data(model, state, reference, &o.gains);
+        let mut cat = CatalogEval::new(model, &td.kin);
+        self.region.update_sides(model, &cat, o.workspace_limit);
+        self.region.apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &mut cat);
+        let mut d = base_diagnostics(&td);
+        let sro = SrOscOptions {
+            gains: o.gains,
+            null_motion: o.null_motion,
+            transition: o.transition,
+            source: DirectionSource::Catalog,
+            workspace_limit: o.workspace_limit,
+        };
+        // Robots without a catalog: lost directions from the SVD.
+        let sv = if model.singularities().is_empty() { Some(svd(&td.task.j, td.task.m, model.dof())) } else { None };
+        let lost = lost_directions(model, &td, &sro, &mut cat, sv.as_ref(), &mut d);
+        self.region.forget_departed(&lost);
+        let mut v0 = JVec::zeros();
+        if let NullMotion::On { gain, .. } = o.null_motion {
+            let mut all = [Vec6::zeros(); super::MAX_SINGULARITIES];
+            for (i, l) in lost.as_slice().iter().enumerate() {
+                all[i] = l.dir;
+            }
+            let (s_all, r_all) = retained_basis(td.task.m, &all[..lost.as_slice().len()]);
+            for l in lost.as_slice() {
+                if let Some(k) = l.catalog {
+                    self.region.decide_sense(model, &cat, &td, l, |joint| {
+                        let mut push = JVec::zeros();
+                        push[joint] = 1.0;
+                        let sol = rmrc_solve(&td, &s_all, r_all, 0.0, &Vec6::zeros(), &push);
+                        sol.ok.then_some(sol.null)
+                    });
+                    let sense = self.region.potential_sense(model, k);
+                    v0 -= potential_gradient(model, &td, k, &mut cat, &l.dir_base, gain, sense) * (1.0 - l.beta);
+                }
+            }
+        }
+        let x = td.pack(&td.velocity_command);
+        let parts = lost.partition();
+        let mut cmd = JVec::zeros();
+        let mut nullv = JVec::zeros();
+        let (mut worst, mut ok_all) = (1.0f64, true);
+        let mut top_weight = -1.0;
+        for mask in 0..=parts.all_mask() {
+            let (removed, w) = parts.subset(mask);
+            let (s, r) = retained_basis(td.task.m, removed.as_slice());
+            let sol = rmrc_solve(&td, &s, r, 0.0, &x, &v0);
+            worst = worst.max(sol.condition);
+            ok_all &= sol.ok;
+            if w > top_weight {
+                top_weight = w;
+                d.removed = td.task.m - r;
+                d.task_rank = r;
+            }
+            cmd += (sol.qd + sol.null) * w;
+            nullv += sol.null * w;
+        }
+        d.condition = worst;
+        d.health = health_of(ok_all, worst);
+        d.null_command = nullv;
+        d.blend = lost.blend();
+        let cmd = finite_or(cmd, JVec::zeros(), &mut d);
+        velocity_output(cmd, d)
+    }
+}
+
+impl Controller for DlsRmrc {
+    fn name(&self) -> &'static str {
+        "dls-rmrc"
+    }
+    fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
+        let td = tick_data(model, state, reference, &self.options.gains);
+        let mut d = base_diagnostics(&td);
+        let sig = smallest_sigma(&td, model.dof());
+        d.sigma_min = sig;
+        let (s, r) = retained_basis(td.task.m, &[]);
+        let x = td.pack(&td.velocity_command);
+        let sol = rmrc_solve(&td, &s, r, self.options.damping.lambda_sq(sig), &x, &JVec::zeros());
+        d.condition = sol.condition;
+        d.health = health_of(sol.ok, sol.condition);
+        let cmd = finite_or(sol.qd, JVec::zeros(), &mut d);
+        velocity_output(cmd, d)
+    }
+}

@@ -1,0 +1,441 @@
+//! What every controller computes at a state ([`TickData`]: kinematics, task Jacobian, `A`,
+//! `b + g`, pose error, `ẍ*`), and the operational space of a possibly collapsed task
+//! ([`OperationalSpace`], [`operational_space`], [`retained_basis`]); see the module docs of
+//! [`crate::control`] for the equations.
+
+use super::{CommandKind, Diagnostics, Gains, Health, JointState, Output, TaskReference, MAX_SINGULARITIES};
+use crate::dynamics::kinematics_and_dynamics_into;
+use crate::kinematics::{bias_acceleration, Kinematics, Point};
+use crate::linalg::{svd, SmallCholesky};
+use crate::model::Model;
+use crate::singularity::{task_jacobian, TaskJacobian};
+use crate::spatial::{orientation_error, JMat, JVec, Jac, Mat3, Mat6, Vec3, Vec6, MAX_DOF};
+use nalgebra::SMatrix;
+
+/// `n × 6` matrix (e.g. `A⁻¹ J_Cᵀ`).
+pub type JacT = SMatrix<f64, MAX_DOF, 6>;
+
+/// Quantities every controller needs at a state, computed once per tick.
+#[derive(Debug, Clone, Copy)]
+pub struct TickData {
+    /// Forward kinematics.
+    pub(crate) kin: Kinematics,
+    /// Task Jacobian (packed task rows).
+    pub(crate) task: TaskJacobian,
+    /// `J̇ q̇` in packed task coordinates.
+    pub(crate) jdot_qd: Vec6,
+    /// Joint-space inertia `A` (padded with identity).
+    pub(crate) a: JMat,
+    /// `b + g`.
+    pub(crate) nle: JVec,
+    /// Pose error `[p_d − p; δΦ]` (base frame, all six rows).
+    pub(crate) error: Vec6,
+    /// `ẍ*` in packed task coordinates.
+    pub(crate) xdd_star: Vec6,
+    /// Commanded velocity `ẋ_d + (K_p/K_v) e` (base frame, all six rows).
+    pub(crate) velocity_command: Vec6,
+    /// Measured task velocity `J q̇` (base frame, all six rows).
+    pub(crate) xd: Vec6,
+    /// The reference the commands were computed from (after any workspace limit).
+    pub(crate) reference: TaskReference,
+}
+
+/// Computes [`TickData`].
+///
+/// ```
+/// use sroc::control::{tick_data, Gains, JointState, TaskReference};
+/// let puma = sroc::model::robots::puma560();
+/// let q = puma.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 1.1, -0.4]).unwrap();
+/// let mut r = TaskReference::hold(&puma, &q);
+/// r.position.x += 0.01; // 1 cm ahead along base x
+/// let td = tick_data(&puma, &JointState { q, qd: sroc::JVec::zeros() }, &r, &Gains::default());
+/// assert!((td.error()[0] - 0.01).abs() < 1e-12);
+/// assert!((td.xdd_star()[0] - 400.0 * 0.01).abs() < 1e-9); // ẍ* = K_p e at rest
+/// ```
+pub fn tick_data(model: &Model, state: &JointState, reference: &TaskReference, gains: &Gains) -> TickData {
+    let mut td = TickData::default();
+    td.fill(model, state, reference, gains);
+    td
+}
+
+impl Default for TickData {
+    /// An empty value (no joints) to be filled by [`TickData::fill`].
+    fn default() -> Self {
+        TickData {
+            kin: Kinematics::empty(),
+            task: TaskJacobian { m: 0, rows: [0; 6], j: Jac::zeros(), full: Jac::zeros() },
+            jdot_qd: Vec6::zeros(),
+            a: JMat::identity(),
+            nle: JVec::zeros(),
+            error: Vec6::zeros(),
+            xdd_star: Vec6::zeros(),
+            velocity_command: Vec6::zeros(),
+            xd: Vec6::zeros(),
+            reference: TaskReference { position: Vec3::zeros(), rotation: Mat3::identity(), twist: Vec6::zeros(), accel: Vec6::zeros() },
+        }
+    }
+}
+
+impl TickData {
+    /// Forward kinematics at the measured `q`.
+    pub fn kinematics(&self) -> &Kinematics {
+        &self.kin
+    }
+    /// The task Jacobian (packed task rows).
+    pub fn task(&self) -> &TaskJacobian {
+        &self.task
+    }
+    /// `J̇ q̇` in packed task coordinates.
+    pub fn jdot_qd(&self) -> &Vec6 {
+        &self.jdot_qd
+    }
+    /// Joint-space inertia `A(q)` (padded with identity past `n`).
+    pub fn inertia(&self) -> &JMat {
+        &self.a
+    }
+    /// `b + g`.
+    pub fn nle(&self) -> &JVec {
+        &self.nle
+    }
+    /// Pose error `[p_d − p; δΦ]` (base frame, all six rows).
+    pub fn error(&self) -> &Vec6 {
+        &self.error
+    }
+    /// `ẍ* = ẍ_d + K_v (ẋ_d − ẋ) + K_p e` in packed task coordinates.
+    pub fn xdd_star(&self) -> &Vec6 {
+        &self.xdd_star
+    }
+    /// Commanded velocity `ẋ_d + (K_p/K_v) e` (base frame, all six rows).
+    pub fn velocity_command(&self) -> &Vec6 {
+        &self.velocity_command
+    }
+    /// Measured task velocity `J q̇` (base frame, all six rows).
+    pub fn task_velocity(&self) -> &Vec6 {
+        &self.xd
+    }
+    /// The reference the commands were computed from (after any workspace limit).
+    pub fn reference(&self) -> &TaskReference {
+        &self.reference
+    }
+}
+
+impl TickData {
+    /// [`tick_data`] in place: controllers keep one `TickData` as their workspace, so the tick
+    /// writes its intermediate results where they stay instead of moving kilobytes around.
+    pub fn fill(&mut self, model: &Model, state: &JointState, reference: &TaskReference, gains: &Gains) {
+        kinematics_and_dynamics_into(model, &state.q, &state.qd, &mut self.kin, &mut self.a, &mut self.nle);
+        let pt = Point::control_point(model);
+        let (r, p) = self.kin.point_frame(model, &pt);
+        self.task = task_jacobian(model, &self.kin);
+        self.xd = self.task.full * state.qd;
+        let dphi = orientation_error(&r, &reference.rotation);
+        let dp = reference.position - p;
+        self.error = Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z);
+        let bias = bias_acceleration(model, &self.kin, &state.qd, &pt);
+        self.jdot_qd = Vec6::zeros();
+        for k in 0..self.task.m {
+            self.jdot_qd[k] = bias[self.task.rows[k]];
+        }
+        self.reference = *reference;
+        self.command(gains);
+    }
+}
+
+impl TickData {
+    /// (Re)computes `ẍ*` and the velocity command from `error`, `reference` and `xd`.
+    pub(crate) fn command(&mut self, gains: &Gains) {
+        let r = &self.reference;
+        let xdd = r.accel + gains.kv.component_mul(&(r.twist - self.xd)) + gains.kp.component_mul(&self.error);
+        for k in 0..6 {
+            self.xdd_star[k] = if k < self.task.m { xdd[self.task.rows[k]] } else { 0.0 };
+        }
+        let mut vel = r.twist;
+        for k in 0..6 {
+            vel[k] += gains.kp[k] / gains.kv[k].max(1e-9) * self.error[k];
+        }
+        self.velocity_command = vel;
+    }
+}
+
+/// Operational-space quantities of a (possibly collapsed) task: `J_C = Sᵀ J`, `A⁻¹ J_Cᵀ` and the
+/// Cholesky factor of `Λ_C⁻¹ = J_C A⁻¹ J_Cᵀ` (`Λ_C` itself is never formed in a tick).
+#[derive(Debug, Clone, Copy)]
+pub struct OperationalSpace {
+    /// Retained task rank `r`.
+    pub(crate) r: usize,
+    /// Retained basis `S` (first `r` columns, packed task coordinates).
+    pub(crate) s: Mat6,
+    /// `J_C` (first `r` rows).
+    pub(crate) jc: Jac,
+    /// `A⁻¹ J_Cᵀ` (first `r` columns).
+    pub(crate) a_inv_jct: JacT,
+    /// Cholesky factor of `Λ_C⁻¹ (+ λ² I)`, when it exists.
+    pub(crate) lambda_inv: Option<SmallCholesky<6>>,
+    /// Condition estimate of `Λ_C⁻¹`.
+    pub(crate) condition: f64,
+    /// Whether `Λ_C⁻¹ + λ² I` was factorised.
+    pub(crate) ok: bool,
+}
+
+impl OperationalSpace {
+    /// `Λ_C` (top-left `r × r`, identity beyond; zero if not factorised).
+    pub fn lambda(&self) -> Mat6 {
+        self.lambda_inv.map_or(Mat6::zeros(), |c| c.inverse())
+    }
+    /// `Λ_C f` for a task-space vector (first `r` entries).
+    pub fn apply_lambda(&self, f: &Vec6) -> Vec6 {
+        match &self.lambda_inv {
+            Some(c) => self.mask(&c.solve(f)),
+            None => Vec6::zeros(),
+        }
+    }
+    /// `J̄_C = A⁻¹ J_Cᵀ Λ_C`, the dynamically consistent generalised inverse.
+    pub fn jbar(&self) -> JacT {
+        let mut l = self.lambda();
+        for k in self.r..6 {
+            l[(k, k)] = 0.0;
+        }
+        self.a_inv_jct * l
+    }
+    /// `N_Cᵀ τ₀ = τ₀ − J_Cᵀ Λ_C (A⁻¹ J_Cᵀ)ᵀ τ₀`.
+    pub fn project_null(&self, tau0: &JVec) -> JVec {
+        let f = self.apply_lambda(&(self.a_inv_jct.transpose() * tau0));
+        tau0 - self.jc.transpose() * f
+    }
+    /// The full `N_Cᵀ` matrix (for tests and diagnostics).
+    pub fn null_projector_t(&self) -> JMat {
+        JMat::identity() - self.jc.transpose() * self.jbar().transpose()
+    }
+    fn mask(&self, f: &Vec6) -> Vec6 {
+        let mut out = *f;
+        for k in self.r..6 {
+            out[k] = 0.0;
+        }
+        out
+    }
+}
+
+impl OperationalSpace {
+    /// Retained task rank `r`.
+    pub fn rank(&self) -> usize {
+        self.r
+    }
+    /// Retained basis `S` (first `r` columns, packed task coordinates).
+    pub fn basis(&self) -> &Mat6 {
+        &self.s
+    }
+    /// `J_C = Sᵀ J` (first `r` rows).
+    pub fn jc(&self) -> &Jac {
+        &self.jc
+    }
+    /// `A⁻¹ J_Cᵀ` (first `r` columns).
+    pub fn a_inv_jct(&self) -> &JacT {
+        &self.a_inv_jct
+    }
+    /// Condition estimate of `Λ_C⁻¹` (`∞` if not factorised).
+    pub fn condition(&self) -> f64 {
+        self.condition
+    }
+    /// Whether `Λ_C⁻¹ (+ λ² I)` was factorised (otherwise every product with `Λ_C` is zero).
+    pub fn is_factorised(&self) -> bool {
+        self.ok
+    }
+}
+
+/// Orthonormal basis of the task directions retained after removing `removed` (packed task
+/// coordinates, `m` used), by Householder QR of the removed directions: with `Q = H₁ ⋯ H_d`
+/// reflecting them onto the first `d` axes, the last `m − d` columns of `Q` span their orthogonal
+/// complement. Directions (numerically) spanned by earlier ones are skipped. Returns `(S, r)`;
+/// with nothing removed, `S = I`.
+///
+/// ```
+/// use sroc::{control::retained_basis, spatial::Vec6};
+/// let lost = Vec6::new(0.0, 0.0, 0.0, 1.0, 0.0, 0.0); // rotation about x lost
+/// let (s, r) = retained_basis(6, &[lost]);
+/// assert_eq!(r, 5);
+/// let s5 = s.fixed_view::<6, 5>(0, 0);
+/// assert!((s5.transpose() * lost).norm() < 1e-15);
+/// assert!((s5.transpose() * s5 - nalgebra::Matrix5::identity()).norm() < 1e-14);
+/// ```
+pub fn retained_basis(m: usize, removed: &[Vec6]) -> (Mat6, usize) {
+    let m = m.min(6);
+    if removed.is_empty() {
+        return (Mat6::identity(), m);
+    }
+    let mut h = [Vec6::zeros(); 6];
+    let mut d = 0;
+    for v in removed {
+        if d == m {
+            break;
+        }
+        // Apply the reflectors found so far, then reflect rows d.. onto axis d.
+        let mut x = *v;
+        for hk in h.iter().take(d) {
+            x -= hk * (2.0 * hk.dot(&x));
+        }
+        let mut tail = 0.0;
+        for i in d..m {
+            tail += x[i] * x[i];
+        }
+        let norm = tail.sqrt();
+        if norm < 1e-6 * v.norm().max(f64::MIN_POSITIVE) {
+            continue;
+        }
+        let mut w = Vec6::zeros();
+        for i in d..m {
+            w[i] = x[i];
+        }
+        w[d] += if x[d] >= 0.0 { norm } else { -norm };
+        let wn = w.norm();
+        h[d] = w / wn;
+        d += 1;
+    }
+    let r = m - d;
+    let mut s = Mat6::zeros();
+    for c in 0..r {
+        let mut x = Vec6::zeros();
+        x[d + c] = 1.0;
+        for hk in h.iter().take(d).rev() {
+            x -= hk * (2.0 * hk.dot(&x));
+        }
+        s.set_column(c, &x);
+    }
+    (s, r)
+}
+
+/// Builds the operational space of the task retained by basis `s` (`r` columns), with damping
+/// `λ²` added to `Λ_C⁻¹` (0 for the exact formulation). `chol_a` factors the joint-space inertia.
+///
+/// ```
+/// use sroc::control::*;
+/// use sroc::linalg::SmallCholesky;
+/// let puma = sroc::model::robots::puma560();
+/// let q = puma.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 1.1, -0.4]).unwrap();
+/// let td = tick_data(&puma, &JointState { q, qd: sroc::JVec::zeros() }, &TaskReference::hold(&puma, &q), &Gains::default());
+/// let chol = SmallCholesky::factor(td.inertia(), 6).unwrap();
+/// let (s, r) = retained_basis(6, &[]);
+/// let os = operational_space(&td, &chol, &s, r, 0.0);
+/// // Λ = (J A⁻¹ Jᵀ)⁻¹: Λ (J A⁻¹ Jᵀ) = I.
+/// let a_inv = td.inertia().try_inverse().unwrap();
+/// let linv = os.jc() * a_inv * os.jc().transpose();
+/// assert!((os.lambda() * linv - sroc::spatial::Mat6::identity()).norm() < 1e-9);
+/// ```
+pub fn operational_space(td: &TickData, chol_a: &SmallCholesky<MAX_DOF>, s: &Mat6, r: usize, damping_sq: f64) -> OperationalSpace {
+    let mut os = OperationalSpace::default();
+    operational_space_into(&mut os, td, chol_a, s, r, damping_sq);
+    os
+}
+
+impl Default for OperationalSpace {
+    /// An empty space (rank 0), to be filled by [`operational_space_into`].
+    fn default() -> Self {
+        OperationalSpace {
+            r: 0,
+            s: Mat6::identity(),
+            jc: Jac::zeros(),
+            a_inv_jct: JacT::zeros(),
+            lambda_inv: None,
+            condition: 1.0,
+            ok: false,
+        }
+    }
+}
+
+/// [`operational_space`] written into an existing value (a controller's workspace).
+pub fn operational_space_into(
+    os: &mut OperationalSpace,
+    td: &TickData,
+    chol_a: &SmallCholesky<MAX_DOF>,
+    s: &Mat6,
+    r: usize,
+    damping_sq: f64,
+) {
+    let m = td.task.m;
+    os.r = r;
+    os.s = *s;
+    // S has zero columns past r and the packed J zero rows past m, so J_C = Sᵀ J is exact as
+    // one fixed-size product (rows past r zero).
+    os.jc = if r == m && *s == Mat6::identity() { td.task.j } else { s.tr_mul(&td.task.j) };
+    // With A = L Lᵀ and Y = L⁻¹ J_Cᵀ: Λ_C⁻¹ = Yᵀ Y and A⁻¹ J_Cᵀ = L⁻ᵀ Y.
+    let y = chol_a.forward_columns(&os.jc.transpose(), r);
+    os.a_inv_jct = chol_a.backward_columns(&y, r);
+    let mut linv = y.tr_mul(&y);
+    for i in 0..r.min(6) {
+        linv[(i, i)] += damping_sq;
+    }
+    os.lambda_inv = SmallCholesky::factor(&linv, r);
+    os.condition = os.lambda_inv.as_ref().map_or(f64::INFINITY, |c| c.condition_estimate());
+    os.ok = os.lambda_inv.is_some();
+}
+
+pub(crate) fn factor_a(td: &TickData, n: usize) -> Option<SmallCholesky<MAX_DOF>> {
+    SmallCholesky::factor(&td.a, n)
+}
+
+/// `J_Cᵀ Λ_C Sᵀ (ẍ* − J̇q̇)`: the task torque of an operational space.
+pub(crate) fn task_torque(td: &TickData, os: &OperationalSpace) -> JVec {
+    let xc = os.s.tr_mul(&(td.xdd_star - td.jdot_qd));
+    os.jc.transpose() * os.apply_lambda(&xc)
+}
+
+impl TickData {
+    /// A base-frame 6-vector in packed task coordinates.
+    pub fn pack(&self, v: &Vec6) -> Vec6 {
+        let mut out = Vec6::zeros();
+        for k in 0..self.task.m {
+            out[k] = v[self.task.rows[k]];
+        }
+        out
+    }
+}
+
+pub(crate) fn base_diagnostics(td: &TickData) -> Diagnostics {
+    Diagnostics {
+        active: [false; MAX_SINGULARITIES],
+        removed: 0,
+        task_rank: td.task.m,
+        null_command: JVec::zeros(),
+        condition: f64::NAN,
+        sigma_min: f64::NAN,
+        blend: 1.0,
+        position_error: td.error.fixed_rows::<3>(0).into_owned(),
+        orientation_error: td.error.fixed_rows::<3>(3).into_owned(),
+        health: Health::Ok,
+    }
+}
+
+pub(crate) fn health_of(ok: bool, cond: f64) -> Health {
+    if !ok {
+        Health::Singular
+    } else if !(cond < 1e8) {
+        Health::IllConditioned
+    } else {
+        Health::Ok
+    }
+}
+
+/// Replaces a non-finite command by the fallback and marks the tick singular.
+pub(crate) fn finite_or(cmd: JVec, fallback: JVec, d: &mut Diagnostics) -> JVec {
+    if cmd.iter().all(|x| x.is_finite()) {
+        cmd
+    } else {
+        d.health = Health::Singular;
+        if fallback.iter().all(|x| x.is_finite()) {
+            fallback
+        } else {
+            JVec::zeros()
+        }
+    }
+}
+
+pub(crate) fn torque_output(cmd: JVec, d: Diagnostics) -> Output {
+    Output { kind: CommandKind::Torque, command: cmd, diagnostics: d }
+}
+
+pub(crate) fn smallest_sigma(td: &TickData, n: usize) -> f64 {
+    svd(&td.task.j, td.task.m, n).sigma_min()
+}
+
+pub(crate) fn velocity_output(cmd: JVec, d: Diagnostics) -> Output {
+    Output { kind: CommandKind::Velocity, command: cmd, diagnostics: d }
+}
