@@ -46,3 +46,16 @@ pub fn print_json(v: &serde_json::Value) -> Result<(), CliError> {
 pub fn fmt_row(v: &[f64]) -> String {
     v.iter().map(|x| format!("{:>10.5}", x)).collect::<Vec<_>>().join(" ")
 }
+
+/// Help text listing the registered controllers (`--controller`).
+pub fn controller_help() -> String {
+    let mut s = String::from("Run this controller instead of the scenario's, with the scenario's options. One of:");
+    for e in sroc::control::REGISTRY.iter() {
+        let kind = match e.kind {
+            sroc::control::CommandKind::Torque => "torque",
+            sroc::control::CommandKind::Velocity => "velocity",
+        };
+        s.push_str(&format!("\n  {:<11} {} ({kind})", e.name, e.summary));
+    }
+    s
+}

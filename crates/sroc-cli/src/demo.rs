@@ -39,10 +39,17 @@ pub struct DemoArgs {
 const SCENARIO_PATH: &str = "scenarios/wrist-escape.toml";
 /// Fallback copy.
 const EMBEDDED: &str = include_str!("../../../scenarios/wrist-escape.toml");
-/// The runs, in table order.
-pub const RUNS: [&str; 7] = ["sr-osc", "sr-osc-no-null", "osc-dls", "osc", "sr-osc-svd", "sr-rmrc", "dls-rmrc"];
-/// Line colour of each run.
+/// The paper's comparison (§8), first in the table.
+const PAPER_RUNS: [&str; 4] = ["sr-osc", "sr-osc-no-null", "osc-dls", "osc"];
+/// Line colours of the runs, in table order (the paper's four, then the registry's others).
 const COLOURS: [RGBColor; 7] = [PALETTE[0], PALETTE[1], PALETTE[2], PALETTE[4], PALETTE[3], PALETTE[5], PALETTE[6]];
+
+/// The runs, in table order: the paper's comparison, then every other registered controller.
+pub fn runs() -> Vec<&'static str> {
+    let mut v = PAPER_RUNS.to_vec();
+    v.extend(sroc::control::names().filter(|n| !PAPER_RUNS.contains(n)));
+    v
+}
 
 /// Loads the scenario; returns it and a description of where it came from.
 fn load_scenario() -> Result<(Scenario, String), CliError> {
@@ -55,7 +62,7 @@ fn load_scenario() -> Result<(Scenario, String), CliError> {
     }
 }
 
-/// Builds and runs one of [`RUNS`].
+/// Builds and runs one of [`runs`].
 fn run_one(scenario: &Scenario, run: &str) -> Result<RunData, CliError> {
     let mut s = scenario.clone();
     let controller = match run {
@@ -319,7 +326,7 @@ fn markdown(scenario: &Scenario, source: &str, runs: &[RunData]) -> String {
     let _ = writeln!(
         o,
         "Per-run outputs (timeseries.csv, summary.json, errors.png, joints.png, torques.png): {}.",
-        RUNS.iter().map(|r| format!("`{r}/`")).collect::<Vec<_>>().join(", ")
+        runs.iter().map(|r| format!("`{}/`", r.label)).collect::<Vec<_>>().join(", ")
     );
     o
 }
@@ -457,7 +464,7 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
     let (scenario, source) = load_scenario()?;
     std::fs::create_dir_all(&a.out).map_err(|e| CliError::Input(format!("--out: cannot create directory '{}': {e}", a.out.display())))?;
     // Simulate and write each run's outputs, in parallel.
-    let runs: Vec<RunData> = RUNS
+    let runs: Vec<RunData> = runs()
         .par_iter()
         .map(|r| {
             let d = run_one(&scenario, r)?;
@@ -497,7 +504,7 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
     println!(
         "wrote {}/{{fig11.png, comparison.png, joints.png, comparison.md, summary.json}} and {}",
         a.out.display(),
-        RUNS.iter().map(|r| format!("{r}/")).collect::<Vec<_>>().join(", ")
+        runs.iter().map(|r| format!("{}/", r.label)).collect::<Vec<_>>().join(", ")
     );
     Ok(())
 }
@@ -520,7 +527,7 @@ mod tests {
     #[test]
     fn embedded_scenario_parses_and_builds() {
         let s = Scenario::parse(EMBEDDED, "embedded").unwrap();
-        for r in RUNS {
+        for r in runs() {
             let mut c = s.clone();
             c.controller.null_motion = Some("off".into());
             c.build(Some(if r.starts_with("sr-osc") { "sr-osc" } else { r })).unwrap();

@@ -3,10 +3,10 @@
 use crate::args::{self, fmt_row, rows};
 use crate::CliError;
 use clap::Args;
-use nalgebra::DMatrix;
 use serde_json::json;
 use sroc::dynamics::{coriolis_torque, crba, gravity_torque};
 use sroc::kinematics::{forward_kinematics, jacobian, Expressed, Point};
+use sroc::singularity::measures;
 
 /// Arguments of `sroc inspect`.
 #[derive(Args)]
@@ -38,13 +38,12 @@ pub fn run(a: &InspectArgs) -> Result<(), CliError> {
     let pt = Point::control_point(&model);
     let (r, p) = kin.point_frame(&model, &pt);
     let j = jacobian(&model, &kin, &pt, Expressed::Base);
-    // The task Jacobian: the rows of the robot's controlled directions.
-    let axes = model.task_axes();
-    let task_rows: Vec<usize> = (0..6).filter(|k| axes.0[*k]).collect();
-    let jt = DMatrix::from_fn(task_rows.len(), n, |r, c| j[(task_rows[r], c)]);
-    let sv = jt.clone().svd(false, false).singular_values;
-    let manip = (&jt * jt.transpose()).determinant().max(0.0).sqrt();
-    let det_j = (jt.nrows() == n).then(|| jt.determinant());
+    // The task Jacobian (the rows of the robot's controlled directions) and its measures.
+    let ms = measures(&model, &kin);
+    let task_rows = &ms.task.rows[..ms.task.m];
+    let sv = &ms.svd.sigma.as_slice()[..ms.task.m.min(n)];
+    let manip = ms.manipulability;
+    let det_j = (ms.task.m == n).then_some(ms.s);
     let a_mat = crba(&model, &q);
     let g = gravity_torque(&model, &q);
     let b = coriolis_torque(&model, &q, &qd);
@@ -61,7 +60,7 @@ pub fn run(a: &InspectArgs) -> Result<(), CliError> {
             "jacobian": rows(&j, 6, n),
             "task_rows": task_rows.iter().map(|k| ["vx", "vy", "vz", "wx", "wy", "wz"][*k]).collect::<Vec<_>>(),
             "manipulability": manip,
-            "singular_values": sv.as_slice(),
+            "singular_values": sv,
             "mass_matrix": rows(&a_mat, n, n),
             "gravity": head(&g),
             "coriolis": head(&b),
@@ -87,7 +86,7 @@ pub fn run(a: &InspectArgs) -> Result<(), CliError> {
         println!("det J            {d:.6e}");
     }
     println!("manipulability   {manip:.6e}");
-    println!("singular values  {}", fmt_row(sv.as_slice()));
+    println!("singular values  {}", fmt_row(sv));
     println!("mass matrix [kg m^2] (armature included)");
     for row in rows(&a_mat, n, n) {
         println!("  {}", fmt_row(&row));

@@ -36,9 +36,8 @@ health (ok, ill-conditioned, singular); linear_accel [m/s^2]; angular_accel [rad
 pub struct SimulateArgs {
     /// Scenario file (TOML), e.g. scenarios/wrist-escape.toml.
     scenario: PathBuf,
-    /// Run this controller instead of the scenario's (osc, osc-dls, sr-osc, sr-osc-svd, sr-rmrc,
-    /// dls-rmrc), with the scenario's options.
-    #[arg(long)]
+    /// Run this controller instead of the scenario's, with the scenario's options.
+    #[arg(long, long_help = crate::args::controller_help())]
     controller: Option<String>,
     /// Output directory (created if needed).
     #[arg(long)]

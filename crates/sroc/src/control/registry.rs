@@ -48,13 +48,13 @@ pub const REGISTRY: [Entry; 6] = [
     },
     Entry {
         name: "sr-rmrc",
-        summary: "singularity-robust resolved-rate control (velocity level)",
+        summary: "singularity-robust resolved-rate control, region logic of sr-osc",
         kind: CommandKind::Velocity,
         build: |s| Ok(Box::new(SrRmrc::try_new(s.rmrc_options()?)?)),
     },
     Entry {
         name: "dls-rmrc",
-        summary: "damped-least-squares resolved-rate control (velocity level)",
+        summary: "damped-least-squares resolved-rate control",
         kind: CommandKind::Velocity,
         build: |s| Ok(Box::new(DlsRmrc::new(s.rmrc_options()?)?)),
     },
