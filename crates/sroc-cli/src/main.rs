@@ -76,7 +76,10 @@ impl From<sroc_io::IoError> for CliError {
 
 fn main() -> ExitCode {
     // Die quietly, like other Unix tools, when stdout is closed early (`sroc ... | head`).
+    // SAFETY: restoring the default disposition of SIGPIPE at start-up, before any other
+    // thread exists, is what every C program gets by default.
     #[cfg(unix)]
+    #[allow(unsafe_code)]
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }

@@ -12,6 +12,7 @@
 //! All readers return an [`IoError`] whose message names the file and the offending key or
 //! element and says what was expected.
 
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod error;

@@ -1,6 +1,7 @@
 //! Closed-loop simulation of sroc controllers: a plant integrating the forward dynamics
 //! ([`plant`]), Cartesian and joint trajectories with quintic time scaling ([`trajectory`]),
 //! the simulation loop with its metrics ([`run`]) and TOML scenario files ([`scenario`]).
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod plant;

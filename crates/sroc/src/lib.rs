@@ -7,9 +7,8 @@
 //! (see [`spatial`]); joints numbered from 1 in user-facing text, as the paper counts, and from 0
 //! in code indices. Joint-space vectors are fixed-capacity [`spatial::JVec`]s validated once by
 //! [`model::Model::joint_vector`].
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
-// Comparisons written `!(x > 0.0)` are deliberate: they also reject NaN.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 #[doc = include_str!("../../../README.md")]
 #[cfg(doctest)]

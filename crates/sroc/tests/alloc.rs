@@ -4,6 +4,8 @@
 //! A counting `#[global_allocator]` wraps the system allocator. Counting is per thread (a
 //! thread-local flag and count) and enabled only around the calls under test, so neither the
 //! test harness nor other test threads can interfere; models and inputs are built beforehand.
+// A `GlobalAlloc` implementation is unsafe by definition; it only forwards to `System`.
+#![allow(unsafe_code)]
 
 use sroc::control::{by_name, names, JointState, TaskReference};
 use sroc::dynamics::{coriolis_torque, crba, forward_dynamics, gravity_torque, kinetic_energy, nonlinear_effects, potential_energy, rnea};

@@ -24,7 +24,7 @@ use crate::spatial::JVec;
 
 /// `sr-osc` / `sr-osc-svd`: the paper's singularity-robust operational space controller.
 ///
-/// Its only memory is the region state of a [`RegionTracker`] (the turning sense chosen for
+/// Its only memory is the region state of a `RegionTracker` (the turning sense chosen for
 /// each type II singularity while it takes part, so that the choice made near alignment is kept;
 /// the side of each boundary singularity), plus its workspaces, filled in place each tick.
 ///
