@@ -9,7 +9,8 @@
 //!
 //! All functions are allocation-free and work on fixed-size stack values.
 
-use crate::kinematics::{mul_rz, sin_cos};
+use crate::spatial::{mul_rz, sin_cos};
+use crate::linalg::SmallCholesky;
 use crate::model::{JointKind, Model};
 use crate::spatial::{JMat, JVec, Mat3, Vec3, MAX_DOF};
 use thiserror::Error;
@@ -315,54 +316,14 @@ pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Resul
     // One set of relative transforms (one sin/cos per joint) serves both passes.
     let rel = relative(model, q);
     let rhs = tau - rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()) - model.friction_torque(qd);
-    let qdd = cholesky_solve(crba_rel(model, &rel), model.dof(), rhs)?;
+    let chol = SmallCholesky::<MAX_DOF>::factor_allowing_infinite_pivots(&crba_rel(model, &rel), model.dof())
+        .ok_or(DynamicsError::SingularInertia)?;
+    let qdd = chol.solve_dividing(&rhs);
     if qdd.iter().all(|x| x.is_finite()) {
         Ok(qdd)
     } else {
         Err(DynamicsError::NonFinite)
     }
-}
-
-/// Solves `A x = b` for the leading `n × n` block of a symmetric positive-definite `A`
-/// (in-place Cholesky `A = L Lᵀ`, then two triangular solves); entries of `b` past `n` are
-/// returned unchanged (the padded block of `A` is the identity).
-#[inline(always)]
-fn cholesky_solve(mut a: JMat, n: usize, mut b: JVec) -> Result<JVec, DynamicsError> {
-    // The lower triangle of `a` becomes L (the upper one is left as it was).
-    for j in 0..n {
-        let mut d = a[(j, j)];
-        for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return Err(DynamicsError::SingularInertia);
-        }
-        let d = d.sqrt();
-        a[(j, j)] = d;
-        let inv = 1.0 / d;
-        for i in j + 1..n {
-            let mut v = a[(i, j)];
-            for k in 0..j {
-                v -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = v * inv;
-        }
-    }
-    for i in 0..n {
-        let mut v = b[i];
-        for k in 0..i {
-            v -= a[(i, k)] * b[k];
-        }
-        b[i] = v / a[(i, i)];
-    }
-    for i in (0..n).rev() {
-        let mut v = b[i];
-        for k in i + 1..n {
-            v -= a[(k, i)] * b[k];
-        }
-        b[i] = v / a[(i, i)];
-    }
-    Ok(b)
 }
 
 /// Kinetic energy `T = ½ q̇ᵀ A(q) q̇` (J), armature included.

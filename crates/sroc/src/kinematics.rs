@@ -5,7 +5,7 @@
 //! types. Nothing here allocates: a `Kinematics` is a fixed-size value.
 
 use crate::model::{FrameId, JointKind, Model};
-use crate::spatial::{iso, rotation, Iso3, JVec, Jac, Mat3, Vec3, Vec6, MAX_DOF};
+use crate::spatial::{iso, mul_rz, rotation, sin_cos, Iso3, JVec, Jac, Mat3, Vec3, Vec6, MAX_DOF};
 
 /// World poses of all joint frames at a configuration `q` (output of [`forward_kinematics`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,78 +81,6 @@ pub fn forward_kinematics(model: &Model, q: &JVec) -> Kinematics {
         k.pos[i] = p;
     }
     k
-}
-
-/// `(sin x, cos x)`, inlined: fdlibm's (musl's) medium-size Cody–Waite reduction by π/2 and its
-/// minimax kernels on `[−π/4, π/4]`, branch-free in the quadrant. Within 1 ulp of glibc;
-/// arguments with `|x| ≥ 10⁶` (or non-finite) fall back to [`f64::sin_cos`]. The libm call
-/// (`sincos`, ~19 ns here) was a third of the cost of FK, RNEA and CRBA on a 6-joint arm; this
-/// takes a few ns and lets the compiler schedule it with the surrounding arithmetic.
-#[inline(always)]
-#[allow(clippy::excessive_precision)] // fdlibm's published constants, bit-exact as written
-pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    if !x.is_finite() || x.abs() >= 1.0e6 {
-        return x.sin_cos();
-    }
-    const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
-    const PIO2_1: f64 = 1.57079632673412561417e+00; // first 33 bits of π/2
-    const PIO2_1T: f64 = 6.07710050650619224932e-11; // π/2 − PIO2_1
-    const PIO2_2: f64 = 6.07710050630396597660e-11; // next 33 bits
-    const PIO2_2T: f64 = 2.02226624879595063154e-21; // π/2 − (PIO2_1 + PIO2_2)
-    const PIO2_3: f64 = 2.02226624871116645580e-21; // next 33 bits
-    const PIO2_3T: f64 = 8.47842766036889956997e-32; // π/2 − (PIO2_1 + PIO2_2 + PIO2_3)
-    const TOINT: f64 = 1.5 / f64::EPSILON;
-    // Round x·2/π to the nearest integer (exact for |x| < 2⁵¹).
-    let k = (x * INV_PIO2 + TOINT) - TOINT;
-    let n = k as i64;
-    // k·PIO2_1 is exact (33 + 21 bits), so r carries no rounding error.
-    let mut r = x - k * PIO2_1;
-    let mut w = k * PIO2_1T;
-    let mut y0 = r - w;
-    let exponent = |v: f64| ((v.to_bits() >> 52) & 0x7ff) as i64;
-    if exponent(x) - exponent(y0) > 16 {
-        // Heavy cancellation (x close to a multiple of π/2): second round, good to 118 bits.
-        let t = r;
-        w = k * PIO2_2;
-        r = t - w;
-        w = k * PIO2_2T - ((t - r) - w);
-        y0 = r - w;
-        if exponent(x) - exponent(y0) > 49 {
-            // Even closer: third round, good to 151 bits (fdlibm's medium-size reduction).
-            let t = r;
-            w = k * PIO2_3;
-            r = t - w;
-            w = k * PIO2_3T - ((t - r) - w);
-            y0 = r - w;
-        }
-    }
-    let y1 = (r - y0) - w;
-    // Kernels on [−π/4, π/4] (musl's __sin, __cos), with the tail y1 of the reduced argument.
-    let z = y0 * y0;
-    let zz = z * z;
-    let rs = 8.33333333332248946124e-03
-        + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
-        + z * zz * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
-    let v = z * y0;
-    let sin_r = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
-    let rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
-        + zz * zz * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
-    let hz = 0.5 * z;
-    let one_m_hz = 1.0 - hz;
-    let cos_r = one_m_hz + (((1.0 - one_m_hz) - hz) + (z * rc - y0 * y1));
-    // Quadrant n mod 4: (sin, cos) = (s, c), (c, −s), (−s, −c), (−c, s).
-    let (s, c) = if n & 1 == 0 { (sin_r, cos_r) } else { (cos_r, sin_r) };
-    let s = f64::from_bits(s.to_bits() ^ (((n & 2) as u64) << 62));
-    let c = f64::from_bits(c.to_bits() ^ ((((n + 1) & 2) as u64) << 62));
-    (s, c)
-}
-
-/// `r · Rz(θ)` from `(sin θ, cos θ)`, exploiting the structure of `Rz`: only the first two
-/// columns change, `[c r₀ + s r₁, c r₁ − s r₀, r₂]` (12 multiplications instead of 27).
-#[inline(always)]
-pub(crate) fn mul_rz(r: &Mat3, s: f64, c: f64) -> Mat3 {
-    let (c0, c1) = (r.column(0), r.column(1));
-    Mat3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, r.column(2).into_owned()])
 }
 
 impl Kinematics {
@@ -400,46 +328,5 @@ mod tests {
         let (r, _) = kin.point_frame(&m, &pt);
         let back = crate::spatial::twist_rotation(&r) * jl;
         assert!((back - jb).norm() < 1e-14);
-    }
-
-    #[test]
-    fn fast_sin_cos_matches_std() {
-        let check = |x: f64| {
-            let (s, c) = sin_cos(x);
-            let (s0, c0) = x.sin_cos();
-            // Error in units in the last place of the libm result (≤ 1 against glibc; 2 allows
-            // for a platform libm that is itself 1 ulp off).
-            let ulp = |v: f64| f64::from_bits(v.abs().to_bits() + 1) - v.abs();
-            let e = ((s - s0).abs() / ulp(s0)).max((c - c0).abs() / ulp(c0));
-            assert!(e <= 2.0, "x = {x:e}: ({s:e}, {c:e}) vs ({s0:e}, {c0:e}): {e} ulp");
-        };
-        let mut u: u64 = 7;
-        for i in 0..200_000 {
-            u = u.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let f = (u >> 11) as f64 / (1u64 << 53) as f64;
-            let scale = [1.0, 4.0, 10.0, 100.0, 1e4, 9.9e5][i % 6];
-            check((2.0 * f - 1.0) * scale);
-        }
-        // Near multiples of π/2 (the cancellation path), tiny, signed zero and huge arguments.
-        for k in -2000..=2000 {
-            let x = k as f64 * std::f64::consts::FRAC_PI_2;
-            for d in [-1e-9, 0.0, 1e-9] {
-                check(x + d);
-            }
-            check(f64::from_bits(x.to_bits() + 1));
-        }
-        // Large multiples of π/2, where the second and third reduction rounds are needed.
-        for k in (1..640_000).step_by(997) {
-            let x = k as f64 * std::f64::consts::FRAC_PI_2;
-            for b in [x.to_bits() - 1, x.to_bits(), x.to_bits() + 1] {
-                check(f64::from_bits(b));
-                check(-f64::from_bits(b));
-            }
-        }
-        for x in [0.0, -0.0, 1e-300, -1e-20, 5e-324, 1e6, -3e7, 1e300] {
-            check(x);
-        }
-        assert!(sin_cos(f64::NAN).0.is_nan() && sin_cos(f64::INFINITY).1.is_nan());
-        assert_eq!(sin_cos(-0.0).0.to_bits(), (-0.0f64).to_bits());
     }
 }

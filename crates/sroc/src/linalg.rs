@@ -169,6 +169,9 @@ impl<const N: usize> SmallCholesky<N> {
     /// Factorises the leading `k × k` block of `m` (only its lower triangle is read). Returns
     /// `None` if a pivot is not positive (not positive definite, or not finite).
     ///
+    /// `L` is computed row by row: `Lᵢⱼ = (Mᵢⱼ − Σ_{p<j} Lᵢₚ Lⱼₚ) / Lⱼⱼ` (as a product with the
+    /// stored reciprocal `1 / Lⱼⱼ`), `Lᵢᵢ = √(Mᵢᵢ − Σ_{p<i} Lᵢₚ²)`.
+    ///
     /// ```
     /// use sroc::linalg::SmallCholesky;
     /// let m = nalgebra::Matrix3::new(4.0, 2.0, 0.0, 2.0, 3.0, 0.0, 0.0, 0.0, 9.0);
@@ -179,6 +182,19 @@ impl<const N: usize> SmallCholesky<N> {
     /// ```
     #[inline]
     pub fn factor(m: &SMatrix<f64, N, N>, k: usize) -> Option<Self> {
+        Self::factor_with(m, k, true)
+    }
+
+    /// [`factor`](Self::factor), but accepting a `+∞` pivot (its column of `L` then becomes
+    /// zero or NaN): forward dynamics factorises `A(q)` this way and checks the finiteness of
+    /// its result instead.
+    #[inline]
+    pub(crate) fn factor_allowing_infinite_pivots(m: &SMatrix<f64, N, N>, k: usize) -> Option<Self> {
+        Self::factor_with(m, k, false)
+    }
+
+    #[inline(always)]
+    fn factor_with(m: &SMatrix<f64, N, N>, k: usize, finite_pivots: bool) -> Option<Self> {
         let k = k.min(N);
         let mut l = [[0.0; N]; N];
         let mut inv_diag = [0.0; N];
@@ -189,7 +205,7 @@ impl<const N: usize> SmallCholesky<N> {
                     s -= l[i][p] * l[j][p];
                 }
                 if i == j {
-                    if !(s > 0.0) || !s.is_finite() {
+                    if !(s > 0.0) || (finite_pivots && !s.is_finite()) {
                         return None;
                     }
                     let d = s.sqrt();
@@ -222,6 +238,31 @@ impl<const N: usize> SmallCholesky<N> {
                 s -= l[p][i] * x[p];
             }
             x[i] = s * self.inv_diag[i];
+        }
+        SVector::<f64, N>::from_column_slice(&x)
+    }
+
+    /// [`solve`](Self::solve) dividing by the pivots `Lᵢᵢ` instead of multiplying by their
+    /// reciprocals (`xᵢ = (bᵢ − Σ Lᵢₚ xₚ) / Lᵢᵢ`, then `xᵢ = (yᵢ − Σ Lₚᵢ xₚ) / Lᵢᵢ`): one
+    /// rounding fewer per entry, the solve of [`crate::dynamics::forward_dynamics`].
+    #[inline]
+    pub(crate) fn solve_dividing(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
+        let (l, k) = (&self.l, self.k.min(N));
+        let mut x = [0.0; N];
+        x.copy_from_slice(b.as_slice());
+        for i in 0..k {
+            let mut s = x[i];
+            for p in 0..i {
+                s -= l[i][p] * x[p];
+            }
+            x[i] = s / l[i][i];
+        }
+        for i in (0..k).rev() {
+            let mut s = x[i];
+            for p in i + 1..k {
+                s -= l[p][i] * x[p];
+            }
+            x[i] = s / l[i][i];
         }
         SVector::<f64, N>::from_column_slice(&x)
     }
