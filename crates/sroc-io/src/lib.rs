@@ -15,6 +15,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+mod pose;
 pub mod robot_file;
 pub mod urdf;
 

@@ -58,9 +58,9 @@
 //! ```
 
 use crate::error::IoError;
-use crate::robot_file::{fmt_num, xyz_rpy};
-use sroc::model::{Drive, FrameId, Inertial, JointKind, JointSpec, Limits, ModelBuilder, Placement};
-use sroc::spatial::{iso, rotation, Iso3, Mat3, Vec3};
+use crate::pose::{fmt_num, xyz_rpy};
+use sroc::model::{Drive, Field, FrameId, JointKind, JointSpec, Limits, ModelBuilder, Placement};
+use sroc::spatial::{iso, Inertia, Iso3, Mat3, Vec3};
 use sroc::{Model, ModelError};
 use std::collections::HashMap;
 use std::path::Path;
@@ -181,18 +181,19 @@ impl UrdfChain {
         b.build().map_err(|e| self.map_model_error(e))
     }
 
-    /// Names the URDF joint in a [`ModelError`] from the builder (`joint 2 mass` →
-    /// `joint 'elbow'`).
+    /// Names the URDF element in a [`ModelError`] from the builder: a joint's value
+    /// ([`Field::Joint`], `joint 2 mass`) becomes the key `joint 'elbow'` with the value and the
+    /// link in the message; other locations keep their text (`tool transform`).
     pub(crate) fn map_model_error(&self, e: ModelError) -> IoError {
         match e {
             ModelError::Invalid { field, reason } => {
-                if let Some((num, what)) = field.strip_prefix("joint ").and_then(|r| r.split_once(' ')) {
-                    if let Some((joint, link)) = num.parse::<usize>().ok().and_then(|k| self.joints.get(k.wrapping_sub(1))) {
+                if let Field::Joint { index, field: what } = field {
+                    if let Some((joint, link)) = self.joints.get(index) {
                         return self
                             .err(joint_key(joint), format!("{what} (of link '{link}' and what is welded to it): expected {reason}"));
                     }
                 }
-                self.err(field, format!("expected {reason}"))
+                self.err(field.to_string(), format!("expected {reason}"))
             }
             other => self.err(format!("robot '{}'", self.robot), other.to_string()),
         }
@@ -207,46 +208,6 @@ fn link_key(name: &str) -> String {
 
 fn joint_key(name: &str) -> String {
     format!("joint '{name}'")
-}
-
-/// Mass, centre of mass and inertia about the centre of mass, in some body frame.
-#[derive(Debug, Clone, Copy)]
-struct Lump {
-    mass: f64,
-    com: Vec3,
-    inertia: Mat3,
-}
-
-impl Lump {
-    /// The rigid union of two bodies (parallel-axis theorem).
-    fn combine(self, b: Lump) -> Lump {
-        if b.mass == 0.0 && b.inertia == Mat3::zeros() {
-            return self;
-        }
-        if self.mass == 0.0 && self.inertia == Mat3::zeros() {
-            return b;
-        }
-        let mass = self.mass + b.mass;
-        let com = if mass > 0.0 { (self.mass * self.com + b.mass * b.com) / mass } else { self.com };
-        // Inertia of a point mass m at offset d about the origin: m (|d|² E − d dᵀ).
-        let shift = |m: f64, d: Vec3| m * (Mat3::identity() * d.norm_squared() - d * d.transpose());
-        let inertia = self.inertia + shift(self.mass, self.com - com) + b.inertia + shift(b.mass, b.com - com);
-        Lump { mass, com, inertia }
-    }
-
-    /// Re-expressed in the frame `t` maps from (`t`: new frame ← old frame).
-    fn transformed(self, t: &Iso3) -> Lump {
-        let r = rotation(t);
-        Lump {
-            mass: self.mass,
-            com: t * nalgebra::Point3::from(self.com) - nalgebra::Point3::origin(),
-            inertia: r * self.inertia * r.transpose(),
-        }
-    }
-
-    fn empty() -> Lump {
-        Lump { mass: 0.0, com: Vec3::zeros(), inertia: Mat3::zeros() }
-    }
 }
 
 /// A rotation taking z onto the unit vector `a`.
@@ -275,7 +236,7 @@ struct Moving<'a> {
     /// Joint frame → link frame.
     link: Iso3,
     /// The body's inertia, in its link frame.
-    lump: Lump,
+    lump: Inertia,
 }
 
 struct Importer<'a> {
@@ -358,7 +319,7 @@ impl<'a> Importer<'a> {
     }
 
     /// The link's inertial parameters in its own frame, validated.
-    fn link_inertia(&self, link: &Link) -> Result<Lump, IoError> {
+    fn link_inertia(&self, link: &Link) -> Result<Inertia, IoError> {
         let key = link_key(&link.name);
         let i = &link.inertial;
         let m = i.mass.value;
@@ -374,20 +335,10 @@ impl<'a> Importer<'a> {
             return Err(self.err(key, format!("inertial mass: expected a mass ≥ 0 kg, got {}", fmt_num(m))));
         }
         self.check_pose(&key, "inertial origin", &i.origin)?;
-        let tensor = Mat3::new(c.ixx, c.ixy, c.ixz, c.ixy, c.iyy, c.iyz, c.ixz, c.iyz, c.izz);
-        let scale = tensor.abs().max().max(1e-300);
-        let eig = tensor.symmetric_eigenvalues();
-        if eig.min() < -1e-12 * scale {
-            return Err(self.err(
-                key,
-                format!(
-                    "inertial inertia: expected a positive semi-definite tensor, got principal moments {:.3e}, {:.3e}, {:.3e}",
-                    eig[0], eig[1], eig[2]
-                ),
-            ));
-        }
+        let body = Inertia { mass: m, com: Vec3::zeros(), inertia: Mat3::new(c.ixx, c.ixy, c.ixz, c.ixy, c.iyy, c.iyz, c.ixz, c.iyz, c.izz) };
+        body.check_tensor().map_err(|defect| self.err(key, format!("inertial inertia: expected {defect}")))?;
         let frame = xyz_rpy(*i.origin.xyz, *i.origin.rpy);
-        Ok(Lump { mass: m, com: Vec3::zeros(), inertia: tensor }.transformed(&frame))
+        Ok(body.transformed(&frame))
     }
 
     fn check_pose(&self, key: &str, what: &str, p: &urdf_rs::Pose) -> Result<(), IoError> {
@@ -406,10 +357,10 @@ impl<'a> Importer<'a> {
         name: &'a str,
         t: Iso3,
         body: usize,
-        lump: &mut Lump,
+        lump: &mut Inertia,
         frames: &mut HashMap<&'a str, (usize, Iso3)>,
     ) -> Result<(), IoError> {
-        *lump = lump.combine(self.link_inertia(self.links[name])?.transformed(&t));
+        *lump = lump.combined(&self.link_inertia(self.links[name])?.transformed(&t));
         frames.insert(name, (body, t));
         for j in self.children_of(name) {
             debug_assert_eq!(j.joint_type, JointType::Fixed);
@@ -440,7 +391,7 @@ impl<'a> Importer<'a> {
         let r_align = align_z(&axis.normalize());
         let placement = pending * xyz_rpy(*j.origin.xyz, *j.origin.rpy) * iso(&r_align, &Vec3::zeros());
         let link = iso(&r_align.transpose(), &Vec3::zeros());
-        Ok(Moving { joint: j, kind, placement, link, lump: Lump::empty() })
+        Ok(Moving { joint: j, kind, placement, link, lump: Inertia::default() })
     }
 
     fn limits(&self, j: &Joint) -> Result<(Limits, f64), IoError> {
@@ -477,7 +428,7 @@ impl<'a> Importer<'a> {
         // Walk the main path from the root. Body 0 is the base; body k the k-th moving link.
         let mut frames: HashMap<&str, (usize, Iso3)> = HashMap::new();
         let mut moving: Vec<Moving> = Vec::new();
-        let mut base_lump = Lump::empty();
+        let mut base_lump = Inertia::default();
         let mut link = self.root;
         let mut pending = Iso3::identity(); // current body frame ← `link` frame
         loop {
@@ -486,7 +437,7 @@ impl<'a> Importer<'a> {
                 Some(m) => &mut m.lump,
                 None => &mut base_lump,
             };
-            *lump = lump.combine(self.link_inertia(self.links[link])?.transformed(&pending));
+            *lump = lump.combined(&self.link_inertia(self.links[link])?.transformed(&pending));
             frames.insert(link, (body, pending));
             let kids = self.children_of(link);
             let leading: Vec<&Joint> = kids.iter().copied().filter(|j| self.has_moving(j)).collect();
@@ -543,8 +494,9 @@ impl<'a> Importer<'a> {
         let mut b = ModelBuilder::new(name.unwrap_or_else(|| robot.clone())).gravity(gravity).tool(pending);
         for m in &moving {
             let (limits, damping) = self.limits(m.joint)?;
-            // The builder wants the link's inertial in its link frame, which is the body frame.
-            let inertial = Inertial { mass: m.lump.mass, com: m.lump.com, inertia: symmetrize(&m.lump.inertia) };
+            // The builder wants the link's inertial in its link frame, which is the body frame;
+            // the rounding asymmetry of `R I Rᵀ` and parallel-axis sums is removed.
+            let inertial = m.lump.symmetrized();
             b = b.joint(JointSpec {
                 name: m.joint.name.clone(),
                 kind: m.kind,
@@ -570,11 +522,6 @@ impl<'a> Importer<'a> {
     }
 }
 
-/// Removes the rounding asymmetry of `R I Rᵀ` and parallel-axis sums.
-fn symmetrize(m: &Mat3) -> Mat3 {
-    (m + m.transpose()) * 0.5
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -591,15 +538,5 @@ mod tests {
             assert!((r.determinant() - 1.0).abs() < 1e-15);
         }
         assert_eq!(align_z(&Vec3::z()), Mat3::identity());
-    }
-
-    #[test]
-    fn lumping_two_point_masses() {
-        let a = Lump { mass: 1.0, com: Vec3::new(-1.0, 0.0, 0.0), inertia: Mat3::zeros() };
-        let b = Lump { mass: 1.0, com: Vec3::new(1.0, 0.0, 0.0), inertia: Mat3::zeros() };
-        let c = a.combine(b);
-        assert_eq!(c.mass, 2.0);
-        assert_eq!(c.com, Vec3::zeros());
-        assert!((c.inertia - Mat3::from_diagonal(&Vec3::new(0.0, 2.0, 2.0))).norm() < 1e-15);
     }
 }

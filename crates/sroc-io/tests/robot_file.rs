@@ -56,7 +56,7 @@ fn puma560_file_matches_builtin() {
         assert_eq!(a.kind, b.kind);
         assert_eq!(a.inertial, b.inertial);
         assert_eq!(a.drive, b.drive);
-        assert_eq!(a.armature, b.armature);
+        assert_eq!(a.armature(), b.armature());
         assert_eq!(a.viscous, b.viscous);
         assert_eq!(a.limits, b.limits);
     }
@@ -287,8 +287,8 @@ fn optional_parts_are_applied() {
     let m = parse_robot_toml(&text, "x").unwrap();
     let j = &m.joints()[0];
     assert_eq!(j.name, "hinge");
-    assert_eq!(j.offset, 0.25);
-    assert!((j.armature - 1e-2).abs() < 1e-15);
+    assert_eq!(j.offset(), 0.25);
+    assert!((j.armature() - 1e-2).abs() < 1e-15);
     assert_eq!(j.viscous, 0.5);
     assert_eq!((j.limits.lower, j.limits.upper, j.limits.torque), (f64::NEG_INFINITY, 1.0, 5.0));
     assert!(j.limits.velocity.is_infinite());

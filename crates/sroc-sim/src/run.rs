@@ -7,8 +7,8 @@ use crate::trajectory::Trajectory;
 use sroc::control::{CommandKind, Controller, Health, JointState};
 use sroc::dynamics::{crba, nonlinear_effects};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
-use sroc::model::{Model, TaskAxes};
-use sroc::singularity::{region_state, MAX_SINGULARITIES};
+use sroc::model::{Model, TaskAxes, MAX_SINGULARITIES};
+use sroc::singularity::region_state;
 use sroc::spatial::{rotation_angle, JVec, Mat3, Vec3};
 use thiserror::Error;
 

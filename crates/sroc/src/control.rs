@@ -52,8 +52,8 @@ use crate::dynamics::kinematics_and_dynamics_into;
 use crate::kinematics::{bias_acceleration, forward_kinematics, Kinematics, Point};
 use crate::linalg::SmallCholesky;
 use crate::linalg::{svd, Svd};
-use crate::model::{LostDirection, Model, SingularityType};
-use crate::singularity::{direction_base, measure_gradient, singular_value_gradient, task_jacobian, TaskJacobian, MAX_SINGULARITIES};
+use crate::model::{LostDirection, Model, SingularityType, MAX_SINGULARITIES};
+use crate::singularity::{direction_base, measure_gradient, singular_value_gradient, task_jacobian, TaskJacobian};
 use crate::spatial::{orientation_error, JMat, JVec, Jac, Mat3, Mat6, Vec3, Vec6, MAX_DOF};
 use nalgebra::SMatrix;
 

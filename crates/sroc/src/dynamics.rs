@@ -9,10 +9,9 @@
 //!
 //! All functions are allocation-free and work on fixed-size stack values.
 
-use crate::spatial::{mul_rz, sin_cos};
 use crate::linalg::SmallCholesky;
 use crate::model::{JointKind, Model};
-use crate::spatial::{JMat, JVec, Mat3, Vec3, MAX_DOF};
+use crate::spatial::{mul_rz, rotate_symmetric, sin_cos, JMat, JVec, Mat3, Vec3, MAX_DOF};
 use thiserror::Error;
 
 /// Errors from dynamics computations on finite inputs.
@@ -85,10 +84,11 @@ fn rnea_rel(model: &Model, rel: &Relative, qd: &JVec, qdd: &JVec, gravity: &Vec3
                 vd = vd_new + 2.0 * w.cross(&(z * qd[i])) + z * qdd[i];
             }
         }
-        let c = &j.com;
+        let c = &j.inertia.com;
         let ac = vd + wd.cross(c) + w.cross(&w.cross(c));
-        force[i] = ac * j.mass;
-        moment[i] = j.inertia_com * wd + w.cross(&(j.inertia_com * w));
+        force[i] = ac * j.inertia.mass;
+        let i_c = &j.inertia.inertia;
+        moment[i] = i_c * wd + w.cross(&(i_c * w));
     }
     let mut tau = JVec::zeros();
     let (mut f, mut m) = (Vec3::zeros(), Vec3::zeros());
@@ -96,7 +96,7 @@ fn rnea_rel(model: &Model, rel: &Relative, qd: &JVec, qdd: &JVec, gravity: &Vec3
         let j = &joints[i];
         // f, m hold the wrench of link i+1 on link i, already expressed in frame i.
         let fi = force[i] + f;
-        let mi = moment[i] + m + j.com.cross(&force[i]) + next_moment_arm(rel_p, i, n).cross(&f);
+        let mi = moment[i] + m + j.inertia.com.cross(&force[i]) + next_moment_arm(rel_p, i, n).cross(&f);
         tau[i] = match j.kind {
             JointKind::Revolute => mi.z,
             JointKind::Prismatic => fi.z,
@@ -240,10 +240,10 @@ fn crba_rel(model: &Model, rel: &Relative) -> JMat {
     let mut h = [Vec3::zeros(); MAX_DOF];
     let mut inertia = [Mat3::zeros(); MAX_DOF];
     for (i, j) in joints.iter().enumerate() {
-        let c = &j.com;
-        mass[i] = j.mass;
-        h[i] = c * j.mass;
-        inertia[i] = j.inertia_com + (Mat3::identity() * c.norm_squared() - c * c.transpose()) * j.mass;
+        let body = &j.inertia;
+        mass[i] = body.mass;
+        h[i] = body.com * body.mass;
+        inertia[i] = body.about_origin();
     }
     for i in (1..n).rev() {
         let r = &rel_r[i];
@@ -280,15 +280,6 @@ fn crba_rel(model: &Model, rel: &Relative) -> JMat {
         }
     }
     a
-}
-
-/// `R I Rᵀ` for a symmetric `I`, computing only the six distinct entries of the product.
-#[inline(always)]
-fn rotate_symmetric(r: &Mat3, i: &Mat3) -> Mat3 {
-    let t = r * i;
-    let e = |a: usize, b: usize| t[(a, 0)] * r[(b, 0)] + t[(a, 1)] * r[(b, 1)] + t[(a, 2)] * r[(b, 2)];
-    let (e01, e02, e12) = (e(0, 1), e(0, 2), e(1, 2));
-    Mat3::new(e(0, 0), e01, e02, e01, e(1, 1), e12, e02, e12, e(2, 2))
 }
 
 #[inline(always)]
@@ -342,7 +333,7 @@ pub fn potential_energy(model: &Model, q: &JVec) -> f64 {
         .enumerate()
         .map(|(i, j)| {
             let (r, p) = kin.joint_frame(i);
-            -j.mass * g.dot(&(p + r * j.com))
+            -j.inertia.mass * g.dot(&(p + r * j.inertia.com))
         })
         .sum()
 }

@@ -13,11 +13,8 @@
 
 use crate::kinematics::{forward_kinematics, jacobian, Expressed, Kinematics, Point};
 use crate::linalg::{svd, Svd};
-use crate::model::{FrameId, JointKind, LostDirection, Measure, Model, SingularityDecl, SingularityType};
+use crate::model::{FrameId, JointKind, LostDirection, Measure, Model, SingularityDecl, SingularityType, MAX_SINGULARITIES};
 use crate::spatial::{twist_rotation, JVec, Jac, Vec3, Vec6, MAX_DOF};
-
-/// Largest number of declared singularities a model may carry.
-pub const MAX_SINGULARITIES: usize = 8;
 
 /// The task Jacobian: the model's controlled rows of the control-point Jacobian (base frame),
 /// packed into the first `m` rows.

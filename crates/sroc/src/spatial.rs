@@ -214,6 +214,179 @@ pub fn rotation_angle(r: &Mat3, r_d: &Mat3) -> f64 {
     (0.5 * (m.trace() - 1.0)).clamp(-1.0, 1.0).acos()
 }
 
+/// Inertial parameters of a rigid body in some frame: mass `m` (kg), centre of mass `c` (m) and
+/// the rotational inertia `I_c` about the centre of mass in the frame's axes (kg·m²).
+///
+/// The one implementation of the inertia algebra the model, the dynamics and the URDF import
+/// share: re-expression in another frame ([`Inertia::transformed`]), the parallel-axis theorem
+/// ([`point_mass_inertia`], [`Inertia::about_origin`], [`Inertia::combined`]) and the check of
+/// the tensor ([`Inertia::check_tensor`]).
+///
+/// ```
+/// use sroc::spatial::{Inertia, Mat3, Vec3};
+/// // Two unit point masses at x = ±1 form a body with its centre of mass at the origin.
+/// let a = Inertia { mass: 1.0, com: Vec3::new(-1.0, 0.0, 0.0), inertia: Mat3::zeros() };
+/// let b = Inertia { com: Vec3::new(1.0, 0.0, 0.0), ..a };
+/// let c = a.combined(&b);
+/// assert_eq!((c.mass, c.com), (2.0, Vec3::zeros()));
+/// assert_eq!(c.inertia, Mat3::from_diagonal(&Vec3::new(0.0, 2.0, 2.0)));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertia {
+    /// Mass `m` (kg).
+    pub mass: f64,
+    /// Centre of mass `c` in the frame (m).
+    pub com: Vec3,
+    /// Rotational inertia `I_c` about the centre of mass, frame axes (kg·m²); a valid one is
+    /// symmetric and positive semi-definite.
+    pub inertia: Mat3,
+}
+
+impl Default for Inertia {
+    /// The massless body: `m = 0`, `c = 0`, `I_c = 0`.
+    fn default() -> Self {
+        Inertia { mass: 0.0, com: Vec3::zeros(), inertia: Mat3::zeros() }
+    }
+}
+
+/// Inertia tensor of a point mass `m` at `d` about the origin (the parallel-axis term):
+/// `m (|d|² E − d dᵀ)`, computed as `(|d|² E − d dᵀ) · m`.
+///
+/// ```
+/// use sroc::spatial::{point_mass_inertia, Mat3, Vec3};
+/// let i = point_mass_inertia(2.0, &Vec3::new(0.0, 0.0, 0.5));
+/// assert_eq!(i, Mat3::from_diagonal(&Vec3::new(0.5, 0.5, 0.0)));
+/// ```
+#[inline(always)]
+pub fn point_mass_inertia(m: f64, d: &Vec3) -> Mat3 {
+    (Mat3::identity() * d.norm_squared() - d * d.transpose()) * m
+}
+
+/// Why an inertia tensor is rejected by [`Inertia::check_tensor`]; its `Display` says what was
+/// expected (`a symmetric tensor`, `a positive semi-definite tensor, got principal moments …`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InertiaDefect {
+    /// `|I − Iᵀ|` exceeds `10⁻¹² max|Iᵢⱼ|`.
+    NotSymmetric,
+    /// The smallest eigenvalue is below `−10⁻¹² max|Iᵢⱼ|`.
+    NotPositiveSemiDefinite {
+        /// The eigenvalues of the tensor (its principal moments), unordered.
+        principal_moments: [f64; 3],
+    },
+}
+
+impl std::fmt::Display for InertiaDefect {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            InertiaDefect::NotSymmetric => f.write_str("a symmetric tensor"),
+            InertiaDefect::NotPositiveSemiDefinite { principal_moments: [a, b, c] } => {
+                write!(f, "a positive semi-definite tensor, got principal moments {a:.3e}, {b:.3e}, {c:.3e}")
+            }
+        }
+    }
+}
+
+impl Inertia {
+    /// Inertia from the six tensor components `[Ixx, Iyy, Izz, Ixy, Iyz, Ixz]` (the order of
+    /// roboticstoolbox and of Corke's tables).
+    ///
+    /// ```
+    /// let i = sroc::spatial::Inertia::from_components(1.0, [0.0; 3], [1.0, 2.0, 3.0, 0.1, 0.2, 0.3]);
+    /// assert_eq!(i.inertia[(0, 1)], 0.1);
+    /// assert_eq!(i.inertia[(2, 0)], 0.3);
+    /// ```
+    pub fn from_components(mass: f64, com: [f64; 3], i: [f64; 6]) -> Self {
+        let [xx, yy, zz, xy, yz, xz] = i;
+        Inertia { mass, com: Vec3::from(com), inertia: Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) }
+    }
+
+    /// The same body expressed in another frame, `t` mapping this frame into it (new ← old,
+    /// rotation `R`): `c' = t · c`, `I_c' = R I_c Rᵀ`; the mass is unchanged.
+    ///
+    /// ```
+    /// use sroc::spatial::{iso, rot_z, Inertia, Vec3};
+    /// let b = Inertia::from_components(1.0, [1.0, 0.0, 0.0], [1.0, 2.0, 3.0, 0.0, 0.0, 0.0]);
+    /// let t = iso(&rot_z(std::f64::consts::FRAC_PI_2), &Vec3::new(0.0, 0.0, 1.0));
+    /// let m = b.transformed(&t);
+    /// assert!((m.com - Vec3::new(0.0, 1.0, 1.0)).norm() < 1e-15);
+    /// assert!((m.inertia[(0, 0)] - 2.0).abs() < 1e-15 && (m.inertia[(1, 1)] - 1.0).abs() < 1e-15);
+    /// ```
+    pub fn transformed(&self, t: &Iso3) -> Inertia {
+        let r = rotation(t);
+        Inertia {
+            mass: self.mass,
+            com: t * nalgebra::Point3::from(self.com) - nalgebra::Point3::origin(),
+            inertia: r * self.inertia * r.transpose(),
+        }
+    }
+
+    /// The rotational inertia about the frame's origin (parallel-axis theorem):
+    /// `I_O = I_c + m (|c|² E − c cᵀ)`.
+    #[inline(always)]
+    pub fn about_origin(&self) -> Mat3 {
+        self.inertia + point_mass_inertia(self.mass, &self.com)
+    }
+
+    /// The rigid union of two bodies given in the same frame: `m = m_a + m_b`,
+    /// `c = (m_a c_a + m_b c_b) / m` (`c_a` if `m = 0`), and about the new centre of mass
+    /// `I_c = I_a + m_a (|d_a|² E − d_a d_aᵀ) + I_b + m_b (|d_b|² E − d_b d_bᵀ)`, `d = c_x − c`.
+    /// A massless body with zero tensor leaves the other unchanged.
+    pub fn combined(&self, b: &Inertia) -> Inertia {
+        if b.mass == 0.0 && b.inertia == Mat3::zeros() {
+            return *self;
+        }
+        if self.mass == 0.0 && self.inertia == Mat3::zeros() {
+            return *b;
+        }
+        let mass = self.mass + b.mass;
+        let com = if mass > 0.0 { (self.mass * self.com + b.mass * b.com) / mass } else { self.com };
+        let inertia = self.inertia
+            + point_mass_inertia(self.mass, &(self.com - com))
+            + b.inertia
+            + point_mass_inertia(b.mass, &(b.com - com));
+        Inertia { mass, com, inertia }
+    }
+
+    /// The same body with the rounding asymmetry of its tensor removed: `I_c ← (I_c + I_cᵀ) / 2`.
+    pub fn symmetrized(&self) -> Inertia {
+        Inertia { inertia: (self.inertia + self.inertia.transpose()) * 0.5, ..*self }
+    }
+
+    /// Checks the tensor `I_c` (assumed finite): symmetric to `10⁻¹² s` and positive
+    /// semi-definite, its smallest eigenvalue `≥ −10⁻¹² s`, with `s = max|Iᵢⱼ|`. (Mass and
+    /// centre of mass are the caller's to check.)
+    ///
+    /// ```
+    /// use sroc::spatial::{Inertia, InertiaDefect};
+    /// assert!(Inertia::from_components(1.0, [0.0; 3], [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]).check_tensor().is_ok());
+    /// let e = Inertia::from_components(1.0, [0.0; 3], [1.0, 1.0, 1.0, 2.0, 0.0, 0.0]).check_tensor();
+    /// assert!(matches!(e, Err(InertiaDefect::NotPositiveSemiDefinite { .. })));
+    /// ```
+    pub fn check_tensor(&self) -> Result<(), InertiaDefect> {
+        let i = &self.inertia;
+        let scale = i.abs().max().max(1e-300);
+        if (i - i.transpose()).abs().max() > 1e-12 * scale {
+            return Err(InertiaDefect::NotSymmetric);
+        }
+        let eig = i.symmetric_eigenvalues();
+        if eig.min() < -1e-12 * scale {
+            return Err(InertiaDefect::NotPositiveSemiDefinite { principal_moments: [eig[0], eig[1], eig[2]] });
+        }
+        Ok(())
+    }
+}
+
+/// `R I Rᵀ` for a symmetric `I`, computing only the six distinct entries of the product (so the
+/// result is exactly symmetric; the CRBA's composite inertias). [`Inertia::transformed`] forms the
+/// full product instead.
+#[inline(always)]
+pub(crate) fn rotate_symmetric(r: &Mat3, i: &Mat3) -> Mat3 {
+    let t = r * i;
+    let e = |a: usize, b: usize| t[(a, 0)] * r[(b, 0)] + t[(a, 1)] * r[(b, 1)] + t[(a, 2)] * r[(b, 2)];
+    let (e01, e02, e12) = (e(0, 1), e(0, 2), e(1, 2));
+    Mat3::new(e(0, 0), e01, e02, e01, e(1, 1), e12, e02, e12, e(2, 2))
+}
+
 /// Splits a 6-vector into its linear and angular parts.
 pub fn split(v: &Vec6) -> (Vec3, Vec3) {
     (v.fixed_rows::<3>(0).into_owned(), v.fixed_rows::<3>(3).into_owned())
@@ -279,5 +452,18 @@ mod tests {
         }
         assert!(sin_cos(f64::NAN).0.is_nan() && sin_cos(f64::INFINITY).1.is_nan());
         assert_eq!(sin_cos(-0.0).0.to_bits(), (-0.0f64).to_bits());
+    }
+
+    #[test]
+    fn lumping_two_point_masses() {
+        let a = Inertia { mass: 1.0, com: Vec3::new(-1.0, 0.0, 0.0), inertia: Mat3::zeros() };
+        let b = Inertia { mass: 1.0, com: Vec3::new(1.0, 0.0, 0.0), inertia: Mat3::zeros() };
+        let c = a.combined(&b);
+        assert_eq!(c.mass, 2.0);
+        assert_eq!(c.com, Vec3::zeros());
+        assert!((c.inertia - Mat3::from_diagonal(&Vec3::new(0.0, 2.0, 2.0))).norm() < 1e-15);
+        // A massless, tensor-free body changes nothing, on either side.
+        assert_eq!(a.combined(&Inertia::default()), a);
+        assert_eq!(Inertia::default().combined(&b), b);
     }
 }

@@ -5,9 +5,18 @@
 //! eq. 18), with a threshold `s0_k` defining its region `D_k = { q : |s_k(q)| ≤ s0_k }` (eq. 3),
 //! a singular frame (a DH frame) with the degenerate task direction in it, the associated joint
 //! whose null motion acts on it, its type and whether it bounds the workspace.
+//!
+//! A model carries at most [`MAX_SINGULARITIES`] declarations; [`super::ModelBuilder::build`]
+//! validates them against the chain (names unique, thresholds positive, joints and frames in
+//! range, directions unit).
 
+use super::error::{check_finite, check_frame, invalid, Field, ModelError, SingularityField};
 use super::FrameId;
 use crate::spatial::Vec6;
+
+/// Largest number of declared singularities a model may carry (the capacity of the fixed-size
+/// per-singularity arrays of [`crate::singularity`] and the controllers).
+pub const MAX_SINGULARITIES: usize = 8;
 
 /// Type of a singularity (paper §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -90,4 +99,61 @@ pub struct SingularityDecl {
     pub kind: SingularityType,
     /// Whether it lies on the workspace boundary (a software workspace limit applies, eq. 16).
     pub boundary: bool,
+}
+
+/// Validates a catalog for a chain of `n` joints, in order: at most [`MAX_SINGULARITIES`]
+/// declarations; then per declaration a unique non-empty name, a finite threshold `> 0`, the
+/// singular frame and the associated joint in range, the measure's joint, frame and axis in
+/// range and its numbers finite, and the direction (a finite unit vector to `1e-9`, a frame in
+/// range, or `1 ≤ joints ≤ min(n, 6)`).
+pub(crate) fn validate(decls: &[SingularityDecl], n: usize) -> Result<(), ModelError> {
+    if decls.len() > MAX_SINGULARITIES {
+        return Err(invalid(Field::Singularities, format!("at most {} declarations, got {}", MAX_SINGULARITIES, decls.len())));
+    }
+    for (k, d) in decls.iter().enumerate() {
+        let f = |field: SingularityField| Field::Singularity { index: k, name: d.name.clone(), field };
+        if d.name.is_empty() || decls[..k].iter().any(|o| o.name == d.name) {
+            return Err(invalid(f(SingularityField::Name), "a unique, non-empty name"));
+        }
+        if !(d.threshold.is_finite() && d.threshold > 0.0) {
+            return Err(invalid(f(SingularityField::Threshold), format!("a finite threshold > 0, got {}", d.threshold)));
+        }
+        check_frame(f(SingularityField::Frame), d.frame, n)?;
+        if d.associated_joint >= n {
+            return Err(invalid(f(SingularityField::AssociatedJoint), format!("a joint in 1..={n}, got {}", d.associated_joint + 1)));
+        }
+        match d.measure {
+            Measure::JointSine { joint, offset, scale } => {
+                if joint >= n {
+                    return Err(invalid(f(SingularityField::MeasureJoint), format!("a joint in 1..={n}, got {}", joint + 1)));
+                }
+                check_finite(f(SingularityField::MeasureOffset), &[offset])?;
+                check_finite(f(SingularityField::MeasureScale), &[scale])?;
+            }
+            Measure::PointCoordinate { frame, axis, scale } => {
+                check_frame(f(SingularityField::MeasureFrame), frame, n)?;
+                if axis > 2 {
+                    return Err(invalid(f(SingularityField::MeasureAxis), "x, y or z"));
+                }
+                check_finite(f(SingularityField::MeasureScale), &[scale])?;
+            }
+            Measure::TaskDeterminant | Measure::SigmaMin => {}
+        }
+        match d.direction {
+            LostDirection::InFrame(v) => {
+                check_finite(f(SingularityField::DirectionVector), v.as_slice())?;
+                if (v.norm() - 1.0).abs() > 1e-9 {
+                    return Err(invalid(f(SingularityField::DirectionVector), format!("a unit 6-vector, got norm {}", v.norm())));
+                }
+            }
+            LostDirection::TowardControlPoint { from } => check_frame(f(SingularityField::DirectionFrame), from, n)?,
+            LostDirection::LinearBlock { joints } => {
+                if joints == 0 || joints > n || joints > 6 {
+                    return Err(invalid(f(SingularityField::DirectionJoints), format!("1..={}, got {joints}", n.min(6))));
+                }
+            }
+            LostDirection::Svd => {}
+        }
+    }
+    Ok(())
 }

@@ -21,51 +21,17 @@
 //! the *base frame* in user-facing output (it coincides with DH frame 0 when the base transform
 //! is the identity, as for every built-in robot).
 
+mod builder;
 pub mod catalog;
+mod error;
 pub mod robots;
 
-pub use catalog::{LostDirection, Measure, SingularityDecl, SingularityType};
+pub use builder::ModelBuilder;
+pub use catalog::{LostDirection, Measure, SingularityDecl, SingularityType, MAX_SINGULARITIES};
+pub use error::{ControlPointField, Field, JointField, ModelError, SingularityField};
 
-use crate::spatial::{iso, rot_x, rot_z, rotation, Iso3, JVec, Mat3, Vec3, MAX_DOF};
-use nalgebra::Translation3;
-use thiserror::Error;
-
-/// Errors raised while building a model or validating inputs against it.
-#[derive(Debug, Error, Clone, PartialEq)]
-pub enum ModelError {
-    /// A value is not a finite number, out of range, or physically impossible.
-    #[error("invalid {field}: {reason}")]
-    Invalid {
-        /// Which value, e.g. `joint 2 mass` (1-based joint numbers).
-        field: String,
-        /// What was expected.
-        reason: String,
-    },
-    /// A vector has the wrong number of entries.
-    #[error("{what} has {got} entries, expected {expected} (one per joint)")]
-    Length {
-        /// Which input (`q`, `qd`, …).
-        what: String,
-        /// The robot's number of joints.
-        expected: usize,
-        /// The length given.
-        got: usize,
-    },
-    /// A name (robot, pose, frame) is unknown.
-    #[error("unknown {kind} '{name}'; known: {known}")]
-    Unknown {
-        /// What kind of name.
-        kind: &'static str,
-        /// The name asked for.
-        name: String,
-        /// Comma-separated list of valid names.
-        known: String,
-    },
-}
-
-fn invalid(field: impl Into<String>, reason: impl Into<String>) -> ModelError {
-    ModelError::Invalid { field: field.into(), reason: reason.into() }
-}
+use crate::spatial::{Inertia, Iso3, JVec, Mat3, Vec3};
+use error::{check_finite, invalid};
 
 /// Kind of a joint. Both act along/about the joint frame's z axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -102,38 +68,16 @@ pub struct Dh {
     pub theta: f64,
 }
 
-/// Inertial parameters of a link, in its link frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Inertial {
-    /// Mass `m` (kg), `m ≥ 0`.
-    pub mass: f64,
-    /// Centre of mass `c` in the link frame (m).
-    pub com: Vec3,
-    /// Inertia tensor about the centre of mass, link-frame axes (kg·m²): symmetric, positive
-    /// semi-definite.
-    pub inertia: Mat3,
-}
-
-impl Default for Inertial {
-    fn default() -> Self {
-        Inertial { mass: 0.0, com: Vec3::zeros(), inertia: Mat3::zeros() }
-    }
-}
-
-impl Inertial {
-    /// Inertia tensor from the six components `[Ixx, Iyy, Izz, Ixy, Iyz, Ixz]` (the order of
-    /// roboticstoolbox and of Corke's tables).
-    ///
-    /// ```
-    /// let i = sroc::model::Inertial::from_components(1.0, [0.0; 3], [1.0, 2.0, 3.0, 0.1, 0.2, 0.3]);
-    /// assert_eq!(i.inertia[(0, 1)], 0.1);
-    /// assert_eq!(i.inertia[(2, 0)], 0.3);
-    /// ```
-    pub fn from_components(mass: f64, com: [f64; 3], i: [f64; 6]) -> Self {
-        let [xx, yy, zz, xy, yz, xz] = i;
-        Inertial { mass, com: Vec3::from(com), inertia: Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) }
-    }
-}
+/// Inertial parameters of a link, in its link frame: mass `m ≥ 0` (kg), centre of mass `c` in
+/// the link frame (m) and the inertia tensor about the centre of mass in link-frame axes
+/// (kg·m², symmetric, positive semi-definite). The builder moves them into the joint frame.
+///
+/// ```
+/// let i = sroc::model::Inertial::from_components(1.0, [0.0; 3], [1.0, 2.0, 3.0, 0.1, 0.2, 0.3]);
+/// assert_eq!(i.inertia[(0, 1)], 0.1);
+/// assert_eq!(i.inertia[(2, 0)], 0.3);
+/// ```
+pub type Inertial = Inertia;
 
 /// Joint limits; each defaults to "none" (infinite).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -290,7 +234,8 @@ pub struct NamedPose {
     pub q: Vec<f64>,
 }
 
-/// One joint of a validated model, with the derived quantities the algorithms use.
+/// One joint of a validated model: its description (name, kind, inertial parameters as given,
+/// drive, friction, limits) and the derived quantities the algorithms use (crate-internal).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
     /// Name.
@@ -298,33 +243,52 @@ pub struct Joint {
     /// Revolute or prismatic.
     pub kind: JointKind,
     /// Offset added to `q` in the joint motion (rad or m).
-    pub offset: f64,
+    pub(crate) offset: f64,
     /// Rotation of `X_i` (previous joint frame → this joint frame, before the joint motion).
-    pub x_rot: Mat3,
+    pub(crate) x_rot: Mat3,
     /// Translation of `X_i`.
-    pub x_pos: Vec3,
+    pub(crate) x_pos: Vec3,
     /// Joint frame → link frame (`P_i`).
-    pub joint_to_link: Iso3,
+    pub(crate) joint_to_link: Iso3,
     /// Rotation matrix of `P_i` (precomputed).
-    pub link_rot: Mat3,
+    pub(crate) link_rot: Mat3,
     /// Whether `P_i` is the identity (modified DH), so link frame = joint frame.
-    pub link_identity: bool,
+    pub(crate) link_identity: bool,
     /// Inertial parameters as given, in the link frame.
     pub inertial: Inertial,
-    /// Mass (kg).
-    pub mass: f64,
-    /// Centre of mass in the joint frame (m).
-    pub com: Vec3,
-    /// Inertia about the centre of mass, joint-frame axes (kg·m²).
-    pub inertia_com: Mat3,
+    /// The same inertial parameters in the joint frame.
+    pub(crate) inertia: Inertia,
     /// Drive parameters.
     pub drive: Drive,
     /// Armature `G² J_m` (kg·m² or kg).
-    pub armature: f64,
+    pub(crate) armature: f64,
     /// Link-side viscous friction coefficient.
     pub viscous: f64,
     /// Limits.
     pub limits: Limits,
+}
+
+impl Joint {
+    /// Offset added to `q_i` in the joint motion (rad or m): the DH `θ_i` of a revolute joint,
+    /// `d_i` of a prismatic one, 0 for a transform placement.
+    ///
+    /// ```
+    /// let p = sroc::model::robots::puma560();
+    /// assert_eq!(p.joints()[0].offset(), 0.0);
+    /// ```
+    pub fn offset(&self) -> f64 {
+        self.offset
+    }
+    /// Link-side armature `G² J_m` (kg·m² or kg), added to the diagonal of `A(q)`.
+    ///
+    /// ```
+    /// let p = sroc::model::robots::puma560();
+    /// let j = &p.joints()[0];
+    /// assert_eq!(j.armature(), j.drive.gear_ratio * j.drive.gear_ratio * j.drive.rotor_inertia);
+    /// ```
+    pub fn armature(&self) -> f64 {
+        self.armature
+    }
 }
 
 /// An immutable, validated serial-chain robot model.
@@ -419,17 +383,7 @@ impl Model {
     /// assert!(puma.joint_vector("q", &[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0]).is_err());
     /// ```
     pub fn joint_vector(&self, what: &str, v: &[f64]) -> Result<JVec, ModelError> {
-        if v.len() != self.dof() {
-            return Err(ModelError::Length { what: what.into(), expected: self.dof(), got: v.len() });
-        }
-        let mut out = JVec::zeros();
-        for (i, x) in v.iter().enumerate() {
-            if !x.is_finite() {
-                return Err(invalid(format!("{what}[{}] (joint {})", i, i + 1), format!("a finite number, got {x}")));
-            }
-            out[i] = *x;
-        }
-        Ok(out)
+        joint_vector(self.dof(), v, || what.to_string(), |entry| Field::JointVector { what: what.to_string(), entry })
     }
 
     /// Resolves a user-facing 1-based link index into a [`FrameId`], checking its range.
@@ -439,7 +393,7 @@ impl Model {
         } else if k <= self.dof() {
             Ok(FrameId::Link(k))
         } else {
-            Err(invalid("frame", format!("a link frame index in 0..={}, got {k}", self.dof())))
+            Err(invalid(Field::Frame, format!("a link frame index in 0..={}, got {k}", self.dof())))
         }
     }
 
@@ -451,17 +405,16 @@ impl Model {
     /// ```
     /// let p = sroc::model::robots::puma560();
     /// let heavy = p.with_dynamics(|_, inl, _| inl.mass *= 1.2).unwrap();
-    /// assert!((heavy.joints()[1].mass - 1.2 * 17.4).abs() < 1e-12);
+    /// assert!((heavy.joints()[1].inertial.mass - 1.2 * 17.4).abs() < 1e-12);
     /// ```
     pub fn with_dynamics(&self, mut f: impl FnMut(usize, &mut Inertial, &mut f64)) -> Result<Model, ModelError> {
         let mut out = self.clone();
         for (i, j) in out.joints.iter_mut().enumerate() {
             let (mut inl, mut b) = (j.inertial, j.viscous);
             f(i, &mut inl, &mut b);
-            check_link_dynamics(i, &inl, b)?;
-            (j.com, j.inertia_com) = inertial_in_joint_frame(&j.joint_to_link, &inl);
+            builder::check_link_dynamics(i, &inl, b)?;
+            j.inertia = inl.transformed(&j.joint_to_link);
             j.inertial = inl;
-            j.mass = inl.mass;
             j.viscous = b;
         }
         Ok(out)
@@ -474,7 +427,7 @@ impl Model {
     /// assert_eq!(p.gravity().norm(), 0.0);
     /// ```
     pub fn with_gravity(&self, g: [f64; 3]) -> Result<Model, ModelError> {
-        check_finite("gravity", &g)?;
+        check_finite(Field::Gravity, &g)?;
         Ok(Model { gravity: Vec3::from(g), ..self.clone() })
     }
 
@@ -489,341 +442,20 @@ impl Model {
     }
 }
 
-/// Builder of a [`Model`]; [`ModelBuilder::build`] validates everything once.
-///
-/// ```
-/// use sroc::model::{ModelBuilder, JointSpec, DhConvention, Dh, Inertial, TaskAxes};
-/// let link = |a: f64| JointSpec::revolute(DhConvention::Standard, Dh { a, ..Dh::default() })
-///     .with_inertial(Inertial::from_components(1.0, [-a / 2.0, 0.0, 0.0], [1e-3, 0.02, 0.02, 0.0, 0.0, 0.0]));
-/// let arm = ModelBuilder::new("two-link")
-///     .joint(link(0.5))
-///     .joint(link(0.4))
-///     .gravity([0.0, -9.81, 0.0])
-///     .task_axes(TaskAxes::PLANAR_XY)
-///     .build()
-///     .unwrap();
-/// assert_eq!(arm.dof(), 2);
-/// // Invalid values are rejected with the offending field named:
-/// let err = ModelBuilder::new("bad").joint(link(0.5).with_inertial(Inertial::from_components(-1.0, [0.0; 3], [0.0; 6]))).build();
-/// assert!(err.unwrap_err().to_string().contains("joint 1 mass"));
-/// ```
-#[derive(Debug, Clone)]
-pub struct ModelBuilder {
-    name: String,
-    joints: Vec<JointSpec>,
-    gravity: [f64; 3],
-    base: Iso3,
-    tool: Iso3,
-    control_point: Option<ControlPoint>,
-    task_axes: TaskAxes,
-    poses: Vec<NamedPose>,
-    singularities: Vec<SingularityDecl>,
-}
-
-impl ModelBuilder {
-    /// Starts a model with standard gravity `[0, 0, −9.81]`, identity base and tool, control
-    /// point at the flange and all six task directions.
-    pub fn new(name: impl Into<String>) -> Self {
-        ModelBuilder {
-            name: name.into(),
-            joints: Vec::new(),
-            gravity: [0.0, 0.0, -9.81],
-            base: Iso3::identity(),
-            tool: Iso3::identity(),
-            control_point: None,
-            task_axes: TaskAxes::ALL,
-            poses: Vec::new(),
-            singularities: Vec::new(),
+/// A joint-space vector of `n` finite entries as a [`JVec`]; `what` names it in a length error,
+/// `field(i)` locates a non-finite entry `i`.
+fn joint_vector(n: usize, v: &[f64], what: impl FnOnce() -> String, field: impl FnOnce(usize) -> Field) -> Result<JVec, ModelError> {
+    if v.len() != n {
+        return Err(ModelError::Length { what: what(), expected: n, got: v.len() });
+    }
+    let mut out = JVec::zeros();
+    for (i, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(invalid(field(i), format!("a finite number, got {x}")));
         }
+        out[i] = *x;
     }
-    /// Declares a named singularity (see [`catalog`]).
-    pub fn singularity(mut self, s: SingularityDecl) -> Self {
-        self.singularities.push(s);
-        self
-    }
-    /// Appends a joint (and the link it moves).
-    pub fn joint(mut self, j: JointSpec) -> Self {
-        self.joints.push(j);
-        self
-    }
-    /// Gravity in the base frame (m/s²).
-    pub fn gravity(mut self, g: [f64; 3]) -> Self {
-        self.gravity = g;
-        self
-    }
-    /// Base transform (world ← DH frame 0).
-    pub fn base(mut self, t: Iso3) -> Self {
-        self.base = t;
-        self
-    }
-    /// Tool transform (link frame n → flange).
-    pub fn tool(mut self, t: Iso3) -> Self {
-        self.tool = t;
-        self
-    }
-    /// The controlled point (default: the flange, named `flange`).
-    pub fn control_point(mut self, name: impl Into<String>, frame: FrameId, offset: Iso3) -> Self {
-        self.control_point = Some(ControlPoint { name: name.into(), frame, offset });
-        self
-    }
-    /// Controlled task directions (default: all six).
-    pub fn task_axes(mut self, axes: TaskAxes) -> Self {
-        self.task_axes = axes;
-        self
-    }
-    /// Adds a named pose.
-    pub fn pose(mut self, name: impl Into<String>, q: &[f64]) -> Self {
-        self.poses.push(NamedPose { name: name.into(), q: q.to_vec() });
-        self
-    }
-
-    /// Validates and builds the model.
-    ///
-    /// Checks: `1 ≤ n ≤ MAX_DOF`; one DH convention; every number finite; `m ≥ 0`; inertia
-    /// symmetric and positive semi-definite; `J_m ≥ 0`; `B ≥ 0`; `lower ≤ upper`; velocity and
-    /// torque limits `> 0`; rigid transforms orthonormal; control-point frame in range; at least
-    /// one task axis and no more than `n`… (a task of `m > n` rows is allowed, it is simply never
-    /// full rank); poses of length `n` with finite entries.
-    pub fn build(self) -> Result<Model, ModelError> {
-        let n = self.joints.len();
-        if n == 0 {
-            return Err(invalid("joints", "at least one joint"));
-        }
-        if n > MAX_DOF {
-            return Err(invalid("joints", format!("at most {MAX_DOF} joints, got {n}")));
-        }
-        let g = Vec3::from(self.gravity);
-        check_finite("gravity", g.as_slice())?;
-        check_iso("base transform", &self.base)?;
-        check_iso("tool transform", &self.tool)?;
-        let mut convention = None;
-        let mut joints = Vec::with_capacity(n);
-        // Constant transform from the previous joint frame to the previous link frame
-        // (the base transform for the first joint).
-        let mut prev_post = self.base;
-        for (i, s) in self.joints.iter().enumerate() {
-            let f = |what: &str| format!("joint {} {what}", i + 1);
-            let (pre, post, offset) = match s.placement {
-                Placement::Dh(conv, dh) => {
-                    check_finite(&f("DH parameters"), &[dh.a, dh.alpha, dh.d, dh.theta])?;
-                    if i > 0 && convention.is_none() {
-                        return Err(invalid(
-                            f("placement"),
-                            "a general transform like the previous joints (DH and transform placements mixed)",
-                        ));
-                    }
-                    match convention {
-                        None => convention = Some(conv),
-                        Some(c) if c != conv => {
-                            return Err(invalid(f("DH convention"), "the same convention for every joint (standard and modified mixed)"))
-                        }
-                        _ => {}
-                    }
-                    let (fixed_rz, fixed_tz, offset) = match s.kind {
-                        JointKind::Revolute => (0.0, dh.d, dh.theta),
-                        JointKind::Prismatic => (dh.theta, 0.0, dh.d),
-                    };
-                    let rz_tz = iso(&rot_z(fixed_rz), &Vec3::new(0.0, 0.0, fixed_tz));
-                    match conv {
-                        DhConvention::Modified => {
-                            let xa = iso(&rot_x(dh.alpha), &Vec3::zeros()) * Translation3::new(dh.a, 0.0, 0.0);
-                            (xa * rz_tz, Iso3::identity(), offset)
-                        }
-                        DhConvention::Standard => {
-                            let post = Iso3::from_parts(Translation3::new(dh.a, 0.0, 0.0), Iso3::identity().rotation)
-                                * iso(&rot_x(dh.alpha), &Vec3::zeros());
-                            (rz_tz, post, offset)
-                        }
-                    }
-                }
-                Placement::Transform { joint, link } => {
-                    check_iso(&f("placement"), &joint)?;
-                    check_iso(&f("link transform"), &link)?;
-                    if convention.is_some() {
-                        return Err(invalid(f("placement"), "DH parameters like the other joints"));
-                    }
-                    (joint, link, 0.0)
-                }
-            };
-            let x = prev_post * pre;
-            prev_post = post;
-            let inl = &s.inertial;
-            check_link_dynamics(i, inl, s.viscous)?;
-            check_finite(&f("rotor inertia"), &[s.drive.rotor_inertia, s.drive.gear_ratio])?;
-            if s.drive.rotor_inertia < 0.0 {
-                return Err(invalid(f("rotor inertia"), format!("≥ 0, got {}", s.drive.rotor_inertia)));
-            }
-            let l = &s.limits;
-            if l.lower.is_nan() || l.upper.is_nan() || l.lower > l.upper {
-                return Err(invalid(f("position limits"), format!("lower ≤ upper, got [{}, {}]", l.lower, l.upper)));
-            }
-            if !(l.velocity > 0.0) {
-                return Err(invalid(f("velocity limit"), format!("> 0, got {}", l.velocity)));
-            }
-            if !(l.torque > 0.0) {
-                return Err(invalid(f("torque limit"), format!("> 0, got {}", l.torque)));
-            }
-            let rp = rotation(&post);
-            let (com, inertia_com) = inertial_in_joint_frame(&post, inl);
-            joints.push(Joint {
-                name: if s.name.is_empty() { format!("joint{}", i + 1) } else { s.name.clone() },
-                kind: s.kind,
-                offset,
-                x_rot: rotation(&x),
-                x_pos: x.translation.vector,
-                joint_to_link: post,
-                link_rot: rp,
-                link_identity: post.translation.vector == Vec3::zeros() && rp == Mat3::identity(),
-                inertial: *inl,
-                mass: inl.mass,
-                com,
-                inertia_com,
-                drive: s.drive,
-                armature: s.drive.gear_ratio * s.drive.gear_ratio * s.drive.rotor_inertia,
-                viscous: s.viscous,
-                limits: *l,
-            });
-        }
-        let control_point =
-            self.control_point.unwrap_or(ControlPoint { name: "flange".into(), frame: FrameId::Flange, offset: Iso3::identity() });
-        check_iso("control point offset", &control_point.offset)?;
-        if let FrameId::Link(k) = control_point.frame {
-            if k == 0 || k > n {
-                return Err(invalid("control point frame", format!("a link frame in 1..={n}, got {k}")));
-            }
-        }
-        if self.task_axes.count() == 0 {
-            return Err(invalid("task axes", "at least one controlled direction"));
-        }
-        let model = Model {
-            name: self.name,
-            joints,
-            gravity: g,
-            base: self.base,
-            tool: self.tool,
-            control_point,
-            task_axes: self.task_axes,
-            poses: Vec::new(),
-            convention,
-            singularities: Vec::new(),
-        };
-        for p in &self.poses {
-            model.joint_vector(&format!("pose '{}'", p.name), &p.q)?;
-        }
-        if self.singularities.len() > crate::singularity::MAX_SINGULARITIES {
-            return Err(invalid(
-                "singularities",
-                format!("at most {} declarations, got {}", crate::singularity::MAX_SINGULARITIES, self.singularities.len()),
-            ));
-        }
-        for (k, d) in self.singularities.iter().enumerate() {
-            let f = |what: &str| format!("singularity '{}' {what}", if d.name.is_empty() { k.to_string() } else { d.name.clone() });
-            if d.name.is_empty() || self.singularities[..k].iter().any(|o| o.name == d.name) {
-                return Err(invalid(f("name"), "a unique, non-empty name"));
-            }
-            if !(d.threshold.is_finite() && d.threshold > 0.0) {
-                return Err(invalid(f("threshold"), format!("a finite threshold > 0, got {}", d.threshold)));
-            }
-            check_frame(&f("frame"), d.frame, n)?;
-            if d.associated_joint >= n {
-                return Err(invalid(f("associated joint"), format!("a joint in 1..={n}, got {}", d.associated_joint + 1)));
-            }
-            match d.measure {
-                Measure::JointSine { joint, offset, scale } => {
-                    if joint >= n {
-                        return Err(invalid(f("measure joint"), format!("a joint in 1..={n}, got {}", joint + 1)));
-                    }
-                    check_finite(&f("measure"), &[offset, scale])?;
-                }
-                Measure::PointCoordinate { frame, axis, scale } => {
-                    check_frame(&f("measure frame"), frame, n)?;
-                    if axis > 2 {
-                        return Err(invalid(f("measure axis"), "x, y or z"));
-                    }
-                    check_finite(&f("measure"), &[scale])?;
-                }
-                Measure::TaskDeterminant | Measure::SigmaMin => {}
-            }
-            match d.direction {
-                LostDirection::InFrame(v) => {
-                    check_finite(&f("direction"), v.as_slice())?;
-                    if (v.norm() - 1.0).abs() > 1e-9 {
-                        return Err(invalid(f("direction"), format!("a unit 6-vector, got norm {}", v.norm())));
-                    }
-                }
-                LostDirection::TowardControlPoint { from } => check_frame(&f("direction frame"), from, n)?,
-                LostDirection::LinearBlock { joints } => {
-                    if joints == 0 || joints > n || joints > 6 {
-                        return Err(invalid(f("direction joints"), format!("1..={}, got {joints}", n.min(6))));
-                    }
-                }
-                LostDirection::Svd => {}
-            }
-        }
-        Ok(Model { poses: self.poses, singularities: self.singularities, ..model })
-    }
-}
-
-/// Validates a link's inertial parameters and viscous friction (joint `i`, 0-based).
-fn check_link_dynamics(i: usize, inl: &Inertial, viscous: f64) -> Result<(), ModelError> {
-    let f = |w: &str| format!("joint {} {w}", i + 1);
-    check_finite(&f("mass"), &[inl.mass])?;
-    if inl.mass < 0.0 {
-        return Err(invalid(f("mass"), format!("a mass ≥ 0 kg, got {}", inl.mass)));
-    }
-    check_finite(&f("centre of mass"), inl.com.as_slice())?;
-    check_finite(&f("inertia"), inl.inertia.as_slice())?;
-    check_inertia(&f("inertia"), &inl.inertia)?;
-    check_finite(&f("viscous friction"), &[viscous])?;
-    if viscous < 0.0 {
-        return Err(invalid(f("viscous friction"), format!("≥ 0, got {viscous}")));
-    }
-    Ok(())
-}
-
-/// Centre of mass and inertia about it, moved from the link frame into the joint frame
-/// (`P_i` = joint → link).
-fn inertial_in_joint_frame(joint_to_link: &Iso3, inl: &Inertial) -> (Vec3, Mat3) {
-    let rp = rotation(joint_to_link);
-    (joint_to_link * nalgebra::Point3::from(inl.com) - nalgebra::Point3::origin(), rp * inl.inertia * rp.transpose())
-}
-
-fn check_frame(field: &str, f: FrameId, n: usize) -> Result<(), ModelError> {
-    match f {
-        FrameId::Link(k) if k == 0 || k > n => Err(invalid(field, format!("a link frame in 1..={n}, got {k}"))),
-        _ => Ok(()),
-    }
-}
-
-fn check_finite(field: &str, v: &[f64]) -> Result<(), ModelError> {
-    match v.iter().find(|x| !x.is_finite()) {
-        Some(x) => Err(invalid(field, format!("finite numbers, got {x}"))),
-        None => Ok(()),
-    }
-}
-
-fn check_iso(field: &str, t: &Iso3) -> Result<(), ModelError> {
-    check_finite(field, t.translation.vector.as_slice())?;
-    check_finite(field, t.rotation.coords.as_slice())?;
-    if (t.rotation.coords.norm() - 1.0).abs() > 1e-9 {
-        return Err(invalid(field, "a proper rotation"));
-    }
-    Ok(())
-}
-
-fn check_inertia(field: &str, i: &Mat3) -> Result<(), ModelError> {
-    let scale = i.abs().max().max(1e-300);
-    if (i - i.transpose()).abs().max() > 1e-12 * scale {
-        return Err(invalid(field, "a symmetric tensor"));
-    }
-    let eig = i.symmetric_eigenvalues();
-    if eig.min() < -1e-12 * scale {
-        return Err(invalid(
-            field,
-            format!("a positive semi-definite tensor, got principal moments {:.3e}, {:.3e}, {:.3e}", eig[0], eig[1], eig[2]),
-        ));
-    }
-    Ok(())
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -832,35 +464,6 @@ mod tests {
 
     fn arm() -> ModelBuilder {
         ModelBuilder::new("t").joint(JointSpec::revolute(DhConvention::Standard, Dh { a: 1.0, ..Dh::default() }))
-    }
-
-    #[test]
-    fn rejects_bad_values_naming_them() {
-        let bad_inertia = Inertial::from_components(1.0, [0.0; 3], [1.0, -1.0, 1.0, 0.0, 0.0, 0.0]);
-        let e = arm().joint(JointSpec::revolute(DhConvention::Standard, Dh::default()).with_inertial(bad_inertia)).build();
-        let msg = e.unwrap_err().to_string();
-        assert!(msg.contains("joint 2 inertia") && msg.contains("positive semi-definite"), "{msg}");
-        let e = arm().gravity([0.0, f64::NAN, 0.0]).build().unwrap_err().to_string();
-        assert!(e.contains("gravity"), "{e}");
-        let e = arm().joint(JointSpec::revolute(DhConvention::Modified, Dh::default())).build().unwrap_err().to_string();
-        assert!(e.contains("convention"), "{e}");
-        let e = arm().pose("p", &[0.0, 1.0]).build().unwrap_err().to_string();
-        assert!(e.contains("pose 'p'"), "{e}");
-        let e = arm()
-            .joint(JointSpec::revolute(DhConvention::Standard, Dh::default()).with_limits(Limits {
-                lower: 1.0,
-                upper: 0.0,
-                ..Limits::default()
-            }))
-            .build()
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("joint 2 position limits"), "{e}");
-        let mut b = arm();
-        for _ in 0..MAX_DOF {
-            b = b.joint(JointSpec::revolute(DhConvention::Standard, Dh::default()));
-        }
-        assert!(b.build().unwrap_err().to_string().contains("at most"));
     }
 
     #[test]

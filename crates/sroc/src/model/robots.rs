@@ -52,7 +52,7 @@ pub const PUMA560_TORQUE_LIMITS: [f64; 6] = [97.6, 186.4, 89.4, 24.2, 20.1, 21.3
 ///
 /// ```
 /// let p = sroc::model::robots::puma560();
-/// let arm: Vec<f64> = p.joints().iter().map(|j| j.armature).collect();
+/// let arm: Vec<f64> = p.joints().iter().map(|j| j.armature()).collect();
 /// assert!((arm[1] - 107.815f64.powi(2) * 409e-6).abs() < 1e-12);
 /// ```
 pub fn puma560() -> Model {

@@ -187,18 +187,17 @@
 //! assert!(e.to_string().starts_with("robots/arm.toml: joints: expected no `joints` with `urdf`"), "{e}");
 //! ```
 
+mod catalog;
+mod keys;
+mod schema;
+
 use crate::error::{line_column, IoError};
+use crate::pose::{fmt_num, xyz_rpy};
 use crate::urdf::UrdfChain;
-use serde::de::{self, Deserializer, Visitor};
-use serde::Deserialize;
-use sroc::model::{
-    Dh, DhConvention, Drive, FrameId, Inertial, JointSpec, Limits, LostDirection, Measure, ModelBuilder, SingularityDecl, SingularityType,
-    TaskAxes,
-};
-use sroc::singularity::MAX_SINGULARITIES;
-use sroc::spatial::{iso, Iso3, Mat3, Vec3, Vec6};
+use schema::{Axis, ControlPointFile, Convention, FrameRef, JointFile, Kind, NamedPoseFile, PoseFile, RobotFile, SingularityFile, UrdfRobotFile};
+use sroc::model::{Dh, DhConvention, Drive, Field, FrameId, Inertial, JointSpec, Limits, ModelBuilder, TaskAxes, MAX_SINGULARITIES};
+use sroc::spatial::Iso3;
 use sroc::{Model, ModelError};
-use std::fmt;
 use std::path::Path;
 
 /// Reads a TOML robot file (format in the [module documentation](self)).
@@ -280,285 +279,7 @@ fn from_toml<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> Result
     })
 }
 
-// ---------------------------------------------------------------------------------------------
-// The file's schema.
-
-fn default_gravity() -> [f64; 3] {
-    [0.0, 0.0, -9.81]
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RobotFile {
-    name: String,
-    convention: Convention,
-    #[serde(default = "default_gravity")]
-    gravity: [f64; 3],
-    base: Option<PoseFile>,
-    tool: Option<PoseFile>,
-    task_axes: Option<Vec<Axis>>,
-    control_point: Option<ControlPointFile>,
-    joints: Vec<JointFile>,
-    #[serde(default)]
-    poses: Vec<NamedPoseFile>,
-    #[serde(default)]
-    singularities: Vec<SingularityFile>,
-}
-
-/// A robot file wrapping a URDF (`urdf = "..."`): the URDF gives the chain, the file the rest.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct UrdfRobotFile {
-    /// Path of the URDF, relative to the robot file.
-    urdf: String,
-    /// Default: the URDF robot name.
-    name: Option<String>,
-    #[serde(default = "default_gravity")]
-    gravity: [f64; 3],
-    task_axes: Option<Vec<Axis>>,
-    control_point: Option<ControlPointFile>,
-    #[serde(default)]
-    poses: Vec<NamedPoseFile>,
-    #[serde(default)]
-    singularities: Vec<SingularityFile>,
-}
-
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "lowercase")]
-enum Convention {
-    Standard,
-    Modified,
-}
-
-#[derive(Deserialize, Clone, Copy, PartialEq, Debug)]
-#[serde(rename_all = "lowercase")]
-enum Axis {
-    Vx,
-    Vy,
-    Vz,
-    Wx,
-    Wy,
-    Wz,
-}
-
-/// `{ xyz, rpy }`, both optional.
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct PoseFile {
-    #[serde(default)]
-    xyz: [f64; 3],
-    #[serde(default)]
-    rpy: [f64; 3],
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ControlPointFile {
-    name: Option<String>,
-    /// A URDF link name (robot files with `urdf` only); excludes `frame`.
-    link: Option<String>,
-    /// Default: the flange.
-    frame: Option<FrameRef>,
-    #[serde(default)]
-    xyz: [f64; 3],
-    #[serde(default)]
-    rpy: [f64; 3],
-}
-
-/// `frame = k` (1-based link frame, 0 = base), `"flange"` or `"base"`.
-#[derive(Default, Clone, Copy)]
-enum FrameRef {
-    Base,
-    Link(usize),
-    #[default]
-    Flange,
-}
-
-impl FrameRef {
-    fn id(self) -> FrameId {
-        match self {
-            FrameRef::Base => FrameId::Base,
-            FrameRef::Link(k) => FrameId::Link(k),
-            FrameRef::Flange => FrameId::Flange,
-        }
-    }
-}
-
-impl<'de> Deserialize<'de> for FrameRef {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl Visitor<'_> for V {
-            type Value = FrameRef;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a link frame number (1-based; 0 = base) or \"flange\" or \"base\"")
-            }
-            fn visit_i64<E: de::Error>(self, v: i64) -> Result<FrameRef, E> {
-                match usize::try_from(v) {
-                    Ok(0) => Ok(FrameRef::Base),
-                    Ok(k) => Ok(FrameRef::Link(k)),
-                    Err(_) => Err(E::invalid_value(de::Unexpected::Signed(v), &self)),
-                }
-            }
-            fn visit_u64<E: de::Error>(self, v: u64) -> Result<FrameRef, E> {
-                self.visit_i64(i64::try_from(v).unwrap_or(-1))
-            }
-            fn visit_str<E: de::Error>(self, v: &str) -> Result<FrameRef, E> {
-                match v {
-                    "flange" => Ok(FrameRef::Flange),
-                    "base" => Ok(FrameRef::Base),
-                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
-                }
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "lowercase")]
-enum Kind {
-    Revolute,
-    Prismatic,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct JointFile {
-    name: Option<String>,
-    #[serde(rename = "type")]
-    kind: Kind,
-    a: f64,
-    alpha: f64,
-    d: f64,
-    #[serde(default)]
-    theta: f64,
-    mass: f64,
-    com: [f64; 3],
-    inertia: [f64; 6],
-    #[serde(default)]
-    rotor_inertia: f64,
-    #[serde(default)]
-    gear_ratio: f64,
-    #[serde(default)]
-    viscous: f64,
-    #[serde(default)]
-    limits: LimitsFile,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct LimitsFile {
-    lower: Option<f64>,
-    upper: Option<f64>,
-    velocity: Option<f64>,
-    torque: Option<f64>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct NamedPoseFile {
-    name: String,
-    q: Vec<f64>,
-}
-
-/// One `[[singularities]]` table.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SingularityFile {
-    name: String,
-    #[serde(rename = "type")]
-    kind: SingularityTypeFile,
-    #[serde(default)]
-    boundary: bool,
-    threshold: f64,
-    /// 1-based.
-    associated_joint: i64,
-    frame: FrameRef,
-    measure: MeasureFile,
-    direction: DirectionFile,
-}
-
-#[derive(Deserialize, Clone, Copy)]
-enum SingularityTypeFile {
-    I,
-    II,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-/// `measure = { kind = "...", ... }`.
-#[derive(Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-enum MeasureFile {
-    JointSine {
-        /// 1-based.
-        joint: i64,
-        #[serde(default)]
-        offset: f64,
-        #[serde(default = "one")]
-        scale: f64,
-    },
-    PointCoordinate {
-        frame: FrameRef,
-        axis: CoordinateAxis,
-        #[serde(default = "one")]
-        scale: f64,
-    },
-    TaskDeterminant {},
-    SigmaMin {},
-}
-
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "lowercase")]
-enum CoordinateAxis {
-    X,
-    Y,
-    Z,
-}
-
-/// `direction = { kind = "...", ... }`.
-#[derive(Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-enum DirectionFile {
-    InFrame { vector: [f64; 6] },
-    TowardControlPoint { from: FrameRef },
-    LinearBlock { joints: usize },
-    Svd {},
-}
-
-// ---------------------------------------------------------------------------------------------
-// Conversion and validation.
-
-/// Formats a number as TOML spells it (`nan`, `inf`, `-inf`).
-pub(crate) fn fmt_num(x: f64) -> String {
-    if x.is_nan() {
-        "nan".into()
-    } else if x.is_infinite() {
-        if x > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        }
-    } else {
-        x.to_string()
-    }
-}
-
-/// Rotation `Rz(yaw) · Ry(pitch) · Rx(roll)` (URDF roll–pitch–yaw).
-pub(crate) fn rpy_matrix(rpy: [f64; 3]) -> Mat3 {
-    let [r, p, y] = rpy;
-    let (sy, cy) = p.sin_cos();
-    let ry = Mat3::new(cy, 0.0, sy, 0.0, 1.0, 0.0, -sy, 0.0, cy);
-    sroc::spatial::rot_z(y) * ry * sroc::spatial::rot_x(r)
-}
-
-/// The rigid transform `(xyz, rpy)`.
-pub(crate) fn xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Iso3 {
-    iso(&rpy_matrix(rpy), &Vec3::from(xyz))
-}
-
+/// Checks values of the file, reporting errors as `origin: key: expected …, got …`.
 struct Checker<'a> {
     origin: &'a str,
 }
@@ -619,8 +340,7 @@ impl RobotFile {
             b = b.joint(joint_spec(&c, i, j, convention)?);
         }
         let b = add_task(&c, b, self.task_axes.as_deref(), &self.poses, &self.singularities, n)?;
-        let names: Vec<&str> = self.singularities.iter().map(|s| s.name.as_str()).collect();
-        b.build().map_err(|e| map_model_error(origin, e, &names))
+        b.build().map_err(|e| keys::map_model_error(origin, e))
     }
 }
 
@@ -644,13 +364,12 @@ impl UrdfRobotFile {
             b = b.control_point(name, frame, offset);
         }
         let b = add_task(&c, b, self.task_axes.as_deref(), &self.poses, &self.singularities, chain.dof())?;
-        let names: Vec<&str> = self.singularities.iter().map(|s| s.name.as_str()).collect();
         b.build().map_err(|e| match &e {
             // The chain's own values are the URDF's.
-            ModelError::Invalid { field, .. } if field.starts_with("joint") || field == "base transform" || field == "tool transform" => {
+            ModelError::Invalid { field: Field::Joints | Field::Joint { .. } | Field::BaseTransform | Field::ToolTransform, .. } => {
                 chain.map_model_error(e)
             }
-            _ => map_model_error(origin, e, &names),
+            _ => keys::map_model_error(origin, e),
         })
     }
 }
@@ -715,7 +434,7 @@ fn add_task(
         return Err(c.err("singularities", format!("expected at most {MAX_SINGULARITIES} singularities, got {}", singularities.len())));
     }
     for i in 0..singularities.len() {
-        b = b.singularity(singularity_decl(c, i, singularities, n)?);
+        b = b.singularity(catalog::singularity_decl(c, i, singularities, n)?);
     }
     Ok(b)
 }
@@ -759,161 +478,4 @@ fn joint_spec(c: &Checker, i: usize, j: &JointFile, convention: DhConvention) ->
         Some(name) => spec.named(name.clone()),
         None => spec,
     })
-}
-
-/// A 1-based joint number of the file as a 0-based index. Numbers `< 1` are rejected here (they
-/// have no index); numbers `> n` are left to [`ModelBuilder::build`], whose message is mapped
-/// back to `key` by [`toml_key`].
-fn joint_index(c: &Checker, key: &str, joint: i64, n: usize) -> Result<usize, IoError> {
-    if joint < 1 {
-        return Err(c.err(key, format!("expected a joint in 1..={n} (1-based), got {joint}")));
-    }
-    Ok(usize::try_from(joint - 1).unwrap_or(usize::MAX))
-}
-
-/// The core's declaration of `singularities[i]` (joint numbers converted to 0-based). Checks
-/// what the builder cannot report by key: unique, non-empty names, finite numbers, joint
-/// numbers `≥ 1`; the rest (threshold `> 0`, joints and frames in range, unit direction) is
-/// checked by [`ModelBuilder::build`].
-fn singularity_decl(c: &Checker, i: usize, all: &[SingularityFile], n: usize) -> Result<SingularityDecl, IoError> {
-    let s = &all[i];
-    let k = |key: &str| format!("singularities[{i}].{key}");
-    if s.name.is_empty() {
-        return Err(c.err(k("name"), "expected a non-empty name"));
-    }
-    if let Some(o) = all[..i].iter().position(|o| o.name == s.name) {
-        return Err(c.err(k("name"), format!("expected a unique singularity name, got '{}' (also singularities[{o}])", s.name)));
-    }
-    c.finite(&k("threshold"), &[s.threshold])?;
-    let measure = match s.measure {
-        MeasureFile::JointSine { joint, offset, scale } => {
-            c.finite(&k("measure.offset"), &[offset])?;
-            c.finite(&k("measure.scale"), &[scale])?;
-            Measure::JointSine { joint: joint_index(c, &k("measure.joint"), joint, n)?, offset, scale }
-        }
-        MeasureFile::PointCoordinate { frame, axis, scale } => {
-            c.finite(&k("measure.scale"), &[scale])?;
-            Measure::PointCoordinate { frame: frame.id(), axis: axis as usize, scale }
-        }
-        MeasureFile::TaskDeterminant {} => Measure::TaskDeterminant,
-        MeasureFile::SigmaMin {} => Measure::SigmaMin,
-    };
-    let direction = match s.direction {
-        DirectionFile::InFrame { vector } => {
-            c.finite(&k("direction.vector"), &vector)?;
-            LostDirection::InFrame(Vec6::from(vector))
-        }
-        DirectionFile::TowardControlPoint { from } => LostDirection::TowardControlPoint { from: from.id() },
-        DirectionFile::LinearBlock { joints } => LostDirection::LinearBlock { joints },
-        DirectionFile::Svd {} => LostDirection::Svd,
-    };
-    Ok(SingularityDecl {
-        name: s.name.clone(),
-        measure,
-        threshold: s.threshold,
-        frame: s.frame.id(),
-        direction,
-        associated_joint: joint_index(c, &k("associated_joint"), s.associated_joint, n)?,
-        kind: match s.kind {
-            SingularityTypeFile::I => SingularityType::I,
-            SingularityTypeFile::II => SingularityType::II,
-        },
-        boundary: s.boundary,
-    })
-}
-
-/// Translates a [`ModelError`] from [`ModelBuilder::build`] into the key of the robot file
-/// (`joint 3 mass` → `joints[2].mass`, `singularity 'wrist' threshold` →
-/// `singularities[k].threshold` with `k` the index of `wrist` in `singularities`, the file's
-/// singularity names in order).
-fn map_model_error(origin: &str, e: ModelError, singularities: &[&str]) -> IoError {
-    match e {
-        ModelError::Invalid { field, reason } => IoError::invalid(origin, toml_key(&field, singularities), format!("expected {reason}")),
-        other => IoError::invalid(origin, "robot", other.to_string()),
-    }
-}
-
-/// The robot-file key of a [`ModelError::Invalid`] field name; `singularities` are the file's
-/// singularity names in order.
-fn toml_key(field: &str, singularities: &[&str]) -> String {
-    // `singularity '<name>' <what>`: the longest matching name wins, so that a name containing
-    // `' ` cannot be mistaken for a shorter one.
-    let named = singularities
-        .iter()
-        .enumerate()
-        .filter_map(|(i, name)| field.strip_prefix(&format!("singularity '{name}' ")).map(|what| (i, name.len(), what)))
-        .max_by_key(|(_, len, _)| *len);
-    if let Some((i, _, what)) = named {
-        let key = match what {
-            "associated joint" => "associated_joint",
-            "measure joint" => "measure.joint",
-            "measure frame" => "measure.frame",
-            "measure axis" => "measure.axis",
-            "direction" => "direction.vector",
-            "direction frame" => "direction.from",
-            "direction joints" => "direction.joints",
-            other => other,
-        };
-        return format!("singularities[{i}].{key}");
-    }
-    if let Some((num, what)) = field.strip_prefix("joint ").and_then(|r| r.split_once(' ')) {
-        if let Ok(k) = num.parse::<usize>() {
-            let key = match what {
-                "mass" => "mass",
-                "centre of mass" => "com",
-                "inertia" => "inertia",
-                "rotor inertia" => "rotor_inertia",
-                "viscous friction" => "viscous",
-                "position limits" => "limits",
-                "velocity limit" => "limits.velocity",
-                "torque limit" => "limits.torque",
-                "DH convention" => return "convention".into(),
-                other => other,
-            };
-            return format!("joints[{}].{key}", k.saturating_sub(1));
-        }
-    }
-    match field {
-        "base transform" => "base",
-        "tool transform" => "tool",
-        "control point offset" => "control_point",
-        "control point frame" => "control_point.frame",
-        "task axes" => "task_axes",
-        other => other,
-    }
-    .to_string()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rpy_is_urdf_convention() {
-        let r = rpy_matrix([0.1, 0.2, 0.3]);
-        let expect = nalgebra::Rotation3::from_euler_angles(0.1, 0.2, 0.3);
-        assert!((r - expect.matrix()).norm() < 1e-15);
-        // yaw alone rotates x onto y
-        assert!((rpy_matrix([0.0, 0.0, std::f64::consts::FRAC_PI_2]) * Vec3::x() - Vec3::y()).norm() < 1e-15);
-    }
-
-    #[test]
-    fn model_error_fields_map_to_keys() {
-        assert_eq!(toml_key("joint 3 mass", &[]), "joints[2].mass");
-        assert_eq!(toml_key("joint 1 torque limit", &[]), "joints[0].limits.torque");
-        assert_eq!(toml_key("control point frame", &[]), "control_point.frame");
-        assert_eq!(toml_key("joints", &[]), "joints");
-        let names = ["elbow", "wrist", "wrist' x"];
-        assert_eq!(toml_key("singularity 'wrist' threshold", &names), "singularities[1].threshold");
-        assert_eq!(toml_key("singularity 'elbow' measure joint", &names), "singularities[0].measure.joint");
-        assert_eq!(toml_key("singularity 'elbow' associated joint", &names), "singularities[0].associated_joint");
-        assert_eq!(toml_key("singularity 'wrist' frame", &names), "singularities[1].frame");
-        assert_eq!(toml_key("singularity 'wrist' measure frame", &names), "singularities[1].measure.frame");
-        assert_eq!(toml_key("singularity 'wrist' measure axis", &names), "singularities[1].measure.axis");
-        assert_eq!(toml_key("singularity 'wrist' direction", &names), "singularities[1].direction.vector");
-        assert_eq!(toml_key("singularity 'wrist' direction frame", &names), "singularities[1].direction.from");
-        assert_eq!(toml_key("singularity 'wrist' direction joints", &names), "singularities[1].direction.joints");
-        assert_eq!(toml_key("singularity 'wrist' x' name", &names), "singularities[2].name");
-        assert_eq!(toml_key("singularity 'other' name", &names), "singularity 'other' name");
-    }
 }
