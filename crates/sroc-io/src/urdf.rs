@@ -335,7 +335,8 @@ impl<'a> Importer<'a> {
             return Err(self.err(key, format!("inertial mass: expected a mass ≥ 0 kg, got {}", fmt_num(m))));
         }
         self.check_pose(&key, "inertial origin", &i.origin)?;
-        let body = Inertia { mass: m, com: Vec3::zeros(), inertia: Mat3::new(c.ixx, c.ixy, c.ixz, c.ixy, c.iyy, c.iyz, c.ixz, c.iyz, c.izz) };
+        let body =
+            Inertia { mass: m, com: Vec3::zeros(), inertia: Mat3::new(c.ixx, c.ixy, c.ixz, c.ixy, c.iyy, c.iyz, c.ixz, c.iyz, c.izz) };
         body.check_tensor().map_err(|defect| self.err(key, format!("inertial inertia: expected {defect}")))?;
         let frame = xyz_rpy(*i.origin.xyz, *i.origin.rpy);
         Ok(body.transformed(&frame))

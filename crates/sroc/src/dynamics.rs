@@ -291,7 +291,7 @@ fn project(kind: JointKind, f: &Vec3, m: &Vec3) -> f64 {
 }
 
 /// Forward dynamics: `q̈ = A⁻¹ (τ − b − g − τ_f)` (viscous friction `τ_f = B q̇` included),
-/// by CRBA and a Cholesky solve.
+/// by CRBA and a Cholesky solve ([`crate::linalg::SmallCholesky`]).
 ///
 /// ```
 /// use sroc::{dynamics::{forward_dynamics, rnea}, model::robots};

@@ -340,10 +340,8 @@ impl Inertia {
         }
         let mass = self.mass + b.mass;
         let com = if mass > 0.0 { (self.mass * self.com + b.mass * b.com) / mass } else { self.com };
-        let inertia = self.inertia
-            + point_mass_inertia(self.mass, &(self.com - com))
-            + b.inertia
-            + point_mass_inertia(b.mass, &(b.com - com));
+        let inertia =
+            self.inertia + point_mass_inertia(self.mass, &(self.com - com)) + b.inertia + point_mass_inertia(b.mass, &(b.com - com));
         Inertia { mass, com, inertia }
     }
 

@@ -194,7 +194,9 @@ mod schema;
 use crate::error::{line_column, IoError};
 use crate::pose::{fmt_num, xyz_rpy};
 use crate::urdf::UrdfChain;
-use schema::{Axis, ControlPointFile, Convention, FrameRef, JointFile, Kind, NamedPoseFile, PoseFile, RobotFile, SingularityFile, UrdfRobotFile};
+use schema::{
+    Axis, ControlPointFile, Convention, FrameRef, JointFile, Kind, NamedPoseFile, PoseFile, RobotFile, SingularityFile, UrdfRobotFile,
+};
 use sroc::model::{Dh, DhConvention, Drive, Field, FrameId, Inertial, JointSpec, Limits, ModelBuilder, TaskAxes, MAX_SINGULARITIES};
 use sroc::spatial::Iso3;
 use sroc::{Model, ModelError};

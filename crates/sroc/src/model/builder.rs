@@ -102,7 +102,18 @@ impl ModelBuilder {
     /// symmetric and positive semi-definite; `J_m ≥ 0`; `B ≥ 0`; `lower ≤ upper`; velocity and
     /// torque limits `> 0`; rigid transforms orthonormal; control-point frame in range; at least
     /// one task axis and no more than `n`… (a task of `m > n` rows is allowed, it is simply never
-    /// full rank); poses of length `n` with finite entries.
+    /// full rank); poses of length `n` with finite entries; the singularity catalog (at most
+    /// [`catalog::MAX_SINGULARITIES`] declarations, consistent with the chain). A rejected value
+    /// is a [`ModelError::Invalid`] whose [`Field`] locates it:
+    ///
+    /// ```
+    /// use sroc::model::{Dh, DhConvention, Field, JointField, JointSpec, Limits, ModelBuilder, ModelError};
+    /// let bad = Limits { velocity: 0.0, ..Limits::default() };
+    /// let e = ModelBuilder::new("t").joint(JointSpec::revolute(DhConvention::Standard, Dh::default()).with_limits(bad)).build();
+    /// let e = e.unwrap_err();
+    /// assert!(matches!(&e, ModelError::Invalid { field: Field::Joint { index: 0, field: JointField::VelocityLimit }, .. }));
+    /// assert_eq!(e.to_string(), "invalid joint 1 velocity limit: > 0, got 0");
+    /// ```
     pub fn build(self) -> Result<Model, ModelError> {
         let n = self.joints.len();
         if n == 0 {
@@ -134,7 +145,10 @@ impl ModelBuilder {
                     match convention {
                         None => convention = Some(conv),
                         Some(c) if c != conv => {
-                            return Err(invalid(f(JointField::DhConvention), "the same convention for every joint (standard and modified mixed)"))
+                            return Err(invalid(
+                                f(JointField::DhConvention),
+                                "the same convention for every joint (standard and modified mixed)",
+                            ))
                         }
                         _ => {}
                     }

@@ -20,6 +20,14 @@
 //! frame `n` followed by the tool transform. All poses are expressed in the world frame, called
 //! the *base frame* in user-facing output (it coincides with DH frame 0 when the base transform
 //! is the identity, as for every built-in robot).
+//!
+//! # Validation and errors
+//!
+//! [`ModelBuilder::build`] checks every value once (the catalog's declarations in
+//! [`catalog`]). A rejected value is a [`ModelError::Invalid`] carrying a typed location,
+//! [`Field`] (`Field::Joint { index: 1, field: JointField::Mass }`), whose `Display` is the
+//! human text (`joint 2 mass`); file readers map the location to their own keys with a `match`.
+//! Inertial parameters are [`crate::spatial::Inertia`] values ([`Inertial`]).
 
 mod builder;
 pub mod catalog;
