@@ -7,8 +7,8 @@ use sroc::model::{LostDirection, Measure, SingularityDecl, SingularityType};
 use sroc::spatial::Vec6;
 
 /// A 1-based joint number of the file as a 0-based index. Numbers `< 1` are rejected here (they
-/// have no index); numbers `> n` are left to [`sroc::model::ModelBuilder::build`], whose typed error location
-/// is mapped back to `key` by [`super::keys::toml_key`].
+/// have no index); numbers `> n` are left to [`sroc::model::ModelBuilder::build`], whose typed
+/// error location is mapped back to `key` by [`super::keys::toml_key`].
 fn joint_index(c: &Checker, key: &str, joint: i64, n: usize) -> Result<usize, IoError> {
     if joint < 1 {
         return Err(c.err(key, format!("expected a joint in 1..={n} (1-based), got {joint}")));
@@ -17,9 +17,9 @@ fn joint_index(c: &Checker, key: &str, joint: i64, n: usize) -> Result<usize, Io
 }
 
 /// The core's declaration of `singularities[i]` (joint numbers converted to 0-based). Checks
-/// what the builder cannot report by key: unique, non-empty names, finite numbers, joint
-/// numbers `≥ 1`; the rest (threshold `> 0`, joints and frames in range, unit direction) is
-/// checked by [`sroc::model::ModelBuilder::build`].
+/// what the file states in its own terms: unique, non-empty names (naming the other table),
+/// finite numbers (spelt as TOML), joint numbers `≥ 1`; the rest (threshold `> 0`, joints and
+/// frames in range, unit direction) is checked by [`sroc::model::ModelBuilder::build`].
 pub(super) fn singularity_decl(c: &Checker, i: usize, all: &[SingularityFile], n: usize) -> Result<SingularityDecl, IoError> {
     let s = &all[i];
     let k = |key: &str| format!("singularities[{i}].{key}");

@@ -1,10 +1,8 @@
 //! [`ModelBuilder`]: describes a chain and validates it once into a [`Model`].
 
 use super::catalog::{self, SingularityDecl};
-use super::error::{check_finite, check_iso, invalid, ControlPointField, Field, JointField, ModelError};
-use super::{
-    joint_vector, ControlPoint, DhConvention, FrameId, Inertial, Joint, JointKind, JointSpec, Model, NamedPose, Placement, TaskAxes,
-};
+use super::error::{check_finite, check_iso, check_link_dynamics, invalid, ControlPointField, Field, JointField, ModelError};
+use super::{joint_vector, ControlPoint, DhConvention, FrameId, Joint, JointKind, JointSpec, Model, NamedPose, Placement, TaskAxes};
 use crate::spatial::{iso, rot_x, rot_z, rotation, Iso3, Mat3, Vec3, MAX_DOF};
 use nalgebra::Translation3;
 
@@ -244,25 +242,6 @@ impl ModelBuilder {
         catalog::validate(&self.singularities, n)?;
         Ok(Model { poses: self.poses, singularities: self.singularities, ..model })
     }
-}
-
-/// Validates a link's inertial parameters and viscous friction (joint `i`, 0-based): finite,
-/// `m ≥ 0`, the tensor symmetric and positive semi-definite ([`crate::spatial::Inertia::check_tensor`]),
-/// `B ≥ 0`.
-pub(super) fn check_link_dynamics(i: usize, inl: &Inertial, viscous: f64) -> Result<(), ModelError> {
-    let f = |field: JointField| Field::Joint { index: i, field };
-    check_finite(f(JointField::Mass), &[inl.mass])?;
-    if inl.mass < 0.0 {
-        return Err(invalid(f(JointField::Mass), format!("a mass ≥ 0 kg, got {}", inl.mass)));
-    }
-    check_finite(f(JointField::CentreOfMass), inl.com.as_slice())?;
-    check_finite(f(JointField::Inertia), inl.inertia.as_slice())?;
-    inl.check_tensor().map_err(|defect| invalid(f(JointField::Inertia), defect.to_string()))?;
-    check_finite(f(JointField::ViscousFriction), &[viscous])?;
-    if viscous < 0.0 {
-        return Err(invalid(f(JointField::ViscousFriction), format!("≥ 0, got {viscous}")));
-    }
-    Ok(())
 }
 
 #[cfg(test)]

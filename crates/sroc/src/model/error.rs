@@ -1,7 +1,7 @@
 //! [`ModelError`] and the typed location of an invalid value ([`Field`]), plus the small checks
 //! the builder, the catalog and [`super::Model`] share.
 
-use super::FrameId;
+use super::{FrameId, Inertial};
 use crate::spatial::Iso3;
 use std::fmt;
 use thiserror::Error;
@@ -276,6 +276,25 @@ pub(super) fn check_iso(field: Field, t: &Iso3) -> Result<(), ModelError> {
     check_finite(field.clone(), t.rotation.coords.as_slice())?;
     if (t.rotation.coords.norm() - 1.0).abs() > 1e-9 {
         return Err(invalid(field, "a proper rotation"));
+    }
+    Ok(())
+}
+
+/// Validates a link's inertial parameters and viscous friction (joint `i`, 0-based): finite,
+/// `m ≥ 0`, the tensor symmetric and positive semi-definite ([`crate::spatial::Inertia::check_tensor`]),
+/// `B ≥ 0`.
+pub(super) fn check_link_dynamics(i: usize, inl: &Inertial, viscous: f64) -> Result<(), ModelError> {
+    let f = |field: JointField| Field::Joint { index: i, field };
+    check_finite(f(JointField::Mass), &[inl.mass])?;
+    if inl.mass < 0.0 {
+        return Err(invalid(f(JointField::Mass), format!("a mass ≥ 0 kg, got {}", inl.mass)));
+    }
+    check_finite(f(JointField::CentreOfMass), inl.com.as_slice())?;
+    check_finite(f(JointField::Inertia), inl.inertia.as_slice())?;
+    inl.check_tensor().map_err(|defect| invalid(f(JointField::Inertia), defect.to_string()))?;
+    check_finite(f(JointField::ViscousFriction), &[viscous])?;
+    if viscous < 0.0 {
+        return Err(invalid(f(JointField::ViscousFriction), format!("≥ 0, got {viscous}")));
     }
     Ok(())
 }

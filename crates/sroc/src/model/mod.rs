@@ -39,7 +39,7 @@ pub use catalog::{LostDirection, Measure, SingularityDecl, SingularityType, MAX_
 pub use error::{ControlPointField, Field, JointField, ModelError, SingularityField};
 
 use crate::spatial::{Inertia, Iso3, JVec, Mat3, Vec3};
-use error::{check_finite, invalid};
+use error::{check_finite, check_link_dynamics, invalid};
 
 /// Kind of a joint. Both act along/about the joint frame's z axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -420,7 +420,7 @@ impl Model {
         for (i, j) in out.joints.iter_mut().enumerate() {
             let (mut inl, mut b) = (j.inertial, j.viscous);
             f(i, &mut inl, &mut b);
-            builder::check_link_dynamics(i, &inl, b)?;
+            check_link_dynamics(i, &inl, b)?;
             j.inertia = inl.transformed(&j.joint_to_link);
             j.inertial = inl;
             j.viscous = b;
