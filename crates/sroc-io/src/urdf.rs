@@ -540,4 +540,27 @@ mod tests {
         }
         assert_eq!(align_z(&Vec3::z()), Mat3::identity());
     }
+
+    #[test]
+    fn builder_errors_name_the_urdf_joint() {
+        let chain = UrdfChain {
+            origin: "arm.urdf".into(),
+            robot: "arm".into(),
+            joints: vec![("shoulder".into(), "upper".into()), ("elbow".into(), "fore".into())],
+            frames: HashMap::new(),
+            end: "fore".into(),
+            links: vec!["base".into(), "fore".into(), "upper".into()],
+        };
+        let invalid = |field| ModelError::Invalid { field, reason: "a mass ≥ 0 kg, got -1".into() };
+        let e = chain.map_model_error(invalid(Field::Joint { index: 1, field: sroc::model::JointField::Mass }));
+        assert!(matches!(&e, IoError::Invalid { key, .. } if key == "joint 'elbow'"), "{e:?}");
+        assert_eq!(
+            e.to_string(),
+            "arm.urdf: joint 'elbow': mass (of link 'fore' and what is welded to it): expected a mass ≥ 0 kg, got -1"
+        );
+        let e = chain.map_model_error(invalid(Field::ToolTransform));
+        assert_eq!(e.to_string(), "arm.urdf: tool transform: expected a mass ≥ 0 kg, got -1");
+        let e = chain.map_model_error(ModelError::Length { what: "q".into(), expected: 2, got: 1 });
+        assert_eq!(e.to_string(), "arm.urdf: robot 'arm': q has 1 entries, expected 2 (one per joint)");
+    }
 }
