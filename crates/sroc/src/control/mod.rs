@@ -82,7 +82,7 @@ pub use sr_osc::SrOsc;
 pub use task::{operational_space, operational_space_into, retained_basis, tick_data, JacT, OperationalSpace, TickData};
 
 use crate::model::Model;
-pub(crate) use crate::singularity::MAX_SINGULARITIES;
+pub(crate) use crate::model::MAX_SINGULARITIES;
 use crate::spatial::{JVec, Mat3, Vec3, Vec6};
 
 /// Measured joint state.
