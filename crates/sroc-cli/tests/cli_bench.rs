@@ -1,4 +1,4 @@
-//! `sroc bench --json`: the names and fields the issue specifies, and bad input.
+//! `sroc bench --json`: the result names (`fk`, …, `tick:<controller>:<inside|outside>`) and fields it reports, and bad input.
 
 use std::process::Command;
 

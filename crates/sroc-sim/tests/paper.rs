@@ -1,4 +1,4 @@
-//! The paper's claims (§8, algorithm.md §5) on the default wrist-escape run, as measured
+//! The paper's claims (paper §8; docs/algorithm.md §5) on the default wrist-escape run, as measured
 //! properties with stated margins, plus scenario-file errors and the shipped scenarios.
 
 use sroc::control::{NullMotion, SrOsc, SrOscOptions};

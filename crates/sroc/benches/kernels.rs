@@ -2,7 +2,7 @@
 //!
 //! Each benchmark cycles through a pool of 1024 pseudo-random states (`q`, `q̇`, `q̈`/`τ`
 //! uniform in [-3, 3], a seeded LCG), the same protocol as the Pinocchio anchor
-//! (`/work/shared/anchors/pinocchio_puma560.cpp`), so the branch predictor and caches see
+//! (`tools/anchors/pinocchio_puma560.cpp`), so the branch predictor and caches see
 //! varying inputs. Run with `cargo bench -p sroc --bench kernels`; see BENCHMARKS.md.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};

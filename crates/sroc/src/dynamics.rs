@@ -132,7 +132,7 @@ fn next_moment_arm(rel_p: &[Vec3; MAX_DOF], i: usize, n: usize) -> Vec3 {
 /// let puma = robots::puma560();
 /// let z = sroc::JVec::zeros();
 /// let g = rnea(&puma, &puma.pose("qz").unwrap(), &z, &z);
-/// // AKB gravity load at q = 0 (puma560.md §3.3): [0, −36.9858, 0.2489, 0, 0, 0].
+/// // AKB gravity load at q = 0 (docs/puma560.md §3.3): [0, −36.9858, 0.2489, 0, 0, 0].
 /// assert!((g[1] + 36.9858).abs() < 1e-4 && (g[2] - 0.2489).abs() < 1e-4);
 /// ```
 pub fn rnea(model: &Model, q: &JVec, qd: &JVec, qdd: &JVec) -> JVec {
@@ -223,7 +223,7 @@ pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> 
 /// use sroc::{dynamics::crba, model::robots};
 /// let puma = robots::puma560();
 /// let a = crba(&puma, &puma.pose("qz").unwrap());
-/// // AKB inertia at q = 0 (puma560.md §3.3): diagonal [4.2740, 6.7967, 1.1787, 0.2040, 0.1817, 0.2059].
+/// // AKB inertia at q = 0 (docs/puma560.md §3.3): diagonal [4.2740, 6.7967, 1.1787, 0.2040, 0.1817, 0.2059].
 /// assert!((a[(0, 0)] - 4.2740).abs() < 1e-4 && (a[(1, 1)] - 6.7967).abs() < 1e-4);
 /// assert_eq!(a[(7, 7)], 1.0);
 /// ```

@@ -55,7 +55,7 @@ impl Point {
 /// let puma = robots::puma560();
 /// let kin = forward_kinematics(&puma, &puma.pose("qz").unwrap());
 /// let t = kin.pose(&puma, &Point::control_point(&puma));
-/// // Wrist centre at q = 0 (puma560.md §3.3): [0.4115, 0.1501, 0.4331].
+/// // Wrist centre at q = 0 (docs/puma560.md §3.3): [0.4115, 0.1501, 0.4331].
 /// assert!((t.translation.vector - sroc::spatial::Vec3::new(0.4115, 0.1501, 0.4331)).norm() < 1e-12);
 /// ```
 pub fn forward_kinematics(model: &Model, q: &JVec) -> Kinematics {

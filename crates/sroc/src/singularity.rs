@@ -1,4 +1,4 @@
-//! Singularity identification (paper §2 and §4; `algorithm.md` §1).
+//! Singularity identification (paper §2 and §4; `docs/algorithm.md` §1).
 //!
 //! * Generic measures of the task Jacobian `J_t` (the rows of [`crate::model::TaskAxes`]):
 //!   `s(q) = det J_t` (`m = n`) or `det(J_t J_tᵀ)` (`m < n`), Yoshikawa manipulability

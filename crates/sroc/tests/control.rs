@@ -1,4 +1,4 @@
-//! Controller properties (issue 4, item 3).
+//! Controller properties (docs/algorithm.md §2–§4).
 
 use sroc::control::*;
 use sroc::dynamics::forward_dynamics;
@@ -194,7 +194,7 @@ fn blend_transition_is_continuous_across_the_boundary() {
 }
 
 /// The type II null motion starts from the exactly aligned configuration (the pitfall of
-/// algorithm.md §3): wrist lock at q = 0 with rotation commanded about x4.
+/// docs/algorithm.md §3): wrist lock at q = 0 with rotation commanded about x4.
 #[test]
 fn type_ii_null_motion_starts_from_exact_alignment() {
     let p = robots::puma560();

@@ -20,7 +20,7 @@ fn close(a: &[f64], b: &[f64], tol: f64, what: &str) {
     }
 }
 
-/// roboticstoolbox-python `tests/test_DHRobot.py` (puma560.md §3.1), at `qn`, decimal = 4.
+/// roboticstoolbox-python `tests/test_DHRobot.py` (docs/puma560.md §3.1), at `qn`, decimal = 4.
 #[test]
 fn rtb_documented_test_vectors_puma560_std() {
     let p = robots::puma560_std();
@@ -60,7 +60,7 @@ fn rtb_documented_test_vectors_puma560_std() {
     close(&it.as_slice()[..6], &[3.1500, 9.4805, 3.6189, 0.1901, 0.3519, 0.5823], 1e-4, "itorque(qn)");
 }
 
-/// AKB model figures of puma560.md §3.3 (computed there with an independent re-implementation).
+/// AKB model figures of docs/puma560.md §3.3 (computed there with an independent re-implementation).
 #[test]
 fn akb_reference_figures() {
     let p = robots::puma560();
@@ -134,7 +134,7 @@ fn energy_balance_along_a_simulated_trajectory() {
     assert!((de - work).abs() < 1e-6 * (1.0 + work.abs()), "ΔE = {de}, ∫q̇ᵀτ = {work}");
 }
 
-/// Paper eq. 18 (algorithm.md §1): at the PUMA wrist centre `det J = det J11 · det J22` with
+/// Paper eq. 18 (docs/algorithm.md §1): at the PUMA wrist centre `det J = det J11 · det J22` with
 /// `det J11 = −a2 (d4 c3 − a3 s3)(d4 s23 + a2 c2 + a3 c23)` and `det J22 = −s5`.
 #[test]
 fn puma_det_j_factorises_as_eq_18() {

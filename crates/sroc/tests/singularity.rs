@@ -1,4 +1,4 @@
-//! Singularity identification on the PUMA 560 and the planar arm (issue 3, item 6).
+//! Singularity identification on the PUMA 560 and the planar arm (docs/algorithm.md §1).
 
 use sroc::kinematics::*;
 use sroc::model::{robots, SingularityType};

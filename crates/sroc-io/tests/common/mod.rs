@@ -6,7 +6,7 @@ use sroc::model::{FrameId, Model};
 use sroc::spatial::{rotation, JMat, JVec};
 use std::path::PathBuf;
 
-/// `/work/main/robots/<name>`.
+/// `robots/<name>` at the repository root.
 pub fn robots_dir(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots").join(name)
 }
