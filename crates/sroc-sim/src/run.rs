@@ -197,6 +197,7 @@ impl Rng {
 /// ```
 pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError> {
     let Timing { substeps, ticks } = sim.validate()?;
+    let preview = sim.controller.preview_horizon();
     let n = sim.model.dof();
     let cp = Point::control_point(&sim.model);
     let axes = sim.model.task_axes();
@@ -216,7 +217,7 @@ pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError
                 meas.qd[i] += sim.noise.qd_std * rng.gauss();
             }
         }
-        let reference = sim.trajectory.reference(&sim.model, t);
+        let reference = sim.trajectory.reference_with_preview(&sim.model, t, preview);
         let out = sim.controller.tick(&sim.model, &meas, &reference);
         let mut tau = match out.kind {
             CommandKind::Torque => out.command,

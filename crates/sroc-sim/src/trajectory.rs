@@ -2,7 +2,7 @@
 //! fixed axis, i.e. slerp), joint-space segments and holds, each with quintic time scaling
 //! `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`, `τ = t/T` (zero velocity and acceleration at both ends).
 
-use sroc::control::TaskReference;
+use sroc::control::{Preview, TaskReference};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
 use sroc::model::{FrameId, Model};
 use sroc::spatial::{JVec, Mat3, Vec3, Vec6};
@@ -144,7 +144,18 @@ impl Trajectory {
         &self.holds
     }
 
-    /// The reference at time `t` (clamped to the trajectory's span).
+    /// The reference at time `t` with the pose `horizon` seconds ahead as its preview (none for
+    /// `None`; times past the end give the final pose).
+    pub fn reference_with_preview(&self, model: &Model, t: f64, horizon: Option<f64>) -> TaskReference {
+        let mut r = self.reference(model, t);
+        if let Some(h) = horizon {
+            let ahead = self.reference(model, t + h);
+            r.preview = Some(Preview { horizon: h, position: ahead.position, rotation: ahead.rotation });
+        }
+        r
+    }
+
+    /// The reference at time `t` (clamped to the trajectory's span), without a preview.
     pub fn reference(&self, model: &Model, t: f64) -> TaskReference {
         let seg = self
             .segments
@@ -158,7 +169,7 @@ impl Trajectory {
             })
             .or(self.segments.first());
         let Some(seg) = seg else {
-            return TaskReference { position: Vec3::zeros(), rotation: Mat3::identity(), twist: Vec6::zeros(), accel: Vec6::zeros() };
+            return TaskReference::at(Vec3::zeros(), Mat3::identity());
         };
         match *seg {
             Resolved::Cartesian { t0, duration, p0, r0, dp, axis, angle } => {
@@ -173,6 +184,7 @@ impl Trajectory {
                     rotation: axis_angle(&k, angle * s) * r0,
                     twist: Vec6::new(v.x, v.y, v.z, w.x, w.y, w.z),
                     accel: Vec6::new(a.x, a.y, a.z, al.x, al.y, al.z),
+                    preview: None,
                 }
             }
             Resolved::Joint { t0, duration, q0, q1 } => {
@@ -185,9 +197,15 @@ impl Trajectory {
                 let kin = forward_kinematics(model, &q);
                 let (r, p) = kin.point_frame(model, &cp);
                 let j = jacobian(model, &kin, &cp, Expressed::Base);
-                TaskReference { position: p, rotation: r, twist: j * qd, accel: j * qdd + bias_acceleration(model, &kin, &qd, &cp) }
+                TaskReference {
+                    position: p,
+                    rotation: r,
+                    twist: j * qd,
+                    accel: j * qdd + bias_acceleration(model, &kin, &qd, &cp),
+                    preview: None,
+                }
             }
-            Resolved::Hold { p, r, .. } => TaskReference { position: p, rotation: r, twist: Vec6::zeros(), accel: Vec6::zeros() },
+            Resolved::Hold { p, r, .. } => TaskReference::at(p, r),
         }
     }
 }

@@ -16,6 +16,7 @@ pub struct ReadmeDoctests;
 
 pub mod control;
 pub mod dynamics;
+pub mod inverse_kinematics;
 pub mod kinematics;
 pub mod linalg;
 pub mod model;

@@ -161,16 +161,17 @@ fn finite_bounded_commands_at_exact_singularities() {
     }
 }
 
-/// The blend mode is continuous across the region boundary; the switch is not.
+/// The blend mode is continuous across the region boundary; the switch is not: refining the
+/// sweep across the threshold halves the blend's largest torque step (a Lipschitz command),
+/// while the switch keeps its jump.
 #[test]
 fn blend_transition_is_continuous_across_the_boundary() {
     let p = robots::puma560();
     let base = [0.3, -0.9, 0.4, 0.7, 0.0, -0.4];
     let s0 = p.singularities()[2].threshold; // wrist: |sin q5| ≤ s0
-    let sweep = |t: Transition| -> f64 {
+    let sweep = |t: Transition, steps: usize| -> f64 {
         let mut worst = 0.0f64;
         let mut prev: Option<JVec> = None;
-        let steps = 400;
         for k in 0..=steps {
             let q5 = (0.2 * s0) + (2.0 * s0 - 0.2 * s0) * k as f64 / steps as f64;
             let mut q = base;
@@ -186,11 +187,12 @@ fn blend_transition_is_continuous_across_the_boundary() {
         }
         worst
     };
-    let blend = sweep(Transition::Blend { inner: 0.5 });
-    let switch = sweep(Transition::Switch);
-    println!("largest torque step over a 0.45% threshold sweep: blend {blend:.3} N m, switch {switch:.3} N m");
-    assert!(blend < 0.5, "blend step {blend}");
-    assert!(switch > 5.0 * blend, "the hard switch should jump: {switch} vs blend {blend}");
+    let (blend, blend_fine) = (sweep(Transition::Blend { inner: 0.5 }, 400), sweep(Transition::Blend { inner: 0.5 }, 800));
+    let (switch, switch_fine) = (sweep(Transition::Switch, 400), sweep(Transition::Switch, 800));
+    println!("largest torque step, 400 / 800 steps over the sweep: blend {blend:.3} / {blend_fine:.3} N m, switch {switch:.3} / {switch_fine:.3} N m");
+    assert!(blend_fine < 0.6 * blend, "blend steps must shrink with the sweep step: {blend} → {blend_fine}");
+    assert!(switch_fine > 0.9 * switch, "the hard switch should keep its jump: {switch} → {switch_fine}");
+    assert!(switch > 10.0 * blend, "the hard switch should jump: {switch} vs blend {blend}");
 }
 
 /// The type II null motion starts from the exactly aligned configuration (the pitfall of

@@ -60,6 +60,7 @@
 //!   `1 − β_k`. Every term is finite in the band (`|s_k| ≥ inner·s0_k > 0`) and the weights are
 //!   C¹ in `q`, so `τ(q)` is continuous across the region boundary.
 
+mod branch;
 mod options;
 mod osc;
 mod osc_dls;
@@ -71,7 +72,7 @@ mod sr_osc;
 mod task;
 
 pub use options::{
-    ControllerSpec, Damping, DirectionSource, Gains, NullMotion, OptionsError, OscDlsOptions, OscOptions, PerAxis, RmrcOptions,
+    ControllerSpec, Damping, DirectionSource, Escape, Gains, NullMotion, OptionsError, OscDlsOptions, OscOptions, PerAxis, RmrcOptions,
     SrOscOptions, Transition, WorkspaceLimit, DEFAULT_SIGMA0,
 };
 pub use osc::Osc;
@@ -105,6 +106,21 @@ pub struct TaskReference {
     pub twist: Vec6,
     /// Desired acceleration `ẍ_d` (m/s², rad/s²).
     pub accel: Vec6,
+    /// The desired pose a horizon ahead, when the trajectory is known in advance
+    /// ([`Controller::preview_horizon`] says which horizon a controller wants). `None`: the
+    /// controller treats the current pose as the pose ahead.
+    pub preview: Option<Preview>,
+}
+
+/// The desired pose of the control point `horizon` seconds ahead of a [`TaskReference`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Preview {
+    /// How far ahead (s).
+    pub horizon: f64,
+    /// Desired position then (m).
+    pub position: Vec3,
+    /// Desired orientation then.
+    pub rotation: Mat3,
 }
 
 impl TaskReference {
@@ -119,7 +135,20 @@ impl TaskReference {
     /// ```
     pub fn hold(model: &Model, q: &JVec) -> Self {
         let (r, p) = crate::kinematics::forward_kinematics(model, q).point_frame(model, &crate::kinematics::Point::control_point(model));
-        TaskReference { position: p, rotation: r, twist: Vec6::zeros(), accel: Vec6::zeros() }
+        TaskReference::at(p, r)
+    }
+
+    /// Stand still at pose `(position, rotation)` (no preview).
+    pub fn at(position: Vec3, rotation: Mat3) -> Self {
+        TaskReference { position, rotation, twist: Vec6::zeros(), accel: Vec6::zeros(), preview: None }
+    }
+
+    /// The pose ahead: the preview's, else the current one.
+    pub fn pose_ahead(&self) -> (Vec3, Mat3) {
+        match &self.preview {
+            Some(p) => (p.position, p.rotation),
+            None => (self.position, self.rotation),
+        }
     }
 }
 
@@ -204,4 +233,9 @@ pub trait Controller: std::fmt::Debug {
     fn name(&self) -> &'static str;
     /// Computes the command for the measured state and the reference.
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output;
+    /// How far ahead (s) this controller would like the reference previewed
+    /// ([`TaskReference::preview`]); `None` if it makes no use of a preview.
+    fn preview_horizon(&self) -> Option<f64> {
+        None
+    }
 }

@@ -183,6 +183,48 @@ impl NullMotion {
     }
 }
 
+/// How the null motion of a type II singularity turns its lost direction (the type I and
+/// `σ_min` potentials are governed by [`NullMotion`] alone).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Escape {
+    /// The angle potential `v₀ = ½ k_N (φ − π/2)²` with [`NullMotion`]'s gains, its turning sense
+    /// chosen from the measured state (the helpful-sense rule; see the module docs).
+    Angle,
+    /// Toward the configuration branch of the pose previewed `horizon` seconds ahead
+    /// ([`crate::control::TaskReference::preview`]): `τ₀ = A (k_B (q* − q) − D_B q̇)` with `q*` the
+    /// inverse-kinematics solution of that pose on the branch chosen at region entry (see the
+    /// `sr-osc` docs for the decision rule), scaled into the torque headroom.
+    Branch {
+        /// Stiffness `k_B` toward `q*` (1/s²; 1/s at velocity level).
+        gain: f64,
+        /// Joint damping `D_B` (1/s; torque level only).
+        damping: f64,
+        /// Preview horizon (s).
+        horizon: f64,
+    },
+}
+
+impl Default for Escape {
+    /// `Branch { gain: 900, damping: 60, horizon: 0.3 }` (critically damped at 30 rad/s).
+    fn default() -> Self {
+        Escape::Branch { gain: 900.0, damping: 60.0, horizon: 0.3 }
+    }
+}
+
+impl Escape {
+    /// Gains and horizon finite and `≥ 0`.
+    pub fn validate(&self) -> Result<(), OptionsError> {
+        match *self {
+            Escape::Angle => Ok(()),
+            Escape::Branch { gain, damping, horizon } => {
+                non_negative("escape_gain", gain)?;
+                non_negative("escape_damping", damping)?;
+                non_negative("preview", horizon)
+            }
+        }
+    }
+}
+
 /// Behaviour at the region boundary.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Transition {
@@ -332,6 +374,11 @@ pub struct SrOscOptions {
     pub source: DirectionSource,
     /// Software workspace limit at boundary singularities (default on, margin 4).
     pub workspace_limit: WorkspaceLimit,
+    /// Type II null motion (default toward the previewed branch).
+    pub escape: Escape,
+    /// Fraction of each joint's torque limit the command may use before the null-space torque
+    /// is scaled down (default 0.9; the task torque is never scaled here).
+    pub headroom: f64,
 }
 
 impl Default for SrOscOptions {
@@ -342,6 +389,8 @@ impl Default for SrOscOptions {
             transition: Transition::default(),
             source: DirectionSource::Catalog,
             workspace_limit: WorkspaceLimit::default(),
+            escape: Escape::default(),
+            headroom: 0.9,
         }
     }
 }
@@ -359,7 +408,12 @@ impl SrOscOptions {
         self.null_motion.validate()?;
         self.transition.validate()?;
         self.source.validate()?;
-        self.workspace_limit.validate()
+        self.workspace_limit.validate()?;
+        self.escape.validate()?;
+        if !(self.headroom > 0.0 && self.headroom <= 1.0) {
+            return Err(invalid("headroom", format!("0 < headroom ≤ 1, got {}", self.headroom)));
+        }
+        Ok(())
     }
 }
 
@@ -377,6 +431,9 @@ pub struct RmrcOptions {
     pub damping: Damping,
     /// Software workspace limit (`sr-rmrc`).
     pub workspace_limit: WorkspaceLimit,
+    /// Type II null motion (`sr-rmrc`; default toward the previewed branch, `q̇₀ = k_B (q* − q)`
+    /// with `k_B = 10 /s`, ramped by at most 0.05 rad/s per tick).
+    pub escape: Escape,
 }
 
 impl Default for RmrcOptions {
@@ -387,6 +444,7 @@ impl Default for RmrcOptions {
             transition: Transition::default(),
             damping: Damping::default(),
             workspace_limit: WorkspaceLimit::default(),
+            escape: Escape::Branch { gain: 10.0, damping: 0.0, horizon: 0.3 },
         }
     }
 }
@@ -398,7 +456,8 @@ impl RmrcOptions {
         self.null_motion.validate()?;
         self.transition.validate()?;
         self.damping.validate()?;
-        self.workspace_limit.validate()
+        self.workspace_limit.validate()?;
+        self.escape.validate()
     }
 }
 
@@ -438,6 +497,8 @@ impl PerAxis {
 /// | `damping`, `lambda`, `epsilon` | `osc-dls`, `dls-rmrc` | `"adaptive"` / `"constant"`, `λ` or `λ_max`, `ε` ([`Damping`]) |
 /// | `sigma0` | `sr-osc-svd` | SVD region threshold ([`DirectionSource::Svd`]) |
 /// | `workspace_limit`, `workspace_margin` | `sr-*` | `"on"` / `"off"`, margin ([`WorkspaceLimit`]) |
+/// | `escape`, `escape_gain`, `escape_damping`, `preview` | `sr-*` | `"branch"` / `"angle"`, `k_B`, `D_B`, horizon (s) ([`Escape`]) |
+/// | `headroom` | `sr-osc`, `sr-osc-svd` | fraction of the torque limits the null torque may fill |
 ///
 /// ```
 /// use sroc::control::{from_spec, ControllerSpec};
@@ -477,6 +538,16 @@ pub struct ControllerSpec {
     pub workspace_limit: Option<String>,
     /// Its margin (fraction of `s0`).
     pub workspace_margin: Option<f64>,
+    /// `branch` / `angle`: type II null motion ([`Escape`]).
+    pub escape: Option<String>,
+    /// `k_B` of [`Escape::Branch`].
+    pub escape_gain: Option<f64>,
+    /// `D_B` of [`Escape::Branch`].
+    pub escape_damping: Option<f64>,
+    /// Preview horizon of [`Escape::Branch`] (s).
+    pub preview: Option<f64>,
+    /// Torque headroom fraction of the null motion (`sr-osc`).
+    pub headroom: Option<f64>,
 }
 
 fn choice<'a>(key: &'static str, given: Option<&'a str>, default: &'a str, allowed: [&str; 2]) -> Result<&'a str, OptionsError> {
@@ -498,7 +569,39 @@ impl ControllerSpec {
         self.damping(Damping::default())?;
         self.sigma0()?;
         self.workspace_limit(WorkspaceLimit::default())?;
+        self.escape(Escape::default())?;
+        self.headroom(SrOscOptions::default().headroom)?;
         Ok(())
+    }
+    /// `escape`, `escape_gain`, `escape_damping`, `preview` over `default`.
+    pub fn escape(&self, default: Escape) -> Result<Escape, OptionsError> {
+        let (g, d, h) = match default {
+            Escape::Branch { gain, damping, horizon } => (gain, damping, horizon),
+            Escape::Angle => match Escape::default() {
+                Escape::Branch { gain, damping, horizon } => (gain, damping, horizon),
+                Escape::Angle => (0.0, 0.0, 0.0),
+            },
+        };
+        let on = if matches!(default, Escape::Angle) { "angle" } else { "branch" };
+        let branch = Escape::Branch {
+            gain: self.escape_gain.unwrap_or(g),
+            damping: self.escape_damping.unwrap_or(d),
+            horizon: self.preview.unwrap_or(h),
+        };
+        branch.validate()?;
+        Ok(match choice("escape", self.escape.as_deref(), on, ["branch", "angle"])? {
+            "branch" => branch,
+            _ => Escape::Angle,
+        })
+    }
+    /// `headroom` over `default`.
+    pub fn headroom(&self, default: f64) -> Result<f64, OptionsError> {
+        let h = self.headroom.unwrap_or(default);
+        if h > 0.0 && h <= 1.0 {
+            Ok(h)
+        } else {
+            Err(invalid("headroom", format!("0 < headroom ≤ 1, got {h}")))
+        }
     }
     /// `kp`, `kv` over [`Gains::default`].
     pub fn gains(&self) -> Result<Gains, OptionsError> {
@@ -621,6 +724,8 @@ impl ControllerSpec {
             transition: self.transition(d.transition)?,
             source,
             workspace_limit: self.workspace_limit(d.workspace_limit)?,
+            escape: self.escape(d.escape)?,
+            headroom: self.headroom(d.headroom)?,
         };
         o.validate()?;
         Ok(o)
@@ -634,6 +739,7 @@ impl ControllerSpec {
             transition: self.transition(d.transition)?,
             damping: self.damping(d.damping)?,
             workspace_limit: self.workspace_limit(d.workspace_limit)?,
+            escape: self.escape(d.escape)?,
         };
         o.validate()?;
         Ok(o)

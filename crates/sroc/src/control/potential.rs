@@ -110,3 +110,20 @@ pub(crate) fn sigma_min_gradient(sm: &SigmaMin, sigma0: f64, w: f64, gain: f64) 
         None
     }
 }
+
+/// Null motions whose rate of change of the measure is below this fraction of its gradient's
+/// norm leave the singular manifold only at second order (type II), as in
+/// [`crate::singularity::classify`].
+pub(crate) const TYPE_TEST_RATE: f64 = 0.05;
+
+/// The run-time type test of the SVD source: the null motion of the collapsed task at `σ_min` is
+/// `v_min` (the collapsed task drops `u_min`, and `J v_min = σ_min u_min`); it escapes (type I)
+/// when `|∇σ_min · v_min| > 0.05 |∇σ_min|`, else it only turns `u_min` (type II).
+pub(crate) fn svd_type(sm: &SigmaMin) -> SingularityType {
+    let g = sm.grad.norm();
+    if g > 0.0 && sm.grad.dot(&sm.v).abs() > TYPE_TEST_RATE * g * sm.v.norm() {
+        SingularityType::I
+    } else {
+        SingularityType::II
+    }
+}

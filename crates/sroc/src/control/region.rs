@@ -15,7 +15,7 @@
 //! blend) count as always removed.
 
 use super::task::TickData;
-use super::{Diagnostics, Gains, SrOscOptions, Transition, WorkspaceLimit, DEFAULT_SIGMA0, MAX_SINGULARITIES};
+use super::{Diagnostics, Gains, Transition, WorkspaceLimit, DEFAULT_SIGMA0, MAX_SINGULARITIES};
 use crate::kinematics::Kinematics;
 use crate::linalg::{svd, SmallCholesky, Svd};
 use crate::model::{Model, SingularityType};
@@ -187,10 +187,10 @@ pub(crate) fn region_weight(transition: Transition, abs_s: f64, s0: f64) -> f64 
     }
 }
 
-/// The SVD region threshold of the options (`σ0` of [`super::DirectionSource::Svd`], else the
-/// default used when a robot declares no catalog).
-pub(crate) fn svd_threshold(opts: &SrOscOptions) -> f64 {
-    match opts.source {
+/// The SVD region threshold of a direction source (`σ0` of [`super::DirectionSource::Svd`],
+/// else the default used when a robot declares no catalog).
+pub(crate) fn svd_threshold(source: super::DirectionSource) -> f64 {
+    match source {
         super::DirectionSource::Svd { sigma0 } => sigma0,
         super::DirectionSource::Catalog => DEFAULT_SIGMA0,
     }
@@ -201,13 +201,14 @@ pub(crate) fn svd_threshold(opts: &SrOscOptions) -> f64 {
 pub(crate) fn lost_directions(
     model: &Model,
     td: &TickData,
-    opts: &SrOscOptions,
+    transition: Transition,
+    sigma0: f64,
     cat: &mut CatalogEval,
     sv: Option<&Svd>,
     d: &mut Diagnostics,
 ) -> LostSet {
     let mut out = LostSet::new();
-    let weight = |abs_s: f64, s0: f64| region_weight(opts.transition, abs_s, s0);
+    let weight = |abs_s: f64, s0: f64| region_weight(transition, abs_s, s0);
     let Some(sv) = sv else {
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
             let s = cat.values[k];
@@ -223,7 +224,6 @@ pub(crate) fn lost_directions(
         }
         return out;
     };
-    let sigma0 = svd_threshold(opts);
     d.sigma_min = sv.sigma_min();
     let column = |k: usize| {
         let mut u = Vec6::zeros();

@@ -7,12 +7,13 @@
 //!   directions like `sr-osc`;
 //! * `dls-rmrc`: damped least squares, `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ*` (Nakamura–Hanafusa, Wampler).
 
+use super::branch::BranchTracker;
 use super::potential::potential_gradient;
 use super::region::{lost_directions, CatalogEval, RegionTracker};
 use super::task::{base_diagnostics, finite_or, health_of, retained_basis, smallest_sigma, tick_data, velocity_output, TickData};
-use super::{Controller, DirectionSource, JointState, NullMotion, OptionsError, Output, RmrcOptions, SrOscOptions, TaskReference};
+use super::{Controller, Escape, JointState, NullMotion, OptionsError, Output, RmrcOptions, TaskReference, DEFAULT_SIGMA0};
 use crate::linalg::{svd, SmallCholesky};
-use crate::model::Model;
+use crate::model::{Model, SingularityType};
 use crate::spatial::{JVec, Mat6, Vec6};
 
 /// `sr-rmrc`: resolved-rate control with the region logic of `sr-osc`:
@@ -31,12 +32,15 @@ pub struct SrRmrc {
     /// Options.
     pub options: RmrcOptions,
     region: RegionTracker,
+    branch: BranchTracker,
+    /// The branch escape's last commanded null velocity (ramped, see [`NULL_VELOCITY_STEP`]).
+    escape_velocity: JVec,
 }
 
 impl SrRmrc {
     /// A controller with the given options (not validated: see [`SrRmrc::try_new`]).
     pub fn new(options: RmrcOptions) -> Self {
-        SrRmrc { options, region: RegionTracker::default() }
+        SrRmrc { options, region: RegionTracker::default(), branch: BranchTracker::default(), escape_velocity: JVec::zeros() }
     }
     /// A controller with the given options, validated.
     pub fn try_new(options: RmrcOptions) -> Result<Self, OptionsError> {
@@ -67,6 +71,9 @@ impl DlsRmrc {
         Ok(DlsRmrc { options })
     }
 }
+
+/// Largest change (rad/s) of the branch escape's null velocity in one tick (50 rad/s² at 1 kHz).
+const NULL_VELOCITY_STEP: f64 = 0.05;
 
 /// One resolved-rate solve in the retained basis `s` (`r` columns).
 struct RateSolve {
@@ -112,6 +119,12 @@ impl Controller for SrRmrc {
     fn name(&self) -> &'static str {
         "sr-rmrc"
     }
+    fn preview_horizon(&self) -> Option<f64> {
+        match self.options.escape {
+            Escape::Branch { horizon, .. } => Some(horizon),
+            Escape::Angle => None,
+        }
+    }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
         let mut td = tick_data(model, state, reference, &o.gains);
@@ -119,16 +132,9 @@ impl Controller for SrRmrc {
         self.region.update_sides(model, &cat, o.workspace_limit);
         self.region.apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &mut cat);
         let mut d = base_diagnostics(&td);
-        let sro = SrOscOptions {
-            gains: o.gains,
-            null_motion: o.null_motion,
-            transition: o.transition,
-            source: DirectionSource::Catalog,
-            workspace_limit: o.workspace_limit,
-        };
         // Robots without a catalog: lost directions from the SVD.
         let sv = if model.singularities().is_empty() { Some(svd(&td.task.j, td.task.m, model.dof())) } else { None };
-        let lost = lost_directions(model, &td, &sro, &mut cat, sv.as_ref(), &mut d);
+        let lost = lost_directions(model, &td, o.transition, DEFAULT_SIGMA0, &mut cat, sv.as_ref(), &mut d);
         self.region.forget_departed(&lost);
         let mut v0 = JVec::zeros();
         if let NullMotion::On { gain, .. } = o.null_motion {
@@ -137,18 +143,50 @@ impl Controller for SrRmrc {
                 all[i] = l.dir;
             }
             let (s_all, r_all) = retained_basis(td.task.m, &all[..lost.as_slice().len()]);
+            let null_push = |joint: usize| {
+                let mut push = JVec::zeros();
+                push[joint] = 1.0;
+                let sol = rmrc_solve(&td, &s_all, r_all, 0.0, &Vec6::zeros(), &push);
+                sol.ok.then_some(sol.null)
+            };
+            let mut branch_part: Option<(f64, JVec)> = None;
             for l in lost.as_slice() {
-                if let Some(k) = l.catalog {
-                    self.region.decide_sense(model, &cat, &td, l, |joint| {
-                        let mut push = JVec::zeros();
-                        push[joint] = 1.0;
-                        let sol = rmrc_solve(&td, &s_all, r_all, 0.0, &Vec6::zeros(), &push);
-                        sol.ok.then_some(sol.null)
-                    });
-                    let sense = self.region.potential_sense(model, k);
-                    v0 -= potential_gradient(model, &td, k, &mut cat, &l.dir_base, gain, sense) * (1.0 - l.beta);
+                let Some(k) = l.catalog else { continue };
+                let w = 1.0 - l.beta;
+                let decl = &model.singularities()[k];
+                if decl.kind == SingularityType::II && matches!(o.escape, Escape::Branch { .. }) {
+                    if branch_part.map_or(true, |(wb, _)| w > wb) {
+                        branch_part = null_push(decl.associated_joint).map(|n| (w, n));
+                    }
+                    continue;
+                }
+                self.region.decide_sense(model, &cat, &td, l, null_push);
+                let sense = self.region.potential_sense(model, k);
+                v0 -= potential_gradient(model, &td, k, &mut cat, &l.dir_base, gain, sense) * w;
+            }
+            match (branch_part, o.escape) {
+                (Some((w, null_dir)), Escape::Branch { gain: kb, .. }) => {
+                    let (p_ahead, r_ahead) = reference.pose_ahead();
+                    if let Some(q_star) = self.branch.target(model, &state.q, &p_ahead, &r_ahead, &null_dir) {
+                        // Ramp from the last commanded escape velocity, so that the joint
+                        // servo behind the command is never asked for a step.
+                        let mut step = (q_star - state.q) * (kb * w) - self.escape_velocity;
+                        let big = step.amax();
+                        if big > NULL_VELOCITY_STEP {
+                            step *= NULL_VELOCITY_STEP / big;
+                        }
+                        self.escape_velocity += step;
+                        v0 += self.escape_velocity;
+                    }
+                }
+                _ => {
+                    self.branch.reset();
+                    self.escape_velocity = JVec::zeros();
                 }
             }
+        } else {
+            self.branch.reset();
+            self.escape_velocity = JVec::zeros();
         }
         let x = td.pack(&td.velocity_command);
         let parts = lost.partition();

@@ -12,14 +12,15 @@
 //! docs of [`crate::control`]). The potentials `v₀` are those of the module docs; the software
 //! workspace limit clips the reference at boundary singularities first.
 
-use super::potential::{potential_gradient, sigma_min_gradient};
+use super::branch::BranchTracker;
+use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
 use super::region::{apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, CatalogEval, RegionTracker};
 use super::task::{
     base_diagnostics, factor_a, finite_or, health_of, operational_space_into, retained_basis, task_torque, torque_output, OperationalSpace,
     TickData,
 };
-use super::{Controller, DirectionSource, Health, JointState, NullMotion, OptionsError, Output, SrOscOptions, TaskReference};
-use crate::model::Model;
+use super::{Controller, DirectionSource, Escape, Health, JointState, NullMotion, OptionsError, Output, SrOscOptions, TaskReference};
+use crate::model::{Model, SingularityType};
 use crate::spatial::JVec;
 
 /// `sr-osc` / `sr-osc-svd`: the paper's singularity-robust operational space controller.
@@ -41,6 +42,7 @@ pub struct SrOsc {
     /// Options.
     pub options: SrOscOptions,
     region: RegionTracker,
+    branch: BranchTracker,
     /// Workspace: the tick's intermediate results, written in place each tick.
     ws: TickData,
     /// Workspace: the fully collapsed operational space of the tick.
@@ -50,7 +52,13 @@ pub struct SrOsc {
 impl SrOsc {
     /// A controller with the given options (not validated: see [`SrOsc::try_new`]).
     pub fn new(options: SrOscOptions) -> Self {
-        SrOsc { options, region: RegionTracker::default(), ws: TickData::default(), os_all: OperationalSpace::default() }
+        SrOsc {
+            options,
+            region: RegionTracker::default(),
+            branch: BranchTracker::default(),
+            ws: TickData::default(),
+            os_all: OperationalSpace::default(),
+        }
     }
     /// A controller with the given options, validated.
     ///
@@ -76,14 +84,20 @@ impl Controller for SrOsc {
             DirectionSource::Svd { .. } => "sr-osc-svd",
         }
     }
+    fn preview_horizon(&self) -> Option<f64> {
+        match self.options.escape {
+            Escape::Branch { horizon, .. } => Some(horizon),
+            Escape::Angle => None,
+        }
+    }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
-        let SrOsc { region, ws: td, os_all, .. } = self;
+        let SrOsc { region, branch, ws: td, os_all, .. } = self;
         td.fill(model, state, reference, &o.gains);
         let mut cat = CatalogEval::new(model, &td.kin);
         region.update_sides(model, &cat, o.workspace_limit);
         let svd_mode = !matches!(o.source, DirectionSource::Catalog) || model.singularities().is_empty();
-        let sigma0 = svd_threshold(&o);
+        let sigma0 = svd_threshold(o.source);
         let (sv, sm) = if svd_mode {
             let (sv, sm) = sigma_min_pair(model, td);
             (Some(sv), sm)
@@ -100,7 +114,7 @@ impl Controller for SrOsc {
             d.health = Health::Singular;
             return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
         };
-        let lost = lost_directions(model, td, &o, &mut cat, sv.as_ref(), &mut d);
+        let lost = lost_directions(model, td, o.transition, sigma0, &mut cat, sv.as_ref(), &mut d);
         region.forget_departed(&lost);
         let parts = lost.partition();
         // The subset removing every blending direction is also the space the null motion is
@@ -114,36 +128,69 @@ impl Controller for SrOsc {
         let all_mask = parts.all_mask();
         let w_all = subset_space(all_mask, os_all);
         let os_all: &OperationalSpace = os_all;
-        // τ₀ = −A (Σ (1−β_k) ∇v₀_k + D q̇), only when some direction is (partly) removed.
+        // τ₀ = A (−Σ (1−β_k) ∇v₀_k − D q̇ + w_B (k_B (q* − q) − D_B q̇)), only when some direction is
+        // (partly) removed; the branch term w_B(…) for type II directions under `Escape::Branch`.
         let mut tau0 = JVec::zeros();
+        let branch_escape = matches!(o.escape, Escape::Branch { .. });
         if let NullMotion::On { gain, damping } = o.null_motion {
             if !lost.is_empty() {
                 let mut grad = JVec::zeros();
                 let mut wmax = 0.0f64;
+                // The type II direction taking the largest part: its weight and null motion.
+                let mut branch_part: Option<(f64, JVec)> = None;
+                let null_push = |joint: usize| -> Option<JVec> {
+                    if !os_all.ok {
+                        return None;
+                    }
+                    let mut push = JVec::zeros();
+                    push[joint] = 1.0;
+                    Some(chol.solve(&os_all.project_null(&(td.a * push))))
+                };
                 for l in lost.as_slice() {
                     let w = 1.0 - l.beta;
-                    wmax = wmax.max(w);
-                    if let Some(k) = l.catalog {
-                        region.decide_sense(model, &cat, td, l, |joint| {
-                            if !os_all.ok {
-                                return None;
-                            }
-                            let mut push = JVec::zeros();
-                            push[joint] = 1.0;
-                            Some(chol.solve(&os_all.project_null(&(td.a * push))))
-                        });
-                        let sense = region.potential_sense(model, k);
-                        grad += potential_gradient(model, td, k, &mut cat, &l.dir_base, gain, sense) * w;
+                    let Some(k) = l.catalog else { continue };
+                    let decl = &model.singularities()[k];
+                    if decl.kind == SingularityType::II && branch_escape {
+                        if branch_part.map_or(true, |(wb, _)| w > wb) {
+                            branch_part = null_push(decl.associated_joint).map(|n| (w, n));
+                        }
+                        continue;
                     }
+                    wmax = wmax.max(w);
+                    region.decide_sense(model, &cat, td, l, null_push);
+                    let sense = region.potential_sense(model, k);
+                    grad += potential_gradient(model, td, k, &mut cat, &l.dir_base, gain, sense) * w;
                 }
-                // SVD source: drive σ_min back up to σ0 (the type I potential on σ_min).
+                // SVD source: the run-time type test on σ_min's pair decides between the type II
+                // branch escape and the type I potential that drives σ_min back up to σ0.
                 if let Some(sm) = &sm {
                     let w = 1.0 - region_weight(o.transition, sm.sigma, sigma0);
-                    if let Some(g) = sigma_min_gradient(sm, sigma0, w, gain) {
-                        grad += g;
+                    if w > 0.0 {
+                        if branch_escape && svd_type(sm) == SingularityType::II {
+                            if branch_part.map_or(true, |(wb, _)| w > wb) {
+                                branch_part = Some((w, sm.v));
+                            }
+                        } else {
+                            wmax = wmax.max(w);
+                            if let Some(g) = sigma_min_gradient(sm, sigma0, w, gain) {
+                                grad += g;
+                            }
+                        }
                     }
                 }
-                tau0 = -(td.a * (grad + state.qd * (damping * wmax)));
+                let mut accel = -(grad + state.qd * (damping * wmax));
+                match (branch_part, o.escape) {
+                    (Some((w, null_dir)), Escape::Branch { gain: kb, damping: db, .. }) => {
+                        let (p_ahead, r_ahead) = reference.pose_ahead();
+                        if let Some(q_star) = branch.target(model, &state.q, &p_ahead, &r_ahead, &null_dir) {
+                            accel += ((q_star - state.q) * kb - state.qd * db) * w;
+                        }
+                    }
+                    _ => branch.reset(),
+                }
+                tau0 = td.a * accel;
+            } else {
+                branch.reset();
             }
         }
         let mut cmd = JVec::zeros();
@@ -167,7 +214,7 @@ impl Controller for SrOsc {
             }
             let nt = if has_lost { os.project_null(&tau0) } else { JVec::zeros() };
             null_applied += nt * w;
-            cmd += (task_torque(td, os) + nt) * w;
+            cmd += task_torque(td, os) * w;
         };
         if all_mask > 0 {
             let mut os = OperationalSpace::default();
@@ -178,6 +225,11 @@ impl Controller for SrOsc {
         }
         accumulate(os_all, w_all);
         cmd += td.nle;
+        // The null-space torque fills at most the headroom the task leaves (same scale on every
+        // joint, so it stays in the null space).
+        let scale = headroom_scale(model, &cmd, &null_applied, o.headroom);
+        null_applied *= scale;
+        cmd += null_applied;
         d.blend = lost.blend();
         d.condition = worst_cond;
         d.health = health_of(all_ok, worst_cond);
@@ -185,4 +237,22 @@ impl Controller for SrOsc {
         let cmd = finite_or(cmd, td.nle, &mut d);
         torque_output(cmd, d)
     }
+}
+
+/// The largest `α ∈ [0, 1]` with `|τ_i + α ν_i| ≤ h τ_max,i` on every joint (0 where the task
+/// torque `τ` alone exceeds the bound).
+pub(crate) fn headroom_scale(model: &Model, task: &JVec, null: &JVec, h: f64) -> f64 {
+    let mut alpha = 1.0f64;
+    for (i, j) in model.joints().iter().enumerate() {
+        let (t, n, lim) = (task[i], null[i], h * j.limits.torque);
+        let room = if n > 0.0 {
+            (lim - t) / n
+        } else if n < 0.0 {
+            (lim + t) / -n
+        } else {
+            continue;
+        };
+        alpha = alpha.min(room.max(0.0));
+    }
+    alpha
 }

@@ -71,7 +71,7 @@ impl Default for TickData {
             xdd_star: Vec6::zeros(),
             velocity_command: Vec6::zeros(),
             xd: Vec6::zeros(),
-            reference: TaskReference { position: Vec3::zeros(), rotation: Mat3::identity(), twist: Vec6::zeros(), accel: Vec6::zeros() },
+            reference: TaskReference::at(Vec3::zeros(), Mat3::identity()),
         }
     }
 }

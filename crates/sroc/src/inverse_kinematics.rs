@@ -1,0 +1,124 @@
+//! Inverse kinematics of the control point by damped least squares (Levenberg–Marquardt), on
+//! the model's task rows. Allocation-free; used by the singularity-robust controllers to find the
+//! configuration branch of a previewed reference pose.
+//!
+//! One step from `q`, with the task error `e = [p* − p; δΦ(R, R*)]` (eq. 25) packed to the task
+//! rows and the task Jacobian `J`:
+//!
+//! `Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e`, scaled down so that `max_i |Δq_i| ≤ max_step`.
+//!
+//! The damping `λ` keeps the step bounded at and near singularities (where the step along a lost
+//! direction is zero at first order, so an exactly singular start moves only the controllable
+//! directions).
+
+use crate::kinematics::{forward_kinematics, Point};
+use crate::linalg::SmallCholesky;
+use crate::model::Model;
+use crate::singularity::task_jacobian;
+use crate::spatial::{orientation_error, JVec, Mat3, Mat6, Vec3, Vec6};
+
+/// Options of [`inverse_kinematics_step`] and [`inverse_kinematics`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkOptions {
+    /// Damping `λ` (units of the Jacobian's singular values, m or 1).
+    pub damping: f64,
+    /// Largest joint change per step (rad or m).
+    pub max_step: f64,
+    /// Convergence: stop when the task error norm is below this.
+    pub tolerance: f64,
+}
+
+impl Default for IkOptions {
+    /// `λ = 0.01`, steps of at most 0.3 rad, tolerance 1e-10.
+    fn default() -> Self {
+        IkOptions { damping: 0.01, max_step: 0.3, tolerance: 1e-10 }
+    }
+}
+
+/// The task error `[p* − p; δΦ]` packed to the task rows at `q`, its norm, and the Jacobian step.
+fn step_at(model: &Model, q: &JVec, position: &Vec3, rotation: &Mat3, opts: &IkOptions) -> (JVec, f64) {
+    let kin = forward_kinematics(model, q);
+    let (r, p) = kin.point_frame(model, &Point::control_point(model));
+    let tj = task_jacobian(model, &kin);
+    let dp = position - p;
+    let dphi = orientation_error(&r, rotation);
+    let e6 = Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z);
+    let mut e = Vec6::zeros();
+    for k in 0..tj.m {
+        e[k] = e6[tj.rows[k]];
+    }
+    let err = e.norm();
+    let mut g: Mat6 = tj.j * tj.j.transpose();
+    for k in 0..6 {
+        if k < tj.m {
+            g[(k, k)] += opts.damping * opts.damping;
+        } else {
+            g[(k, k)] = 1.0;
+        }
+    }
+    let Some(c) = SmallCholesky::factor(&g, tj.m) else {
+        return (JVec::zeros(), err);
+    };
+    let mut dq = tj.j.transpose() * c.solve(&e);
+    let big = dq.amax();
+    if big > opts.max_step {
+        dq *= opts.max_step / big;
+    }
+    (dq, err)
+}
+
+/// One damped least-squares step from `q` toward the pose `(position, rotation)` of the control
+/// point; returns the new configuration and the task error norm *before* the step.
+///
+/// ```
+/// use sroc::inverse_kinematics::{inverse_kinematics_step, IkOptions};
+/// use sroc::kinematics::{forward_kinematics, Point};
+/// let puma = sroc::model::robots::puma560();
+/// let goal = puma.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 1.1, -0.4]).unwrap();
+/// let (r, p) = forward_kinematics(&puma, &goal).point_frame(&puma, &Point::control_point(&puma));
+/// let start = puma.joint_vector("q", &[0.32, -0.48, 0.41, 0.68, 1.12, -0.41]).unwrap();
+/// let (q1, e0) = inverse_kinematics_step(&puma, &start, &p, &r, &IkOptions::default());
+/// let (_, e1) = inverse_kinematics_step(&puma, &q1, &p, &r, &IkOptions::default());
+/// assert!(e1 < 0.1 * e0); // Gauss–Newton near a regular solution
+/// ```
+pub fn inverse_kinematics_step(model: &Model, q: &JVec, position: &Vec3, rotation: &Mat3, opts: &IkOptions) -> (JVec, f64) {
+    let (dq, err) = step_at(model, q, position, rotation, opts);
+    (q + dq, err)
+}
+
+/// Result of [`inverse_kinematics`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkSolution {
+    /// The configuration reached.
+    pub q: JVec,
+    /// Task error norm at `q` (m and rad mixed, task rows only).
+    pub error: f64,
+    /// Steps taken.
+    pub iterations: usize,
+}
+
+/// Up to `iterations` steps of [`inverse_kinematics_step`] from `seed`; stops early at
+/// `opts.tolerance`. Converges to the solution branch the seed lies in.
+///
+/// ```
+/// use sroc::inverse_kinematics::{inverse_kinematics, IkOptions};
+/// use sroc::kinematics::{forward_kinematics, Point};
+/// let puma = sroc::model::robots::puma560();
+/// let goal = puma.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 1.1, -0.4]).unwrap();
+/// let (r, p) = forward_kinematics(&puma, &goal).point_frame(&puma, &Point::control_point(&puma));
+/// let seed = puma.joint_vector("q", &[0.2, -0.4, 0.3, 0.9, 0.9, -0.2]).unwrap();
+/// let sol = inverse_kinematics(&puma, &seed, &p, &r, 50, &IkOptions::default());
+/// assert!(sol.error < 1e-9 && (sol.q - goal).amax() < 1e-7);
+/// ```
+pub fn inverse_kinematics(model: &Model, seed: &JVec, position: &Vec3, rotation: &Mat3, iterations: usize, opts: &IkOptions) -> IkSolution {
+    let mut q = *seed;
+    for i in 0..iterations {
+        let (dq, err) = step_at(model, &q, position, rotation, opts);
+        if err <= opts.tolerance || !dq.iter().all(|x| x.is_finite()) {
+            return IkSolution { q, error: err, iterations: i };
+        }
+        q += dq;
+    }
+    let (_, err) = step_at(model, &q, position, rotation, opts);
+    IkSolution { q, error: err, iterations }
+}
