@@ -25,11 +25,19 @@ pub struct Perturbation {
     pub com_offset: Vec3,
     /// Extra link-side viscous friction per joint (N·m·s/rad), added to the model's.
     pub extra_viscous: Vec<f64>,
+    /// Coulomb friction per joint (N·m), which the controller's model does not know: the plant
+    /// feels `−τ_c tanh(q̇ / v_c)` with `v_c` = [`COULOMB_VELOCITY`] (a smooth Coulomb law, so that
+    /// the integrators stay accurate through velocity reversals).
+    pub coulomb: Vec<f64>,
 }
+
+/// Velocity scale of the smoothed Coulomb friction (rad/s): 76 % of `τ_c` at `v_c`, 99.9 % at
+/// `4 v_c`.
+pub const COULOMB_VELOCITY: f64 = 0.01;
 
 impl Default for Perturbation {
     fn default() -> Self {
-        Perturbation { mass_scale: 1.0, inertia_scale: 1.0, com_offset: Vec3::zeros(), extra_viscous: Vec::new() }
+        Perturbation { mass_scale: 1.0, inertia_scale: 1.0, com_offset: Vec3::zeros(), extra_viscous: Vec::new(), coulomb: Vec::new() }
     }
 }
 
@@ -47,6 +55,13 @@ impl Perturbation {
     }
 }
 
+impl Plant {
+    /// A plant at rest at `q` with no Coulomb friction.
+    pub fn new(model: Model, q: JVec, integrator: Integrator) -> Self {
+        Plant { model, q, qd: JVec::zeros(), integrator, coulomb: JVec::zeros() }
+    }
+}
+
 /// Plant state and model.
 #[derive(Debug, Clone)]
 pub struct Plant {
@@ -58,6 +73,8 @@ pub struct Plant {
     pub qd: JVec,
     /// Integrator.
     pub integrator: Integrator,
+    /// Coulomb friction per joint (N·m; see [`Perturbation::coulomb`]); zeros for none.
+    pub coulomb: JVec,
 }
 
 impl Plant {
@@ -65,7 +82,14 @@ impl Plant {
     /// step.
     pub fn step(&mut self, tau: &JVec, h: f64) -> Result<JVec, DynamicsError> {
         let m = &self.model;
-        let f = |q: &JVec, qd: &JVec| forward_dynamics(m, q, qd, tau);
+        let c = &self.coulomb;
+        let f = |q: &JVec, qd: &JVec| {
+            if c.iter().all(|x| *x == 0.0) {
+                forward_dynamics(m, q, qd, tau)
+            } else {
+                forward_dynamics(m, q, qd, &(tau - c.component_mul(&qd.map(|v| (v / COULOMB_VELOCITY).tanh()))))
+            }
+        };
         let (q, qd) = (self.q, self.qd);
         let a1 = f(&q, &qd)?;
         match self.integrator {

@@ -51,6 +51,9 @@ pub enum Saturation {
     None,
 }
 
+/// Largest delay between measurement and actuation, in control ticks.
+pub const MAX_DELAY_TICKS: usize = 10;
+
 /// A closed-loop simulation set-up.
 pub struct Simulation {
     /// The controller's model.
@@ -71,7 +74,7 @@ pub struct Simulation {
     pub saturation: Saturation,
     /// Measurement noise.
     pub noise: Noise,
-    /// Ticks of delay between measurement and actuation (0 or 1).
+    /// Ticks of delay between measurement and actuation (0 to [`MAX_DELAY_TICKS`]).
     pub delay_ticks: usize,
     /// Inner joint loop for velocity-commanding controllers: `τ = A(K_p (q_ref − q) + K_d (q̇_cmd
     /// − q̇)) + b + g` with `q_ref` the integrated command (1/s², 1/s).
@@ -203,7 +206,8 @@ pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError
     let axes = sim.model.task_axes();
     let mut rng = Rng(sim.noise.seed.max(1).wrapping_mul(0x9E3779B97F4A7C15) | 1);
     let mut records = Vec::with_capacity(ticks + 1);
-    let mut pending = JVec::zeros();
+    // Commands waiting to be applied (delay line; the plant starts with zero torque).
+    let mut pending = [JVec::zeros(); MAX_DELAY_TICKS];
     let mut q_ref = sim.plant.q;
     let mut diagnosis = None;
     let tau_max: Vec<f64> = sim.model.joints().iter().map(|j| j.limits.torque).collect();
@@ -228,8 +232,9 @@ pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError
                     + nonlinear_effects(&sim.model, &meas.q, &meas.qd)
             }
         };
-        if sim.delay_ticks == 1 {
-            std::mem::swap(&mut tau, &mut pending);
+        if sim.delay_ticks > 0 {
+            let slot = k % sim.delay_ticks;
+            std::mem::swap(&mut tau, &mut pending[slot]);
         }
         let mut saturated = false;
         if sim.saturation == Saturation::AtLimits {
@@ -417,8 +422,8 @@ impl Simulation {
         if !(self.duration > 0.0 && self.duration.is_finite()) {
             return Err(invalid("duration", format!("a positive number of seconds, got {}", self.duration)));
         }
-        if self.delay_ticks > 1 {
-            return Err(invalid("plant.delay_ticks", format!("0 or 1, got {}", self.delay_ticks)));
+        if self.delay_ticks > MAX_DELAY_TICKS {
+            return Err(invalid("plant.delay_ticks", format!("0 to {MAX_DELAY_TICKS} ticks, got {}", self.delay_ticks)));
         }
         Ok(Timing { substeps: sub.round() as usize, ticks: (self.duration / self.control_dt).round() as usize })
     }
@@ -428,7 +433,7 @@ impl Simulation {
     pub fn new(model: Model, q0: JVec, controller: Box<dyn Controller + Send>, trajectory: Trajectory) -> Self {
         let duration = trajectory.duration();
         Simulation {
-            plant: Plant { model: model.clone(), q: q0, qd: JVec::zeros(), integrator: Integrator::Rk4 },
+            plant: Plant::new(model.clone(), q0, Integrator::Rk4),
             model,
             controller,
             trajectory,

@@ -41,7 +41,8 @@
 //! noise_q = 0.0                 # rad (std. dev.)
 //! noise_qd = 0.0                # rad/s
 //! seed = 1
-//! delay_ticks = 0               # 0 or 1
+//! delay_ticks = 0               # 0 to 10 control ticks
+//! coulomb = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # N m, Coulomb friction the controller does not model
 //!
 //! [outputs]                     # optional: what `sroc simulate` writes besides summary.json
 //! timeseries = true             # timeseries.csv
@@ -162,6 +163,8 @@ pub struct PlantSpec {
     pub seed: u64,
     /// Delay ticks.
     pub delay_ticks: usize,
+    /// Coulomb friction per joint (N·m), unknown to the controller.
+    pub coulomb: Vec<f64>,
 }
 
 impl Default for PlantSpec {
@@ -176,6 +179,7 @@ impl Default for PlantSpec {
             noise_qd: 0.0,
             seed: 1,
             delay_ticks: 0,
+            coulomb: Vec::new(),
         }
     }
 }
@@ -406,8 +410,13 @@ impl Scenario {
                 return Err(self.invalid(k, format!("a standard deviation ≥ 0, got {v}")));
             }
         }
-        if !p.extra_viscous.is_empty() && p.extra_viscous.len() != n {
-            return Err(self.invalid("plant.extra_viscous", format!("{n} values (one per joint), got {}", p.extra_viscous.len())));
+        for (key, v) in [("plant.extra_viscous", &p.extra_viscous), ("plant.coulomb", &p.coulomb)] {
+            if !v.is_empty() && v.len() != n {
+                return Err(self.invalid(key, format!("{n} values (one per joint), got {}", v.len())));
+            }
+            if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
+                return Err(self.invalid(key, format!("finite values ≥ 0, got {x}")));
+            }
         }
         let saturation = match p.saturation.as_str() {
             "limits" => Saturation::AtLimits,
@@ -419,13 +428,17 @@ impl Scenario {
             inertia_scale: p.inertia_scale,
             com_offset: Vec3::from(p.com_offset),
             extra_viscous: p.extra_viscous.clone(),
+            coulomb: p.coulomb.clone(),
         };
         let plant_model = pert.apply(&model).map_err(|e| self.invalid("plant", e.to_string()))?;
         let trajectory = Trajectory::new(&model, &q0, &segments);
         let duration = self.duration.unwrap_or(trajectory.duration());
         let controller = self.controller(controller_override)?;
         let mut sim = Simulation::new(model, q0, controller, trajectory);
-        sim.plant = Plant { model: plant_model, q: q0, qd: sroc::JVec::zeros(), integrator };
+        sim.plant = Plant::new(plant_model, q0, integrator);
+        for (i, c) in pert.coulomb.iter().enumerate() {
+            sim.plant.coulomb[i] = *c;
+        }
         sim.duration = duration;
         sim.control_dt = r.control_dt;
         sim.plant_dt = r.plant_dt;

@@ -15,7 +15,7 @@ fn energy_is_conserved_without_torque_or_gravity() {
     let q0 = m.joint_vector("q", &[0.3, -0.8, 0.5, 0.2, 1.0, -0.4]).unwrap();
     let qd0 = m.joint_vector("qd", &[1.0, -1.5, 2.0, 1.2, -0.8, 2.0]).unwrap();
     for (integrator, bound) in [(Integrator::Rk4, 1e-8), (Integrator::SemiImplicitEuler, 5e-3)] {
-        let mut p = Plant { model: m.clone(), q: q0, qd: qd0, integrator };
+        let mut p = Plant { qd: qd0, ..Plant::new(m.clone(), q0, integrator) };
         let e0 = kinetic_energy(&m, &q0, &qd0) + potential_energy(&m, &q0);
         let mut worst = 0.0f64;
         for _ in 0..10_000 {
@@ -46,7 +46,7 @@ fn pendulum_small_angle_period() {
         .build()
         .unwrap();
     let down = -std::f64::consts::FRAC_PI_2;
-    let mut p = Plant { model: m.clone(), q: m.joint_vector("q", &[down + 0.05]).unwrap(), qd: JVec::zeros(), integrator: Integrator::Rk4 };
+    let mut p = Plant::new(m.clone(), m.joint_vector("q", &[down + 0.05]).unwrap(), Integrator::Rk4);
     let h = 2e-4;
     let mut crossings = Vec::new();
     let mut prev = p.q[0] - down;
