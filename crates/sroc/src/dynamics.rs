@@ -9,7 +9,7 @@
 //!
 //! All functions are allocation-free and work on fixed-size stack values.
 
-use crate::linalg::SmallCholesky;
+use crate::linalg::cholesky_solve;
 use crate::model::{JointKind, Model};
 use crate::spatial::{mul_rz, rotate_symmetric, sin_cos, JMat, JVec, Mat3, Vec3, MAX_DOF};
 use thiserror::Error;
@@ -291,7 +291,7 @@ fn project(kind: JointKind, f: &Vec3, m: &Vec3) -> f64 {
 }
 
 /// Forward dynamics: `q̈ = A⁻¹ (τ − b − g − τ_f)` (viscous friction `τ_f = B q̇` included),
-/// by CRBA and a Cholesky solve ([`crate::linalg::SmallCholesky`]).
+/// by CRBA and a Cholesky solve ([`crate::linalg::cholesky_solve`]).
 ///
 /// ```
 /// use sroc::{dynamics::{forward_dynamics, rnea}, model::robots};
@@ -307,9 +307,7 @@ pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Resul
     // One set of relative transforms (one sin/cos per joint) serves both passes.
     let rel = relative(model, q);
     let rhs = tau - rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()) - model.friction_torque(qd);
-    let chol = SmallCholesky::<MAX_DOF>::factor_allowing_infinite_pivots(&crba_rel(model, &rel), model.dof())
-        .ok_or(DynamicsError::SingularInertia)?;
-    let qdd = chol.solve_dividing(&rhs);
+    let qdd = cholesky_solve(crba_rel(model, &rel), model.dof(), rhs).ok_or(DynamicsError::SingularInertia)?;
     if qdd.iter().all(|x| x.is_finite()) {
         Ok(qdd)
     } else {

@@ -182,19 +182,11 @@ impl<const N: usize> SmallCholesky<N> {
     /// ```
     #[inline]
     pub fn factor(m: &SMatrix<f64, N, N>, k: usize) -> Option<Self> {
-        Self::factor_with(m, k, true)
-    }
-
-    /// [`factor`](Self::factor), but accepting a `+∞` pivot (its column of `L` then becomes
-    /// zero or NaN): forward dynamics factorises `A(q)` this way and checks the finiteness of
-    /// its result instead.
-    #[inline]
-    pub(crate) fn factor_allowing_infinite_pivots(m: &SMatrix<f64, N, N>, k: usize) -> Option<Self> {
-        Self::factor_with(m, k, false)
+        Self::factor_with(m, k)
     }
 
     #[inline(always)]
-    fn factor_with(m: &SMatrix<f64, N, N>, k: usize, finite_pivots: bool) -> Option<Self> {
+    fn factor_with(m: &SMatrix<f64, N, N>, k: usize) -> Option<Self> {
         let k = k.min(N);
         let mut l = [[0.0; N]; N];
         let mut inv_diag = [0.0; N];
@@ -205,7 +197,7 @@ impl<const N: usize> SmallCholesky<N> {
                     s -= l[i][p] * l[j][p];
                 }
                 if i == j {
-                    if !(s > 0.0) || (finite_pivots && !s.is_finite()) {
+                    if !(s > 0.0 && s.is_finite()) {
                         return None;
                     }
                     let d = s.sqrt();
@@ -238,31 +230,6 @@ impl<const N: usize> SmallCholesky<N> {
                 s -= l[p][i] * x[p];
             }
             x[i] = s * self.inv_diag[i];
-        }
-        SVector::<f64, N>::from_column_slice(&x)
-    }
-
-    /// [`solve`](Self::solve) dividing by the pivots `Lᵢᵢ` instead of multiplying by their
-    /// reciprocals (`xᵢ = (bᵢ − Σ Lᵢₚ xₚ) / Lᵢᵢ`, then `xᵢ = (yᵢ − Σ Lₚᵢ xₚ) / Lᵢᵢ`): one
-    /// rounding fewer per entry, the solve of [`crate::dynamics::forward_dynamics`].
-    #[inline]
-    pub(crate) fn solve_dividing(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
-        let (l, k) = (&self.l, self.k.min(N));
-        let mut x = [0.0; N];
-        x.copy_from_slice(b.as_slice());
-        for i in 0..k {
-            let mut s = x[i];
-            for p in 0..i {
-                s -= l[i][p] * x[p];
-            }
-            x[i] = s / l[i][i];
-        }
-        for i in (0..k).rev() {
-            let mut s = x[i];
-            for p in i + 1..k {
-                s -= l[p][i] * x[p];
-            }
-            x[i] = s / l[i][i];
         }
         SVector::<f64, N>::from_column_slice(&x)
     }
@@ -348,4 +315,57 @@ impl<const N: usize> SmallCholesky<N> {
         }
         out
     }
+}
+
+/// Solves `M x = b` once for the leading `k × k` block of a symmetric positive-definite `M` (only
+/// its lower triangle is read): the Cholesky factorisation of [`SmallCholesky`], done in place
+/// on the matrix (no factor object is kept), then the two triangular solves dividing by the
+/// pivots. Entries of `b` past `k` are returned unchanged. `None` if a pivot is not positive.
+/// This is the one-shot form forward dynamics uses (one solve per factorisation);
+/// [`SmallCholesky`] is for several solves with one factor.
+///
+/// ```
+/// use sroc::linalg::cholesky_solve;
+/// let m = nalgebra::Matrix3::new(4.0, 2.0, 0.0, 2.0, 3.0, 0.0, 0.0, 0.0, 9.0);
+/// let x = cholesky_solve(m, 2, nalgebra::Vector3::new(2.0, 1.0, 7.0)).unwrap();
+/// assert!((x - nalgebra::Vector3::new(0.5, 0.0, 7.0)).norm() < 1e-15);
+/// ```
+#[inline(always)]
+pub fn cholesky_solve<const N: usize>(mut a: SMatrix<f64, N, N>, k: usize, mut b: SVector<f64, N>) -> Option<SVector<f64, N>> {
+    let n = k.min(N);
+    // The lower triangle of `a` becomes L (the upper one is left as it was).
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for p in 0..j {
+            d -= a[(j, p)] * a[(j, p)];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        let inv = 1.0 / d;
+        for i in j + 1..n {
+            let mut v = a[(i, j)];
+            for p in 0..j {
+                v -= a[(i, p)] * a[(j, p)];
+            }
+            a[(i, j)] = v * inv;
+        }
+    }
+    for i in 0..n {
+        let mut v = b[i];
+        for p in 0..i {
+            v -= a[(i, p)] * b[p];
+        }
+        b[i] = v / a[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for p in i + 1..n {
+            v -= a[(p, i)] * b[p];
+        }
+        b[i] = v / a[(i, i)];
+    }
+    Some(b)
 }
