@@ -4,6 +4,7 @@
 
 mod args;
 mod bench;
+mod campaign;
 mod demo;
 mod inspect;
 mod map;
@@ -40,6 +41,10 @@ enum Command {
     /// osc-dls and osc, then every other controller; per-run outputs, fig11.png, comparison.png,
     /// joints.png, comparison.md, summary.json.
     Demo(demo::DemoArgs),
+    /// Monte-Carlo robustness campaign of a scenario: seeded perturbations of the plant and the
+    /// sensors (noise, delay, masses, inertias, COM, friction), every controller under the same
+    /// draws; writes campaign.json, campaign.md and campaign.png.
+    Campaign(campaign::CampaignArgs),
     /// Times the kernels (fk, jacobian, rnea, crba, forward_dynamics) and one tick of each
     /// controller inside and outside a singular region; median ns per call.
     Bench(bench::BenchArgs),
@@ -90,6 +95,7 @@ fn main() -> ExitCode {
         Command::Map(a) => map::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Demo(a) => demo::run(&a),
+        Command::Campaign(a) => campaign::run(&a),
         Command::Bench(a) => bench::run(&a),
     };
     match result {

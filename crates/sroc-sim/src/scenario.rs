@@ -44,6 +44,16 @@
 //! delay_ticks = 0               # 0 to 10 control ticks
 //! coulomb = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # N m, Coulomb friction the controller does not model
 //!
+//! [campaign]                    # optional: ranges of `sroc campaign`'s perturbations (defaults shown)
+//! noise_q = 1e-4                # rad, largest encoder noise σ
+//! noise_qd = 1e-3               # rad/s
+//! delay_ticks = 2               # largest delay
+//! mass_scale = [0.8, 1.2]
+//! inertia_scale = [0.8, 1.2]
+//! com_offset = 0.01             # m, largest COM offset
+//! viscous_fraction = 0.01       # extra viscous friction ≤ this × torque limit per rad/s
+//! coulomb_fraction = 0.02       # Coulomb friction ≤ this × torque limit
+//!
 //! [outputs]                     # optional: what `sroc simulate` writes besides summary.json
 //! timeseries = true             # timeseries.csv
 //! decimate = 1                  # every n-th control tick in the CSV
@@ -274,6 +284,9 @@ pub struct Scenario {
     /// What `sroc simulate` writes.
     #[serde(default)]
     pub outputs: Outputs,
+    /// Perturbation ranges of `sroc campaign` ([`crate::campaign::Ranges`]).
+    #[serde(default)]
+    pub campaign: crate::campaign::Ranges,
     /// Where the file was read from (for errors and relative paths).
     #[serde(skip)]
     pub origin: String,
@@ -390,6 +403,7 @@ impl Scenario {
             Some(Segment::Hold { duration }) if *duration >= 1.0 => {}
             _ => return Err(self.invalid("segments", "the last segment must be a hold of at least 1 s")),
         }
+        self.campaign.validate().map_err(|(key, message)| self.invalid(key, message))?;
         if self.outputs.decimate == 0 {
             return Err(self.invalid("outputs.decimate", "a positive tick count (1 = every tick)"));
         }

@@ -1,0 +1,294 @@
+//! `sroc campaign`: a Monte-Carlo robustness campaign of a scenario. Every run draws a plant and
+//! sensor perturbation from the class of `sroc_sim::campaign` (encoder noise, delay, mass,
+//! inertia, centre-of-mass offsets, extra viscous and Coulomb friction; ranges from the
+//! scenario's `[campaign]` table), and every requested controller runs under the same draw
+//! (the singularity-robust ones also with their null motion off). Runs go in parallel with a
+//! progress bar; the result is deterministic for a seed. Writes `campaign.json`, `campaign.md`
+//! and `campaign.png` (peak orientation error per run, per controller).
+
+use crate::args;
+use crate::plots::{register_fonts, PALETTE};
+use crate::CliError;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::prelude::*;
+use rayon::prelude::*;
+use serde_json::{json, Value};
+use sroc::control::Entry;
+use sroc_sim::campaign::{draw, perturbed, report, run_variant, Draw, RunMetrics, Variant, VariantReport};
+use sroc_sim::Scenario;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Most runs a campaign accepts (each run simulates the whole scenario once per variant).
+pub const MAX_RUNS: usize = 100_000;
+
+/// Arguments of `sroc campaign`.
+#[derive(Args)]
+pub struct CampaignArgs {
+    /// Scenario file (TOML), e.g. scenarios/wrist-escape.toml.
+    scenario: PathBuf,
+    /// Number of perturbed runs (1 to 100000); each runs every controller.
+    #[arg(long, default_value_t = 200)]
+    runs: usize,
+    /// Seed of the perturbation draws.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Comma-separated controllers (default: sr-osc,osc-dls). Every singularity-robust one
+    /// (sr-*) is also run with its null motion off.
+    #[arg(long, value_delimiter = ',')]
+    controllers: Option<Vec<String>>,
+    /// Output directory (created if needed).
+    #[arg(long)]
+    out: PathBuf,
+    /// Print campaign.json's object instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The variants run for `controllers`: each, and each `sr-*` with null motion off.
+fn variants(controllers: &[String]) -> Result<Vec<Variant>, CliError> {
+    let mut v = Vec::new();
+    for c in controllers {
+        Entry::find(c).map_err(|e| CliError::Input(format!("--controllers: {e}")))?;
+        if v.iter().any(|x: &Variant| &x.controller == c && !x.null_off) {
+            return Err(CliError::Input(format!("--controllers: '{c}' is given twice")));
+        }
+        v.push(Variant { controller: c.clone(), null_off: false });
+        if c.starts_with("sr-") {
+            v.push(Variant { controller: c.clone(), null_off: true });
+        }
+    }
+    Ok(v)
+}
+
+/// Everything the campaign measured.
+struct Outcome {
+    variants: Vec<Variant>,
+    nominal: Vec<RunMetrics>,
+    /// `runs[v][k]`: variant `v`, draw `k`.
+    runs: Vec<Vec<RunMetrics>>,
+    draws: Vec<Draw>,
+}
+
+fn run_all(scenario: &Scenario, variants: Vec<Variant>, n: usize, seed: u64) -> Result<Outcome, CliError> {
+    let model = scenario.robot()?;
+    let draws: Vec<Draw> = (0..n).map(|k| draw(&scenario.campaign, &model, seed, k)).collect();
+    // Check the set-up once, nominally, before spending the campaign's time.
+    let nominal =
+        variants.iter().map(|v| run_variant(scenario, v)).collect::<Result<Vec<_>, _>>().map_err(|e| CliError::Input(e.to_string()))?;
+    let total = (n * variants.len()) as u64;
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} (eta {eta})").unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let jobs: Vec<(usize, usize)> = (0..n).flat_map(|k| (0..variants.len()).map(move |v| (k, v))).collect();
+    let results: Vec<RunMetrics> = jobs
+        .par_iter()
+        .map(|&(k, v)| {
+            let r = run_variant(&perturbed(scenario, &draws[k]), &variants[v]);
+            bar.inc(1);
+            r
+        })
+        .collect::<Result<_, _>>()
+        .map_err(|e| CliError::Other(e.to_string()))?;
+    bar.finish_and_clear();
+    let mut runs = vec![Vec::with_capacity(n); variants.len()];
+    for (i, &(_, v)) in jobs.iter().enumerate() {
+        runs[v].push(results[i]);
+    }
+    Ok(Outcome { variants, nominal, runs, draws })
+}
+
+/// The report of each variant, paired with its null-off twin where there is one.
+fn reports(o: &Outcome) -> Vec<VariantReport> {
+    o.variants
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let twin = (!v.null_off).then(|| o.variants.iter().position(|w| w.controller == v.controller && w.null_off)).flatten();
+            report(&o.runs[i], twin.map(|t| o.runs[t].as_slice()))
+        })
+        .collect()
+}
+
+fn finite(x: f64) -> f64 {
+    if x.is_finite() {
+        x
+    } else {
+        0.0
+    }
+}
+
+fn nominal_json(m: &RunMetrics) -> Value {
+    let deg = 180.0 / std::f64::consts::PI;
+    json!({
+        "diverged": m.diverged,
+        "saturated": m.saturated,
+        "peak_orientation_deg": finite(m.peak_orientation_rad * deg),
+        "peak_position_mm": finite(m.peak_position_m * 1e3),
+        "exit_orientation_deg": finite(m.exit_orientation_rad * deg),
+        "exit_spike_rad_s2": finite(m.exit_spike_rad_s2),
+    })
+}
+
+fn to_json(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], seed: u64) -> Result<Value, CliError> {
+    let mut per = serde_json::Map::new();
+    for (i, v) in o.variants.iter().enumerate() {
+        per.insert(
+            v.label(),
+            json!({
+                "controller": v.controller,
+                "null_motion_off": v.null_off,
+                "nominal": nominal_json(&o.nominal[i]),
+                "perturbed": serde_json::to_value(&reps[i]).map_err(|e| CliError::Other(e.to_string()))?,
+            }),
+        );
+    }
+    Ok(json!({
+        "scenario": scenario.name,
+        "runs": o.draws.len(),
+        "seed": seed,
+        "ranges": serde_json::to_value(&scenario.campaign).map_err(|e| CliError::Other(e.to_string()))?,
+        "variants": Value::Object(per),
+    }))
+}
+
+fn markdown(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], seed: u64) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Campaign: {} ({} perturbed runs, seed {seed})\n", scenario.name, o.draws.len());
+    let r = &scenario.campaign;
+    let _ = writeln!(
+        s,
+        "Perturbations drawn uniformly per run: encoder noise σ_q ≤ {} rad, σ_q̇ ≤ {} rad/s; delay 0–{} ticks; masses × [{}, {}], inertias × [{}, {}]; \
+         COM offsets ≤ {} m; extra viscous friction ≤ {} × torque limit per rad/s; Coulomb friction ≤ {} × torque limit. \
+         Every controller runs under the same draws.\n",
+        r.noise_q, r.noise_qd, r.delay_ticks, r.mass_scale[0], r.mass_scale[1], r.inertia_scale[0], r.inertia_scale[1], r.com_offset,
+        r.viscous_fraction, r.coulomb_fraction
+    );
+    let _ = writeln!(
+        s,
+        "| controller | nominal peak orient. [deg] | perturbed peak orient. median / p95 / max [deg] | nominal peak pos. [mm] | perturbed peak pos. median / p95 / max [mm] | exit error median / max [deg] | exit spike median / max [rad/s²] | divergences | saturated runs | null off better |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let deg = 180.0 / std::f64::consts::PI;
+    for (i, v) in o.variants.iter().enumerate() {
+        let (n, p) = (&o.nominal[i], &reps[i]);
+        let _ = writeln!(
+            s,
+            "| {} | {:.4} | {:.4} / {:.4} / {:.4} | {:.4} | {:.4} / {:.4} / {:.4} | {:.4} / {:.4} | {:.3} / {:.3} | {} | {} | {} |",
+            v.label(),
+            n.peak_orientation_rad * deg,
+            p.peak_orientation_deg.median,
+            p.peak_orientation_deg.p95,
+            p.peak_orientation_deg.max,
+            n.peak_position_m * 1e3,
+            p.peak_position_mm.median,
+            p.peak_position_mm.p95,
+            p.peak_position_mm.max,
+            p.exit_orientation_deg.median,
+            p.exit_orientation_deg.max,
+            p.exit_spike_rad_s2.median,
+            p.exit_spike_rad_s2.max,
+            p.divergences,
+            p.saturated_runs,
+            p.null_off_better_share.map_or("–".into(), |x| format!("{:.1} %", 100.0 * x)),
+        );
+    }
+    s
+}
+
+/// Strip plot: one column per variant, one dot per perturbed run (peak orientation error, log
+/// scale), the nominal run as a black bar.
+fn plot(path: &Path, title: &str, o: &Outcome) -> Result<(), Box<dyn std::error::Error>> {
+    register_fonts();
+    let deg = 180.0 / std::f64::consts::PI;
+    let all: Vec<f64> = o
+        .runs
+        .iter()
+        .flatten()
+        .chain(o.nominal.iter())
+        .map(|r| r.peak_orientation_rad * deg)
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .collect();
+    let lo = all.iter().copied().fold(f64::INFINITY, f64::min).max(1e-6).log10().floor();
+    let hi = all.iter().copied().fold(f64::NEG_INFINITY, f64::max).max(1e-5).log10().ceil().max(lo + 1.0);
+    let root = BitMapBackend::new(path, (1000, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let nv = o.variants.len();
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22).into_font().style(FontStyle::Bold))
+        .margin(14)
+        .x_label_area_size(70)
+        .y_label_area_size(80)
+        .build_cartesian_2d(-0.5f64..(nv as f64 - 0.5), lo..hi)?;
+    let labels: Vec<String> = o.variants.iter().map(|v| v.label()).collect();
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(nv.max(1))
+        .x_label_formatter(&|x| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < labels.len() {
+                labels[i as usize].clone()
+            } else {
+                String::new()
+            }
+        })
+        .y_desc("peak orientation error [deg]")
+        .y_label_formatter(&|y| format!("1e{}", y.round() as i64))
+        .y_labels((hi - lo) as usize + 1)
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .draw()?;
+    for (i, runs) in o.runs.iter().enumerate() {
+        let c = PALETTE[i % PALETTE.len()];
+        let n = runs.len().max(1) as f64;
+        chart.draw_series(runs.iter().enumerate().filter_map(|(k, r)| {
+            let y = r.peak_orientation_rad * deg;
+            // Deterministic jitter across the column.
+            (y.is_finite() && y > 0.0)
+                .then(|| Circle::new((i as f64 - 0.3 + 0.6 * (k as f64 + 0.5) / n, y.log10()), 3, c.mix(0.6).filled()))
+        }))?;
+        let y = o.nominal[i].peak_orientation_rad * deg;
+        if y.is_finite() && y > 0.0 {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(i as f64 - 0.4, y.log10()), (i as f64 + 0.4, y.log10())],
+                BLACK.stroke_width(3),
+            )))?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// Runs the command.
+pub fn run(a: &CampaignArgs) -> Result<(), CliError> {
+    if a.runs == 0 || a.runs > MAX_RUNS {
+        return Err(CliError::Input(format!("--runs: expected 1 to {MAX_RUNS} runs, got {}", a.runs)));
+    }
+    let scenario = Scenario::load(&a.scenario)?;
+    let controllers = a.controllers.clone().unwrap_or_else(|| vec!["sr-osc".into(), "osc-dls".into()]);
+    if controllers.is_empty() {
+        return Err(CliError::Input("--controllers: expected at least one controller".into()));
+    }
+    let variants = variants(&controllers)?;
+    std::fs::create_dir_all(&a.out).map_err(|e| CliError::Input(format!("--out: cannot create directory '{}': {e}", a.out.display())))?;
+    let o = run_all(&scenario, variants, a.runs, a.seed)?;
+    let reps = reports(&o);
+    let j = to_json(&scenario, &o, &reps, a.seed)?;
+    let io = |p: PathBuf| move |e: std::io::Error| CliError::Other(format!("cannot write '{}': {e}", p.display()));
+    let text = serde_json::to_string_pretty(&j).map_err(|e| CliError::Other(e.to_string()))?;
+    std::fs::write(a.out.join("campaign.json"), text + "\n").map_err(io(a.out.join("campaign.json")))?;
+    let md = markdown(&scenario, &o, &reps, a.seed);
+    std::fs::write(a.out.join("campaign.md"), &md).map_err(io(a.out.join("campaign.md")))?;
+    let png = a.out.join("campaign.png");
+    plot(&png, &format!("{}: {} perturbed runs per controller", scenario.name, a.runs), &o)
+        .map_err(|e| CliError::Other(format!("cannot draw '{}': {e}", png.display())))?;
+    if a.json {
+        return args::print_json(&j);
+    }
+    print!("{md}");
+    println!("\nwrote {}/{{campaign.json, campaign.md, campaign.png}}", a.out.display());
+    Ok(())
+}
