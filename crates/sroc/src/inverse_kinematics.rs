@@ -29,14 +29,16 @@ pub struct IkOptions {
 }
 
 impl Default for IkOptions {
-    /// `λ = 0.01`, steps of at most 0.3 rad, tolerance 1e-10.
+    /// `λ = 0.001`, steps of at most 0.3 rad, tolerance 1e-10.
     fn default() -> Self {
-        IkOptions { damping: 0.01, max_step: 0.3, tolerance: 1e-10 }
+        IkOptions { damping: 0.001, max_step: 0.3, tolerance: 1e-10 }
     }
 }
 
-/// The task error `[p* − p; δΦ]` packed to the task rows at `q`, its norm, and the Jacobian step.
-fn step_at(model: &Model, q: &JVec, position: &Vec3, rotation: &Mat3, opts: &IkOptions) -> (JVec, f64) {
+/// The task error `[p* − p; δΦ]` packed to the task rows at `q`, its norm, and the Jacobian step;
+/// with a `bias` `d` the step is `d + Jᵀ (J Jᵀ + λ² I)⁻¹ (e − J d)` (the least-squares step
+/// nearest `q + d`).
+fn step_at(model: &Model, q: &JVec, position: &Vec3, rotation: &Mat3, bias: Option<&JVec>, opts: &IkOptions) -> (JVec, f64) {
     let kin = forward_kinematics(model, q);
     let (r, p) = kin.point_frame(model, &Point::control_point(model));
     let tj = task_jacobian(model, &kin);
@@ -59,7 +61,10 @@ fn step_at(model: &Model, q: &JVec, position: &Vec3, rotation: &Mat3, opts: &IkO
     let Some(c) = SmallCholesky::factor(&g, tj.m) else {
         return (JVec::zeros(), err);
     };
-    let mut dq = tj.j.transpose() * c.solve(&e);
+    let mut dq = match bias {
+        None => tj.j.transpose() * c.solve(&e),
+        Some(d) => d + tj.j.transpose() * c.solve(&(e - tj.j * d)),
+    };
     let big = dq.amax();
     if big > opts.max_step {
         dq *= opts.max_step / big;
@@ -82,7 +87,39 @@ fn step_at(model: &Model, q: &JVec, position: &Vec3, rotation: &Mat3, opts: &IkO
 /// assert!(e1 < 0.1 * e0); // Gauss–Newton near a regular solution
 /// ```
 pub fn inverse_kinematics_step(model: &Model, q: &JVec, position: &Vec3, rotation: &Mat3, opts: &IkOptions) -> (JVec, f64) {
-    let (dq, err) = step_at(model, q, position, rotation, opts);
+    let (dq, err) = step_at(model, q, position, rotation, None, opts);
+    (q + dq, err)
+}
+
+/// [`inverse_kinematics_step`] biased toward a configuration `toward`: the least-squares step
+/// nearest `q + μ (toward − q)` (`μ ∈ [0, 1]`). Where the pose has a unique solution the bias
+/// vanishes at convergence; where it has a continuum (a singular pose, a redundant arm) the
+/// iteration settles at the solution nearest `toward`.
+///
+/// ```
+/// use sroc::inverse_kinematics::{inverse_kinematics_step_toward, IkOptions};
+/// use sroc::kinematics::{forward_kinematics, Point};
+/// let puma = sroc::model::robots::puma560();
+/// let q = puma.pose("qz").unwrap(); // wrist lock: q4 + q6 may change freely
+/// let (r, p) = forward_kinematics(&puma, &q).point_frame(&puma, &Point::control_point(&puma));
+/// let toward = puma.joint_vector("q", &[0.0, 0.0, 0.0, 0.5, 0.0, -0.5]).unwrap();
+/// let mut x = q;
+/// for _ in 0..100 {
+///     x = inverse_kinematics_step_toward(&puma, &x, &p, &r, &toward, 0.2, &IkOptions::default()).0;
+/// }
+/// assert!((x - toward).amax() < 1e-6); // the same pose, turned as asked
+/// ```
+pub fn inverse_kinematics_step_toward(
+    model: &Model,
+    q: &JVec,
+    position: &Vec3,
+    rotation: &Mat3,
+    toward: &JVec,
+    mu: f64,
+    opts: &IkOptions,
+) -> (JVec, f64) {
+    let d = (toward - q) * mu.clamp(0.0, 1.0);
+    let (dq, err) = step_at(model, q, position, rotation, Some(&d), opts);
     (q + dq, err)
 }
 
@@ -113,12 +150,54 @@ pub struct IkSolution {
 pub fn inverse_kinematics(model: &Model, seed: &JVec, position: &Vec3, rotation: &Mat3, iterations: usize, opts: &IkOptions) -> IkSolution {
     let mut q = *seed;
     for i in 0..iterations {
-        let (dq, err) = step_at(model, &q, position, rotation, opts);
+        let (dq, err) = step_at(model, &q, position, rotation, None, opts);
         if err <= opts.tolerance || !dq.iter().all(|x| x.is_finite()) {
             return IkSolution { q, error: err, iterations: i };
         }
         q += dq;
     }
-    let (_, err) = step_at(model, &q, position, rotation, opts);
+    let (_, err) = step_at(model, &q, position, rotation, None, opts);
     IkSolution { q, error: err, iterations }
+}
+
+/// The joint velocity and acceleration that realise the task twist `ẋ` and acceleration `ẍ` of
+/// the control point at `q` (damped least squares, task rows only):
+/// `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ`, `q̈ = Jᵀ (J Jᵀ + λ² I)⁻¹ (ẍ − J̇ q̇)`.
+///
+/// ```
+/// use sroc::inverse_kinematics::{differential_inverse_kinematics, IkOptions};
+/// use sroc::kinematics::{forward_kinematics, jacobian, Expressed, Point};
+/// let puma = sroc::model::robots::puma560();
+/// let q = puma.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 1.1, -0.4]).unwrap();
+/// let qd = puma.joint_vector("qd", &[0.1, -0.2, 0.3, 0.1, 0.2, -0.1]).unwrap();
+/// let kin = forward_kinematics(&puma, &q);
+/// let twist = jacobian(&puma, &kin, &Point::control_point(&puma), Expressed::Base) * qd;
+/// let (v, _) = differential_inverse_kinematics(&puma, &q, &twist, &sroc::spatial::Vec6::zeros(), &IkOptions { damping: 0.0, ..Default::default() });
+/// assert!((v - qd).amax() < 1e-9);
+/// ```
+pub fn differential_inverse_kinematics(model: &Model, q: &JVec, twist: &Vec6, accel: &Vec6, opts: &IkOptions) -> (JVec, JVec) {
+    let kin = forward_kinematics(model, q);
+    let tj = task_jacobian(model, &kin);
+    let mut g: Mat6 = tj.j * tj.j.transpose();
+    for k in 0..6 {
+        if k < tj.m {
+            g[(k, k)] += opts.damping * opts.damping;
+        } else {
+            g[(k, k)] = 1.0;
+        }
+    }
+    let Some(c) = SmallCholesky::factor(&g, tj.m) else {
+        return (JVec::zeros(), JVec::zeros());
+    };
+    let pack = |v: &Vec6| {
+        let mut out = Vec6::zeros();
+        for k in 0..tj.m {
+            out[k] = v[tj.rows[k]];
+        }
+        out
+    };
+    let qd = tj.j.transpose() * c.solve(&pack(twist));
+    let bias = crate::kinematics::bias_acceleration(model, &kin, &qd, &Point::control_point(model));
+    let qdd = tj.j.transpose() * c.solve(&pack(&(accel - bias)));
+    (qd, qdd)
 }

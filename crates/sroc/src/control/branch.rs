@@ -1,65 +1,138 @@
-//! The configuration branch of a type II escape.
+//! The configuration branch of a type II escape, and the joint-space target the null motion
+//! tracks.
 //!
 //! At a type II singularity the null motion only turns the lost direction, and it can turn it in
 //! either sense; which sense is right depends on where the task is going, not on the measured
 //! state (which, exactly at the singularity, says nothing: sensor noise would pick the sense).
-//! The branch tracker decides from the reference ahead:
+//! The branch tracker decides from the reference ahead, then tracks the inverse-kinematics
+//! solution of the reference on that branch:
 //!
 //! 1. **Decision** (when the singularity starts taking part): with `n` the unit joint motion
 //!    that a positive push on the associated joint `q_S` produces in the null space of the
-//!    collapsed task, the previewed pose `X_H` is solved by damped least squares
+//!    collapsed task, the previewed pose `X_H` (the pose `H` seconds ahead,
+//!    [`crate::control::Preview`]) is solved by damped least squares
 //!    ([`crate::inverse_kinematics`]) from the two seeds `q ± δ n` (`δ` = [`SEED_OFFSET`]),
-//!    giving `q*₊` and `q*₋`. If they are the same solution, or if one is nearer the measured
-//!    `q` by more than [`SYMMETRY_MARGIN`] (joint distance), the nearer is chosen; otherwise the
-//!    two branches are equally far (the reference does not tell them apart, e.g. a command purely
-//!    along the lost direction from exact alignment) and the positive sense `q*₊` is taken, so
-//!    that the choice never depends on noise.
-//! 2. **Commitment** (hysteresis): the chosen `q*` is then tracked by one warm-started step per
-//!    tick toward the moving preview, so it stays on its branch, until no type II singularity
-//!    takes part any more.
+//!    giving `q*_H₊` and `q*_H₋`. The one nearer the measured `q` (joint distance) is chosen,
+//!    unless the two are equally far within [`SYMMETRY_MARGIN`] (the reference does not tell them
+//!    apart, e.g. a command purely along the lost direction from exact alignment): then the
+//!    positive sense `q*_H₊` is taken, so that the choice never depends on noise.
+//! 2. **Commitment** (hysteresis): `q*_H` is moved one damped least-squares step toward the new
+//!    previewed pose every tick, so it stays on its branch until no type II singularity takes part
+//!    any more.
+//! 3. **Target.** `q*`, the solution of the *current* reference pose reached from `q*_H` at the
+//!    decision and then continued from tick to tick, with its velocity and acceleration from the
+//!    differential kinematics, `q̇* = J⁺ ẋ_d`, `q̈* = J⁺ (ẍ_d − J̇ q̇*)` at `q*` (damped,
+//!    [`crate::inverse_kinematics::differential_inverse_kinematics`]). At an exactly singular
+//!    pose the solutions form a continuum along the null motion, and the one reached from `q*_H`
+//!    is already turned toward where the previewed motion needs it; near, not at, a singularity
+//!    the solution is unique and `q*` follows it. Where following it would need more than
+//!    [`FEASIBLE_FRACTION`] of the acceleration the torque headroom gives a joint (the current
+//!    pose's solution swings to the other wrist branch faster than the arm can: a crossing that
+//!    misses the singular pose), the target **jumps** to `q*_H` without feed-forward for the rest
+//!    of the visit: the arm passes the singular region on the branch of the pose ahead, taking
+//!    the error along the lost direction instead of a flip it cannot make.
 //!
-//! The null motion drives the arm toward `q*` within the null space of the collapsed task,
-//! `τ₀ = A (k_B (q* − q) − D_B q̇)` (projected by `N_Cᵀ`), so it turns the lost direction to where
-//! the previewed pose needs it, before the commanded motion along it arrives.
+//! The null motion then tracks the target within the null space of the collapsed task:
+//! `τ₀ = A (q̈* + k_B (q* − q) + D_B (q̇* − q̇))`, projected by `N_Cᵀ` and scaled into the torque
+//! headroom by the controller.
 
-use crate::inverse_kinematics::{inverse_kinematics, inverse_kinematics_step, IkOptions};
+use crate::inverse_kinematics::{
+    differential_inverse_kinematics, inverse_kinematics, inverse_kinematics_step, inverse_kinematics_step_toward, IkOptions,
+};
 use crate::model::Model;
-use crate::spatial::{JVec, Mat3, Vec3};
+use crate::spatial::{JVec, Mat3, Vec3, Vec6};
 
 /// Offset of the two decision seeds along the null motion (rad of joint-space distance).
 pub const SEED_OFFSET: f64 = 0.2;
 /// Joint-space distance (rad) below which the two candidate branches count as equally far.
 pub const SYMMETRY_MARGIN: f64 = 0.05;
-/// Inverse-kinematics steps of the decision, per seed.
+/// Fraction of a joint's available acceleration (headroom torque over its inertia) that the
+/// target's feed-forward acceleration may demand before the target jumps to the branch ahead.
+pub const FEASIBLE_FRACTION: f64 = 0.5;
+/// Inverse-kinematics steps of the decision and of the first target, per solve.
 const DECISION_STEPS: usize = 30;
+/// Steps per tick continuing the target toward the current pose.
+const TRACKING_STEPS: usize = 2;
+/// Pull `μ` of each tracking step toward `q*_H` (it selects, where the current pose's
+/// solutions form a continuum, the one nearest the branch ahead).
+const TRACKING_BIAS: f64 = 0.2;
 
-/// The committed branch target `q*` (none while no type II singularity takes part).
+/// What the null motion tracks: a configuration with its velocity and acceleration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct BranchTarget {
+    /// `q*`.
+    pub(crate) q: JVec,
+    /// `q̇*` (zero after a jump).
+    pub(crate) qd: JVec,
+    /// `q̈*` (zero after a jump).
+    pub(crate) qdd: JVec,
+}
+
+/// The current reference of the task: pose, twist and acceleration now, and the pose ahead.
+pub(crate) struct Goal<'a> {
+    pub(crate) position: &'a Vec3,
+    pub(crate) rotation: &'a Mat3,
+    pub(crate) twist: &'a Vec6,
+    pub(crate) accel: &'a Vec6,
+    pub(crate) ahead: (Vec3, Mat3),
+}
+
+/// The committed branch (none while no type II singularity takes part).
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct BranchTracker {
-    target: Option<JVec>,
+    /// `q*_H`, the solution of the pose ahead.
+    ahead: Option<JVec>,
+    /// `q*`, the solution of the current pose.
+    now: Option<JVec>,
+    /// Whether the target jumped to `q*_H` in this visit.
+    jumped: bool,
 }
 
 impl BranchTracker {
     /// Forgets the branch (no type II singularity takes part).
     pub(crate) fn reset(&mut self) {
-        self.target = None;
+        *self = BranchTracker::default();
     }
 
-    /// The branch target for the pose ahead `(position, rotation)`: decided now if none is
-    /// committed (`null_dir`: the null motion of a positive push on the associated joint),
-    /// else the committed target moved one step toward the pose.
-    pub(crate) fn target(&mut self, model: &Model, q: &JVec, position: &Vec3, rotation: &Mat3, null_dir: &JVec) -> Option<JVec> {
+    /// The target of this tick (see the module docs). `null_dir` is the null motion of a
+    /// positive push on the associated joint; `accel_available` the acceleration each joint can
+    /// reach within the torque headroom. `None` if the null motion is degenerate or the solves
+    /// fail (the controller then applies no branch term).
+    pub(crate) fn update(&mut self, model: &Model, q: &JVec, goal: &Goal, null_dir: &JVec, accel_available: &JVec) -> Option<BranchTarget> {
         let opts = IkOptions::default();
-        let next = match self.target {
-            Some(t) => inverse_kinematics_step(model, &t, position, rotation, &opts).0,
-            None => decide(model, q, position, rotation, null_dir, &opts)?,
+        let (pa, ra) = (&goal.ahead.0, &goal.ahead.1);
+        let q_ahead = match self.ahead {
+            Some(t) => inverse_kinematics_step(model, &t, pa, ra, &opts).0,
+            None => decide(model, q, pa, ra, null_dir, &opts)?,
         };
-        if !next.iter().all(|x| x.is_finite()) {
-            self.target = None;
+        if !q_ahead.iter().all(|x| x.is_finite()) {
+            self.reset();
             return None;
         }
-        self.target = Some(next);
-        self.target
+        self.ahead = Some(q_ahead);
+        if !self.jumped {
+            let q_now = match self.now {
+                Some(mut t) => {
+                    for _ in 0..TRACKING_STEPS {
+                        t = inverse_kinematics_step_toward(model, &t, goal.position, goal.rotation, &q_ahead, TRACKING_BIAS, &opts).0;
+                    }
+                    t
+                }
+                None => inverse_kinematics(model, &q_ahead, goal.position, goal.rotation, DECISION_STEPS, &opts).q,
+            };
+            if q_now.iter().all(|x| x.is_finite()) {
+                let (qd, qdd) =
+                    differential_inverse_kinematics(model, &q_now, goal.twist, goal.accel, &IkOptions { damping: 0.01, ..opts });
+                let feasible = (0..model.dof()).all(|i| qdd[i].abs() <= FEASIBLE_FRACTION * accel_available[i]);
+                if feasible && qd.iter().chain(qdd.iter()).all(|x| x.is_finite()) {
+                    self.now = Some(q_now);
+                    return Some(BranchTarget { q: q_now, qd, qdd });
+                }
+            }
+            self.jumped = true;
+            self.now = None;
+        }
+        Some(BranchTarget { q: q_ahead, qd: JVec::zeros(), qdd: JVec::zeros() })
     }
 }
 
@@ -73,6 +146,5 @@ fn decide(model: &Model, q: &JVec, position: &Vec3, rotation: &Mat3, null_dir: &
     let plus = inverse_kinematics(model, &(q + n * SEED_OFFSET), position, rotation, DECISION_STEPS, opts);
     let minus = inverse_kinematics(model, &(q - n * SEED_OFFSET), position, rotation, DECISION_STEPS, opts);
     let (dp, dm) = ((plus.q - q).norm(), (minus.q - q).norm());
-    let chosen = if dm + SYMMETRY_MARGIN < dp { minus.q } else { plus.q };
-    Some(chosen)
+    Some(if dm + SYMMETRY_MARGIN < dp { minus.q } else { plus.q })
 }

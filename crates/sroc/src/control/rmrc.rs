@@ -7,7 +7,7 @@
 //!   directions like `sr-osc`;
 //! * `dls-rmrc`: damped least squares, `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ*` (Nakamura–Hanafusa, Wampler).
 
-use super::branch::BranchTracker;
+use super::branch::{BranchTracker, Goal};
 use super::potential::potential_gradient;
 use super::region::{lost_directions, CatalogEval, RegionTracker};
 use super::task::{base_diagnostics, finite_or, health_of, retained_basis, smallest_sigma, tick_data, velocity_output, TickData};
@@ -74,6 +74,9 @@ impl DlsRmrc {
 
 /// Largest change (rad/s) of the branch escape's null velocity in one tick (50 rad/s² at 1 kHz).
 const NULL_VELOCITY_STEP: f64 = 0.05;
+/// The joint acceleration (rad/s²) the branch escape assumes the joint servos of a
+/// velocity-commanded arm can follow (its feasibility test, see `control::branch`).
+const SERVO_ACCELERATION: f64 = 100.0;
 
 /// One resolved-rate solve in the retained basis `s` (`r` columns).
 struct RateSolve {
@@ -166,11 +169,20 @@ impl Controller for SrRmrc {
             }
             match (branch_part, o.escape) {
                 (Some((w, null_dir)), Escape::Branch { gain: kb, .. }) => {
-                    let (p_ahead, r_ahead) = reference.pose_ahead();
-                    if let Some(q_star) = self.branch.target(model, &state.q, &p_ahead, &r_ahead, &null_dir) {
+                    let goal = Goal {
+                        position: &reference.position,
+                        rotation: &reference.rotation,
+                        twist: &reference.twist,
+                        accel: &reference.accel,
+                        ahead: reference.pose_ahead(),
+                    };
+                    // A velocity-commanded arm: no torque bound to respect, but its joint servos
+                    // follow at most SERVO_ACCELERATION.
+                    let available = JVec::repeat(SERVO_ACCELERATION);
+                    if let Some(t) = self.branch.update(model, &state.q, &goal, &null_dir, &available) {
                         // Ramp from the last commanded escape velocity, so that the joint
                         // servo behind the command is never asked for a step.
-                        let mut step = (q_star - state.q) * (kb * w) - self.escape_velocity;
+                        let mut step = (t.qd + (t.q - state.q) * kb) * w - self.escape_velocity;
                         let big = step.amax();
                         if big > NULL_VELOCITY_STEP {
                             step *= NULL_VELOCITY_STEP / big;

@@ -12,7 +12,7 @@
 //! docs of [`crate::control`]). The potentials `v₀` are those of the module docs; the software
 //! workspace limit clips the reference at boundary singularities first.
 
-use super::branch::BranchTracker;
+use super::branch::{BranchTracker, Goal};
 use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
 use super::region::{apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, CatalogEval, RegionTracker};
 use super::task::{
@@ -181,9 +181,19 @@ impl Controller for SrOsc {
                 let mut accel = -(grad + state.qd * (damping * wmax));
                 match (branch_part, o.escape) {
                     (Some((w, null_dir)), Escape::Branch { gain: kb, damping: db, .. }) => {
-                        let (p_ahead, r_ahead) = reference.pose_ahead();
-                        if let Some(q_star) = branch.target(model, &state.q, &p_ahead, &r_ahead, &null_dir) {
-                            accel += ((q_star - state.q) * kb - state.qd * db) * w;
+                        let goal = Goal {
+                            position: &reference.position,
+                            rotation: &reference.rotation,
+                            twist: &reference.twist,
+                            accel: &reference.accel,
+                            ahead: reference.pose_ahead(),
+                        };
+                        let mut available = JVec::zeros();
+                        for (i, j) in model.joints().iter().enumerate() {
+                            available[i] = o.headroom * j.limits.torque / td.a[(i, i)];
+                        }
+                        if let Some(t) = branch.update(model, &state.q, &goal, &null_dir, &available) {
+                            accel += (t.qdd + (t.q - state.q) * kb + (t.qd - state.qd) * db) * w;
                         }
                     }
                     _ => branch.reset(),
