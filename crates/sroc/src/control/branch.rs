@@ -136,6 +136,12 @@ impl BranchTracker {
     }
 }
 
+/// The solution of the pose `ahead` chosen by the decision rule of the module docs, from the
+/// measured `q` and the null motion `null_dir`; `None` if the null motion is degenerate.
+pub(crate) fn solve_ahead(model: &Model, q: &JVec, ahead: &(Vec3, Mat3), null_dir: &JVec) -> Option<JVec> {
+    decide(model, q, &ahead.0, &ahead.1, null_dir, &IkOptions::default())
+}
+
 /// The decision of the module docs; `None` if the null motion is degenerate.
 fn decide(model: &Model, q: &JVec, position: &Vec3, rotation: &Mat3, null_dir: &JVec, opts: &IkOptions) -> Option<JVec> {
     let norm = null_dir.norm();

@@ -164,9 +164,10 @@ pub enum NullMotion {
 }
 
 impl Default for NullMotion {
-    /// `On { gain: 25, damping: 10 }` (torque level).
+    /// `On { gain: 400, damping: 40 }` (torque level: critically damped at 20 rad/s, the task's
+    /// bandwidth; the null torque is scaled into the torque headroom).
     fn default() -> Self {
-        NullMotion::On { gain: 25.0, damping: 10.0 }
+        NullMotion::On { gain: 400.0, damping: 40.0 }
     }
 }
 

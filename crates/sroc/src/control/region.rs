@@ -42,6 +42,10 @@ pub(crate) struct CatalogEval {
     pub(crate) values: [f64; MAX_SINGULARITIES],
     dirs: [Option<Vec6>; MAX_SINGULARITIES],
     grads: [Option<JVec>; MAX_SINGULARITIES],
+    /// The slowing band of the workspace limit where it brakes an approach this tick (0 else):
+    /// the lost direction is collapsed over it too, so that braking never asks the full task
+    /// for the near-singular direction's huge `Λ`.
+    pub(crate) braking: [f64; MAX_SINGULARITIES],
 }
 
 impl CatalogEval {
@@ -50,7 +54,7 @@ impl CatalogEval {
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
             values[k] = measure_value(model, kin, decl);
         }
-        CatalogEval { values, dirs: [None; MAX_SINGULARITIES], grads: [None; MAX_SINGULARITIES] }
+        CatalogEval { values, dirs: [None; MAX_SINGULARITIES], grads: [None; MAX_SINGULARITIES], braking: [0.0; MAX_SINGULARITIES] }
     }
     /// Lost direction of singularity `k`, base frame.
     pub(crate) fn direction(&mut self, model: &Model, kin: &Kinematics, k: usize) -> Vec6 {
@@ -213,7 +217,7 @@ pub(crate) fn lost_directions(
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
             let s = cat.values[k];
             d.active[k] = s.abs() <= decl.threshold;
-            let beta = weight(s.abs(), decl.threshold);
+            let beta = weight(s.abs(), decl.threshold + cat.braking[k]);
             if beta < 1.0 {
                 let dir_base = cat.direction(model, &td.kin, k);
                 let dir = td.pack(&dir_base);
@@ -293,6 +297,18 @@ fn clip_reference(td: &mut TickData, dir: &Vec6, gamma: f64) {
     clip_toward(&mut td.error, dir, gamma);
 }
 
+/// The software workspace limit evaluates a boundary singularity's approach speed within
+/// `s0 (1 + WATCH_BAND · max(margin, 1))` of it.
+const WATCH_BAND: f64 = 25.0;
+/// The braking distance of the workspace limit, in time constants `1/K_v` of the approach speed.
+const BRAKE_TIME_CONSTANTS: f64 = 3.0;
+/// The lost direction of a boundary singularity is collapsed over `BRAKE_COLLAPSE` times the
+/// excess of the braking distance over the margin's band.
+const BRAKE_COLLAPSE: f64 = 4.0;
+
+/// Fraction of `s0` within which a singularity first met inside its region has no side yet.
+pub(crate) const UNDECIDED_SIDE: f64 = 0.5;
+
 /// The state the singularity-robust controllers keep between ticks, one entry per catalog
 /// singularity: the turning sense `σ = ±1` chosen for a type II null motion while it takes part
 /// (0 = undecided), and the side (`±1`) of a boundary singularity the arm came from.
@@ -304,14 +320,32 @@ pub(crate) struct RegionTracker {
 
 impl RegionTracker {
     /// Start of a tick: records the side of every singularity the arm is well away from (beyond
-    /// the slowing band of the workspace limit), or seen for the first time.
+    /// the slowing band of the workspace limit). A singularity first seen inside its region, on
+    /// it within [`UNDECIDED_SIDE`]` · s0`, stays undecided (0) until the arm leaves that band
+    /// or [`RegionTracker::decide_side`] decides it from the reference ahead: at the singular
+    /// manifold itself both sides are the workspace, and only the task can say which it wants.
     pub(crate) fn update_sides(&mut self, model: &Model, cat: &CatalogEval, limit: WorkspaceLimit) {
         let margin = limit.margin();
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
             let s = cat.values[k];
-            if s.abs() >= (1.0 + margin) * decl.threshold || self.side[k] == 0.0 {
+            let far = s.abs() >= (1.0 + margin) * decl.threshold;
+            let left_band = self.side[k] == 0.0 && s.abs() >= UNDECIDED_SIDE * decl.threshold;
+            if far || left_band {
                 self.side[k] = if s < 0.0 { -1.0 } else { 1.0 };
             }
+        }
+    }
+
+    /// Whether the side of singularity `k` is still undecided.
+    pub(crate) fn side_undecided(&self, k: usize) -> bool {
+        self.side[k] == 0.0
+    }
+
+    /// Decides the side of an undecided singularity `k` as the sign of its factor at the
+    /// solution `s_ahead` of the pose ahead (no change if that is exactly 0).
+    pub(crate) fn decide_side(&mut self, k: usize, s_ahead: f64) {
+        if self.side[k] == 0.0 && s_ahead != 0.0 {
+            self.side[k] = s_ahead.signum();
         }
     }
 
@@ -366,19 +400,32 @@ impl RegionTracker {
         &self,
         model: &Model,
         td: &mut TickData,
+        qd: &JVec,
         gains: &Gains,
         limit: WorkspaceLimit,
         cat: &mut CatalogEval,
     ) {
         let WorkspaceLimit::On { margin } = limit else { return };
+        let kv = gains.kv.iter().copied().fold(f64::INFINITY, f64::min).max(1e-9);
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
             if !decl.boundary {
                 continue;
             }
+            if self.side[k] == 0.0 {
+                continue; // no side yet: the task may go either way
+            }
             // Signed distance on the side the arm came from (negative once it has crossed).
             let s = cat.values[k] * self.side[k];
             let s0 = decl.threshold;
-            if s >= (1.0 + margin) * s0 {
+            if s >= s0 + WATCH_BAND * margin.max(1.0) * s0 {
+                continue;
+            }
+            let grad = cat.gradient(model, &td.kin, k) * self.side[k];
+            // The slowing band: the margin, or the distance the velocity feedback needs to brake
+            // the current approach (`BRAKE_TIME_CONSTANTS` time constants `1/K_v` of it), if longer.
+            let approach = (-grad.dot(qd)).max(0.0);
+            let band = (margin * s0).max(BRAKE_TIME_CONSTANTS * approach / kv).max(1e-12);
+            if s >= s0 + band {
                 continue;
             }
             let u6 = cat.direction(model, &td.kin, k);
@@ -392,12 +439,15 @@ impl RegionTracker {
             let g = j * j.transpose();
             let Some(c) = SmallCholesky::factor(&g, td.task.m) else { continue };
             let qd_u = j.transpose() * c.solve(&u);
-            let grad = cat.gradient(model, &td.kin, k) * self.side[k];
             let mut toward = -(grad.dot(&qd_u)).signum();
             if toward == 0.0 {
                 toward = 1.0;
             }
-            let gamma = if s <= s0 { 0.0 } else { smoothstep((s - s0) / (margin.max(1e-9) * s0)) };
+            let gamma = if s <= s0 { 0.0 } else { smoothstep((s - s0) / band) };
+            // An approach too fast for the margin's band is braked with the lost direction
+            // collapsed over the excess of the braking distance too (the full task would ask the
+            // near-singular direction's huge Λ for it, and saturate); continuous in the speed.
+            cat.braking[k] = (BRAKE_TIME_CONSTANTS * approach / kv - margin * s0).max(0.0) * BRAKE_COLLAPSE;
             // `dir` approaches the singularity: scale the reference's components along it (desired
             // velocity, acceleration and the error) by γ, so that the velocity feedback brakes the
             // arm to rest at the boundary.

@@ -12,7 +12,7 @@
 //! docs of [`crate::control`]). The potentials `v₀` are those of the module docs; the software
 //! workspace limit clips the reference at boundary singularities first.
 
-use super::branch::{BranchTracker, Goal};
+use super::branch::{solve_ahead, BranchTracker, Goal};
 use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
 use super::region::{apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, CatalogEval, RegionTracker};
 use super::task::{
@@ -20,7 +20,9 @@ use super::task::{
     TickData,
 };
 use super::{Controller, DirectionSource, Escape, Health, JointState, NullMotion, OptionsError, Output, SrOscOptions, TaskReference};
+use crate::kinematics::forward_kinematics;
 use crate::model::{Model, SingularityType};
+use crate::singularity::measure_value;
 use crate::spatial::JVec;
 
 /// `sr-osc` / `sr-osc-svd`: the paper's singularity-robust operational space controller.
@@ -107,7 +109,7 @@ impl Controller for SrOsc {
         if let Some(sm) = &sm {
             apply_svd_workspace_limit(td, &o.gains, o.workspace_limit, sigma0, sm);
         } else {
-            region.apply_workspace_limit(model, td, &o.gains, o.workspace_limit, &mut cat);
+            region.apply_workspace_limit(model, td, &state.qd, &o.gains, o.workspace_limit, &mut cat);
         }
         let mut d = base_diagnostics(td);
         let Some(chol) = factor_a(td, model.dof()) else {
@@ -157,6 +159,17 @@ impl Controller for SrOsc {
                         continue;
                     }
                     wmax = wmax.max(w);
+                    if decl.kind == SingularityType::I && region.side_undecided(k) {
+                        // Met on the manifold itself: the side comes from the reference ahead.
+                        if let Some(sol) =
+                            null_push(decl.associated_joint).and_then(|n| solve_ahead(model, &state.q, &reference.pose_ahead(), &n))
+                        {
+                            region.decide_side(k, measure_value(model, &forward_kinematics(model, &sol), decl));
+                        }
+                        if region.side_undecided(k) {
+                            continue;
+                        }
+                    }
                     region.decide_sense(model, &cat, td, l, null_push);
                     let sense = region.potential_sense(model, k);
                     grad += potential_gradient(model, td, k, &mut cat, &l.dir_base, gain, sense) * w;
