@@ -2,10 +2,53 @@
 
 use crate::CliError;
 use sroc::{JVec, Model};
+use sroc_io::ChainSelection;
 
-/// Loads a robot given by built-in name or file path (`.toml` robot file or `.urdf`).
-pub fn robot(name_or_file: &str) -> Result<Model, CliError> {
-    Ok(sroc_io::resolve_robot(name_or_file)?)
+/// `--robot` with `--tip` / `--base`, for every command that loads a robot
+/// (`#[command(flatten)] robot: RobotArgs`, then `a.robot.load()`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct RobotArgs {
+    /// Robot: a built-in name (puma560, puma560-std, planar2), a shipped robot file by name
+    /// (ur5, panda, jaco2), or a file: a robot file (.toml) or a URDF (.urdf).
+    #[arg(long)]
+    pub robot: String,
+    #[command(flatten)]
+    pub chain: ChainArgs,
+}
+
+impl RobotArgs {
+    /// Loads the robot, its chain cut at `--base` / `--tip`.
+    pub fn load(&self) -> Result<Model, CliError> {
+        robot_with(&self.robot, &self.chain)
+    }
+}
+
+/// `--tip` / `--base`: which chain of a URDF (or of the URDF a robot file wraps) is the robot.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ChainArgs {
+    /// URDF link where the arm ends (the flange and default control point): the chain from the
+    /// base to it is the robot; joints past it or off it (fingers, mimic joints) are locked at 0
+    /// and carried as payload. Overrides a robot file's tip_link. Needed when the URDF branches
+    /// (the error lists the candidate tips), e.g. --tip panda_hand.
+    #[arg(long, value_name = "LINK")]
+    pub tip: Option<String>,
+    /// URDF link that is the base frame (default: the URDF's root link). Overrides a robot
+    /// file's base_link.
+    #[arg(long, value_name = "LINK")]
+    pub base: Option<String>,
+}
+
+impl ChainArgs {
+    /// As the `sroc-io` selection.
+    pub fn selection(&self) -> ChainSelection {
+        ChainSelection { base: self.base.clone(), tip: self.tip.clone() }
+    }
+}
+
+/// Loads a robot given by name or file path (`.toml` robot file or `.urdf`), its chain cut at
+/// `chain`'s `--base` / `--tip`.
+pub fn robot_with(name_or_file: &str, chain: &ChainArgs) -> Result<Model, CliError> {
+    Ok(sroc_io::resolve_robot_with(name_or_file, &chain.selection())?)
 }
 
 /// Parses a joint vector: comma-separated numbers (radians, metres for prismatic joints), or

@@ -21,6 +21,8 @@ pub struct BenchArgs {
     /// Built-in robot name or robot file (default puma560).
     #[arg(long, default_value = "puma560")]
     robot: String,
+    #[command(flatten)]
+    chain: args::ChainArgs,
     /// Time budget per benchmark, seconds (default 0.25; the whole run takes about 20× that).
     #[arg(long, default_value_t = 0.25)]
     seconds: f64,
@@ -100,7 +102,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
     if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 60.0) {
         return Err(CliError::Input(format!("--seconds: expected a time in (0, 60] s, got {}", a.seconds)));
     }
-    let model = args::robot(&a.robot)?;
+    let model = args::robot_with(&a.robot, &a.chain)?;
     let budget = Duration::from_secs_f64(a.seconds);
     let (q_in, q_out) = states(&model);
     let n = model.dof();

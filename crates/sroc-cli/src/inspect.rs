@@ -11,9 +11,8 @@ use sroc::singularity::measures;
 /// Arguments of `sroc inspect`.
 #[derive(Args)]
 pub struct InspectArgs {
-    /// Built-in robot name (puma560, puma560-std, planar2) or a robot file (.toml, .urdf).
-    #[arg(long)]
-    robot: String,
+    #[command(flatten)]
+    robot: args::RobotArgs,
     /// Joint positions: comma-separated radians (e.g. 0,-0.5,1.2,0,0.3,0) or a pose name (qz).
     #[arg(long, allow_hyphen_values = true)]
     q: String,
@@ -27,7 +26,7 @@ pub struct InspectArgs {
 
 /// Runs the command.
 pub fn run(a: &InspectArgs) -> Result<(), CliError> {
-    let model = args::robot(&a.robot)?;
+    let model = a.robot.load()?;
     let n = model.dof();
     let q = args::joint_vector(&model, "--q", &a.q)?;
     let qd = match &a.qd {

@@ -24,9 +24,8 @@ use std::path::{Path, PathBuf};
 /// Arguments of `sroc map`.
 #[derive(Args)]
 pub struct MapArgs {
-    /// Built-in robot name (puma560, puma560-std, planar2) or a robot file (.toml, .urdf).
-    #[arg(long)]
-    robot: String,
+    #[command(flatten)]
+    robot: args::RobotArgs,
     /// Joint on the horizontal axis (1-based).
     #[arg(long)]
     x_joint: usize,
@@ -409,7 +408,7 @@ fn write_csv(path: &Path, smp: &Samples, names: &[String]) -> std::io::Result<()
 
 /// Runs the command.
 pub fn run(a: &MapArgs) -> Result<(), CliError> {
-    let model = args::robot(&a.robot)?;
+    let model = a.robot.load()?;
     let n = model.dof();
     let jx = check_joint(&model, "--x-joint", a.x_joint)?;
     let jy = check_joint(&model, "--y-joint", a.y_joint)?;

@@ -12,9 +12,8 @@ use sroc::singularity::{classify, measures, region_state};
 /// Arguments of `sroc singularities`.
 #[derive(Args)]
 pub struct SingularitiesArgs {
-    /// Built-in robot name (puma560, puma560-std, planar2) or a robot file (.toml, .urdf).
-    #[arg(long)]
-    robot: String,
+    #[command(flatten)]
+    robot: args::RobotArgs,
     /// Joint positions: comma-separated radians (e.g. 0,-0.5,1.2,0,0.3,0) or a pose name (qz).
     #[arg(long, allow_hyphen_values = true)]
     q: String,
@@ -58,7 +57,7 @@ fn exactly_singular(value: f64, threshold: f64) -> bool {
 
 /// Runs the command.
 pub fn run(a: &SingularitiesArgs) -> Result<(), CliError> {
-    let model = args::robot(&a.robot)?;
+    let model = a.robot.load()?;
     let n = model.dof();
     let q = args::joint_vector(&model, "--q", &a.q)?;
     if !(a.tol.is_finite() && a.tol > 0.0) {

@@ -51,12 +51,12 @@ pub enum IoError {
         /// What is wrong, usually `expected …, got …`.
         message: String,
     },
-    /// [`crate::resolve_robot`] was given neither a built-in robot name nor a robot file.
-    #[error("unknown robot '{name}': not a built-in robot (built-in: {known}) and not an existing .toml or .urdf file")]
+    /// [`crate::resolve_robot`] was given neither a robot name nor a robot file.
+    #[error("unknown robot '{name}': not a robot known by name ({known}) and not an existing .toml or .urdf file")]
     UnknownRobot {
         /// The name asked for.
         name: String,
-        /// Comma-separated built-in names.
+        /// Comma-separated names: the built-in robots, then the shipped robot files.
         known: String,
     },
 }

@@ -37,7 +37,7 @@ const PLANAR2: &str = r#"<robot name="planar2-test">
 </robot>"#;
 
 fn planar_options() -> UrdfOptions {
-    UrdfOptions { gravity: [0.0, -9.81, 0.0], control_link: None }
+    UrdfOptions { gravity: [0.0, -9.81, 0.0], ..UrdfOptions::default() }
 }
 
 fn check_matches_planar2(m: &Model) {
@@ -349,7 +349,7 @@ fn tilted_chain_jacobian_matches_finite_differences() {
 fn tilted_chain_dynamics_match_unlumped_links() {
     let (links, joints) = tilted();
     let gravity = Vec3::new(0.3, -1.0, -9.81);
-    let opts = UrdfOptions { gravity: gravity.into(), control_link: None };
+    let opts = UrdfOptions { gravity: gravity.into(), ..UrdfOptions::default() };
     let m = parse_urdf(&to_urdf(&links, &joints), "tilted.urdf", &opts).unwrap();
     let mut rng = Rng::new(5);
     let z = JVec::zeros();
@@ -491,7 +491,7 @@ fn structural_errors() {
     // Unknown control link.
     let e =
         parse_urdf(&chain("", ""), "ok.urdf", &UrdfOptions { control_link: Some("hand".into()), ..UrdfOptions::default() }).unwrap_err();
-    assert!(e.to_string().contains("control link: expected the name of a link, got 'hand' (links: base, l1)"), "{e}");
+    assert!(e.to_string().contains("control link: expected the name of a link of the chain, got 'hand' (links: base, l1)"), "{e}");
     // Malformed XML.
     let e = parse_urdf("<robot name=\"x\"><link name=\"a\">", "broken.urdf", &UrdfOptions::default()).unwrap_err();
     assert!(matches!(e, IoError::Syntax { .. }), "{e:?}");
@@ -505,7 +505,7 @@ fn structural_errors() {
 fn limits_defaults() {
     let m = parse_urdf(
         &chain(
-            r#"<link name="l2"/>"#,
+            r#"<link name="l2"><inertial><mass value="1"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>"#,
             r#"<joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/><axis xyz="0 2 0"/></joint>"#,
         ),
         "ok.urdf",

@@ -157,7 +157,7 @@ fn control_point_link_errors() {
     assert_eq!(
         msg,
         format!(
-            "{}: control_point.link: expected the name of a URDF link, got 'tool0' (links: base_link, forearm, tip, upper_arm)",
+            "{}: control_point.link: expected the name of a link of the chain (or rigidly attached to it), got 'tool0' (links: base_link, forearm, tip, upper_arm)",
             origin()
         )
     );

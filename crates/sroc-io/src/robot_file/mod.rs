@@ -190,10 +190,11 @@
 mod catalog;
 mod keys;
 mod schema;
+mod shipped;
 
 use crate::error::{line_column, IoError};
 use crate::pose::{fmt_num, xyz_rpy};
-use crate::urdf::UrdfChain;
+use crate::urdf::{ChainSelection, SelectionKeys, UrdfChain};
 use schema::{
     Axis, ControlPointFile, Convention, FrameRef, JointFile, Kind, NamedPoseFile, PoseFile, RobotFile, SingularityFile, UrdfRobotFile,
 };
@@ -212,9 +213,25 @@ use std::path::Path;
 /// assert_eq!(arm.dof(), 3);
 /// ```
 pub fn load_robot(path: &Path) -> Result<Model, IoError> {
+    load_robot_with(path, &ChainSelection::default())
+}
+
+/// [`load_robot`] with the chain's ends given by the caller (a command line's `--base` /
+/// `--tip`): each end that `chain` gives replaces the file's `base_link` / `tip_link`. Only a
+/// robot file wrapping a URDF has a chain to select; for a Denavit–Hartenberg file a
+/// non-default `chain` is an error.
+///
+/// ```
+/// use sroc_io::{load_robot_with, ChainSelection};
+/// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/panda.toml");
+/// let flange = load_robot_with(&path, &ChainSelection::tip("panda_link8")).unwrap_err().to_string();
+/// // The file's control point (the hand's TCP) lies past the new tip, so it is no longer a link of the chain:
+/// assert!(flange.contains("control_point.link"), "{flange}");
+/// ```
+pub fn load_robot_with(path: &Path, chain: &ChainSelection) -> Result<Model, IoError> {
     let origin = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| IoError::Read { path: origin.clone(), source })?;
-    parse_in(&text, &origin, path.parent().unwrap_or(Path::new("")))
+    parse_in(&text, &origin, &UrdfSource::Dir(path.parent().unwrap_or(Path::new(""))), chain)
 }
 
 /// Parses the text of a TOML robot file (format in the [module documentation](self)).
@@ -243,16 +260,60 @@ pub fn load_robot(path: &Path) -> Result<Model, IoError> {
 /// assert!(m.joints()[0].limits.torque.is_infinite());
 /// ```
 pub fn parse_robot_toml(text: &str, origin: &str) -> Result<Model, IoError> {
-    parse_in(text, origin, Path::new(origin).parent().unwrap_or(Path::new("")))
+    parse_in(text, origin, &UrdfSource::Dir(Path::new(origin).parent().unwrap_or(Path::new(""))), &ChainSelection::default())
+}
+
+/// A robot file shipped in `robots/` and built into the crate, loadable by name
+/// ([`crate::resolve_robot`]), with `chain` as in [`load_robot_with`]. `None` for another name.
+///
+/// ```
+/// let ur5 = sroc_io::robot_file::shipped("ur5", &Default::default()).unwrap().unwrap();
+/// assert_eq!((ur5.dof(), ur5.control_point().name.as_str()), (6, "tool0"));
+/// assert!(sroc_io::robot_file::shipped("ur10", &Default::default()).is_none());
+/// ```
+pub fn shipped(name: &str, chain: &ChainSelection) -> Option<Result<Model, IoError>> {
+    let s = shipped::SHIPPED.iter().find(|s| s.name == name)?;
+    Some(parse_in(s.text, &format!("robots/{} (built in)", s.file), &UrdfSource::Shipped(s.urdf), chain))
+}
+
+/// Names of the robot files [`shipped`] knows, in `robots/` order.
+pub fn shipped_names() -> Vec<&'static str> {
+    shipped::SHIPPED.iter().map(|s| s.name).collect()
 }
 
 /// The keys a robot file wrapping a URDF must not have: the URDF defines the chain.
 const CHAIN_KEYS: [&str; 4] = ["convention", "joints", "base", "tool"];
 
-/// Parses a robot file whose `urdf` path is relative to `dir`.
-fn parse_in(text: &str, origin: &str, dir: &Path) -> Result<Model, IoError> {
+/// The keys that select the chain of a URDF, which a DH robot file must not have.
+const SELECTION_KEYS: [&str; 2] = ["base_link", "tip_link"];
+
+/// Where a robot file's `urdf` is read from.
+enum UrdfSource<'a> {
+    /// A path relative to this directory.
+    Dir(&'a Path),
+    /// A shipped URDF: `(file name, text)`.
+    Shipped((&'static str, &'static str)),
+}
+
+/// Parses a robot file whose `urdf` comes from `source`; `chain` overrides its ends.
+fn parse_in(text: &str, origin: &str, source: &UrdfSource, chain: &ChainSelection) -> Result<Model, IoError> {
     let table: toml::Table = from_toml(text, origin)?;
     if !table.contains_key("urdf") {
+        if let Some(key) = SELECTION_KEYS.iter().find(|k| table.contains_key(**k)) {
+            return Err(IoError::invalid(
+                origin,
+                *key,
+                format!("expected `{key}` only with `urdf = \"...\"`: it selects the chain of a URDF, and a Denavit–Hartenberg file's chain is its [[joints]]"),
+            ));
+        }
+        if !chain.is_default() {
+            let key = if chain.tip.is_some() { "tip link" } else { "base link" };
+            return Err(IoError::invalid(
+                origin,
+                key,
+                "expected a URDF or a robot file wrapping one (`urdf = \"...\"`): a Denavit–Hartenberg robot file's chain is fixed by its [[joints]]",
+            ));
+        }
         let file: RobotFile = from_toml(text, origin)?;
         return file.into_model(origin);
     }
@@ -264,7 +325,7 @@ fn parse_in(text: &str, origin: &str, dir: &Path) -> Result<Model, IoError> {
         ));
     }
     let file: UrdfRobotFile = from_toml(text, origin)?;
-    file.into_model(origin, dir)
+    file.into_model(origin, source, chain)
 }
 
 /// Deserialises TOML text, keeping the parser's message, line and column.
@@ -347,32 +408,62 @@ impl RobotFile {
 }
 
 impl UrdfRobotFile {
-    /// The URDF at `dir/urdf` with this file's additions; URDF errors name the URDF (and this
-    /// file), errors of the additions this file's keys.
-    fn into_model(self, origin: &str, dir: &Path) -> Result<Model, IoError> {
+    /// The URDF from `source` with this file's additions; URDF errors name the URDF (and this
+    /// file), errors of the additions this file's keys. `over` replaces `base_link` /
+    /// `tip_link` (its errors name the URDF's `base link` / `tip link`).
+    fn into_model(self, origin: &str, source: &UrdfSource, over: &ChainSelection) -> Result<Model, IoError> {
         let c = Checker { origin };
         if self.urdf.is_empty() {
             return Err(c.err("urdf", "expected the path of a URDF file, got \"\""));
         }
+        for (key, v) in [("base_link", &self.base_link), ("tip_link", &self.tip_link)] {
+            if v.as_deref() == Some("") {
+                return Err(c.err(key, "expected the name of a URDF link, got \"\""));
+            }
+        }
         c.finite("gravity", &self.gravity)?;
-        let path = dir.join(&self.urdf);
-        let shown = path.display().to_string();
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| c.err("urdf", format!("expected a readable URDF file, cannot read '{shown}': {e}")))?;
+        let (shown, text) = match source {
+            UrdfSource::Dir(dir) => {
+                let path = dir.join(&self.urdf);
+                let shown = path.display().to_string();
+                if crate::urdf::is_xacro_path(&path) {
+                    return Err(crate::urdf::xacro_error(&shown, None));
+                }
+                let text = std::fs::read_to_string(&path)
+                    .map_err(|e| c.err("urdf", format!("expected a readable URDF file, cannot read '{shown}': {e}")))?;
+                (shown, std::borrow::Cow::Owned(text))
+            }
+            UrdfSource::Shipped((file, text)) if *file == self.urdf => (format!("robots/{file}"), std::borrow::Cow::Borrowed(*text)),
+            UrdfSource::Shipped((file, _)) => {
+                return Err(c.err("urdf", format!("expected '{file}', the URDF shipped with this robot file, got '{}'", self.urdf)))
+            }
+        };
         let urdf_origin = format!("{shown} (urdf of {origin})");
-        let (mut b, chain) = crate::urdf::import(&text, &urdf_origin, self.name, self.gravity)?;
+        let file_sel = ChainSelection { base: self.base_link.clone(), tip: self.tip_link.clone() };
+        let sel = file_sel.overridden_by(over);
+        let key = |given: bool, file_key| {
+            if given {
+                (urdf_origin.as_str(), if file_key == "base_link" { "base link" } else { "tip link" })
+            } else {
+                (origin, file_key)
+            }
+        };
+        let keys = SelectionKeys { base: key(over.base.is_some(), "base_link"), tip: key(over.tip.is_some(), "tip_link") };
+        let (mut b, chain) = crate::urdf::import(&text, &urdf_origin, self.name, self.gravity, &sel, &keys)?;
         if let Some(cp) = &self.control_point {
             let (name, frame, offset) = control_point(&c, cp, Some(&chain))?;
             b = b.control_point(name, frame, offset);
         }
         let b = add_task(&c, b, self.task_axes.as_deref(), &self.poses, &self.singularities, chain.dof())?;
-        b.build().map_err(|e| match &e {
+        let m = b.build().map_err(|e| match &e {
             // The chain's own values are the URDF's.
             ModelError::Invalid { field: Field::Joints | Field::Joint { .. } | Field::BaseTransform | Field::ToolTransform, .. } => {
                 chain.map_model_error(e)
             }
             _ => keys::map_model_error(origin, e),
-        })
+        })?;
+        chain.check_inertia(&m)?;
+        Ok(m)
     }
 }
 
@@ -382,13 +473,18 @@ fn control_point(c: &Checker, cp: &ControlPointFile, chain: Option<&UrdfChain>) 
     c.finite("control_point.xyz", &cp.xyz)?;
     c.finite("control_point.rpy", &cp.rpy)?;
     let offset = xyz_rpy(cp.xyz, cp.rpy);
-    let Some(link) = &cp.link else {
-        let (frame, default_name) = match cp.frame.unwrap_or_default() {
-            FrameRef::Base => (FrameId::Base, "base".to_string()),
-            FrameRef::Link(k) => (FrameId::Link(k), format!("link{k}")),
-            FrameRef::Flange => (FrameId::Flange, "flange".to_string()),
-        };
-        return Ok((cp.name.clone().unwrap_or(default_name), frame, offset));
+    let link = match (&cp.link, cp.frame, chain) {
+        (Some(link), _, _) => link,
+        // Wrapping a URDF, the default frame is the tip link, named after it.
+        (None, None, Some(chain)) => return Ok((cp.name.clone().unwrap_or_else(|| chain.tip().to_string()), FrameId::Flange, offset)),
+        (None, frame, _) => {
+            let (frame, default_name) = match frame.unwrap_or_default() {
+                FrameRef::Base => (FrameId::Base, "base".to_string()),
+                FrameRef::Link(k) => (FrameId::Link(k), format!("link{k}")),
+                FrameRef::Flange => (FrameId::Flange, "flange".to_string()),
+            };
+            return Ok((cp.name.clone().unwrap_or(default_name), frame, offset));
+        }
     };
     if cp.frame.is_some() {
         return Err(c.err("control_point.link", "expected either `link` or `frame`, not both"));
@@ -397,7 +493,10 @@ fn control_point(c: &Checker, cp: &ControlPointFile, chain: Option<&UrdfChain>) 
         return Err(c.err("control_point.link", "expected `frame`: a link name needs a URDF (`urdf = \"...\"`)"));
     };
     match chain.link_frame(link) {
-        None => Err(c.err("control_point.link", format!("expected the name of a URDF link, got '{link}' (links: {})", chain.link_names()))),
+        None => Err(c.err(
+            "control_point.link",
+            format!("expected the name of a link of the chain (or rigidly attached to it), got '{link}' (links: {})", chain.link_names()),
+        )),
         Some((frame, t)) => Ok((cp.name.clone().unwrap_or_else(|| link.clone()), frame, t * offset)),
     }
 }
@@ -422,10 +521,10 @@ fn add_task(
         }
         b = b.task_axes(TaskAxes(sel));
     }
+    if let Some((k, i)) = first_duplicate(poses.iter().map(|p| p.name.as_str())) {
+        return Err(c.err(format!("poses[{i}].name"), format!("expected a unique pose name, got '{}' (also poses[{k}])", poses[i].name)));
+    }
     for (i, p) in poses.iter().enumerate() {
-        if let Some(k) = poses[..i].iter().position(|o| o.name == p.name) {
-            return Err(c.err(format!("poses[{i}].name"), format!("expected a unique pose name, got '{}' (also poses[{k}])", p.name)));
-        }
         if p.q.len() != n {
             return Err(c.err(format!("poses[{i}].q"), format!("expected {n} entries (one per joint), got {}", p.q.len())));
         }
@@ -439,6 +538,19 @@ fn add_task(
         b = b.singularity(catalog::singularity_decl(c, i, singularities, n)?);
     }
     Ok(b)
+}
+
+/// The first repeated key `(earlier index, index)`, in one pass with a hash set: a robot file
+/// with hundreds of thousands of poses loads in linear time (comparing each name with all
+/// earlier ones made loading quadratic: 40 000 poses took 7 s).
+fn first_duplicate<K: std::hash::Hash + Eq>(keys: impl IntoIterator<Item = K>) -> Option<(usize, usize)> {
+    let mut seen = std::collections::HashMap::new();
+    for (i, k) in keys.into_iter().enumerate() {
+        if let Some(first) = seen.insert(k, i) {
+            return Some((first, i));
+        }
+    }
+    None
 }
 
 fn axis_name(a: Axis) -> &'static str {

@@ -36,6 +36,10 @@ pub(super) struct UrdfRobotFile {
     pub(super) urdf: String,
     /// Default: the URDF robot name.
     pub(super) name: Option<String>,
+    /// The link that is the base frame (default: the URDF's root link).
+    pub(super) base_link: Option<String>,
+    /// The link where the chain ends (default: the end of the serial chain).
+    pub(super) tip_link: Option<String>,
     #[serde(default = "default_gravity")]
     pub(super) gravity: [f64; 3],
     pub(super) task_axes: Option<Vec<Axis>>,
