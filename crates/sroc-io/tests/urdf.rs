@@ -522,3 +522,102 @@ fn limits_defaults() {
     let p = forward_kinematics(&m, &q).pose(&m, &Point::control_point(&m)).translation.vector;
     assert!((p - Vec3::new(0.0, 0.7, 0.0)).norm() < 1e-15, "{p}");
 }
+
+// Reliability: massless chains, xacro, duplicate names.
+
+const NO_INERTIAL: &str = r#"<robot name="ghost">
+  <link name="base"/><link name="upper"/><link name="fore"/>
+  <joint name="shoulder" type="revolute"><parent link="base"/><child link="upper"/><axis xyz="0 0 1"/></joint>
+  <joint name="elbow" type="revolute"><parent link="upper"/><child link="fore"/><origin xyz="0.5 0 0"/><axis xyz="0 0 1"/></joint>
+</robot>"#;
+
+#[test]
+fn massless_chain_is_refused_naming_the_links() {
+    let e = parse_urdf(NO_INERTIAL, "ghost.urdf", &UrdfOptions::default()).unwrap_err();
+    assert!(matches!(&e, IoError::Invalid { key, .. } if key == "links 'upper', 'fore'"), "{e:?}");
+    assert_eq!(
+        e.to_string(),
+        "ghost.urdf: links 'upper', 'fore': have no <inertial> (or zero mass and inertia): the mass matrix is zero: \
+         joint 'shoulder' (joint 1) moves no mass or inertia; expected an <inertial> with mass > 0 on a link past it"
+    );
+    // Mass on the first link only: the second joint moves nothing, so A(q) is singular.
+    let one = NO_INERTIAL.replace(
+        r#"<link name="upper"/>"#,
+        r#"<link name="upper"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>"#,
+    );
+    let e = parse_urdf(&one, "ghost.urdf", &UrdfOptions::default()).unwrap_err().to_string();
+    assert!(e.starts_with("ghost.urdf: link 'fore': has no <inertial>") && e.contains("singular: joint 'elbow' (joint 2)"), "{e}");
+    // Mass on the last link only is enough: both joints move it.
+    let last = NO_INERTIAL.replace(
+        r#"<link name="fore"/>"#,
+        r#"<link name="fore"><inertial><origin xyz="0.3 0 0"/><mass value="1"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>"#,
+    );
+    let m = parse_urdf(&last, "ghost.urdf", &UrdfOptions::default()).unwrap();
+    let a = crba(&m, &JVec::zeros());
+    assert!(a[(0, 0)] > 0.0 && a[(1, 1)] > 0.0);
+    // A point mass on the last joint's axis moves no inertia about it either.
+    let on_axis = last.replace(r#"<origin xyz="0.3 0 0"/>"#, "");
+    let e = parse_urdf(&on_axis, "ghost.urdf", &UrdfOptions::default()).unwrap_err().to_string();
+    assert!(e.starts_with("ghost.urdf: joint 'elbow': the mass matrix is singular") && e.contains("none off its axis"), "{e}");
+    // Through a robot file, the same check.
+    let dir = std::env::temp_dir().join(format!("sroc-massless-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("ghost.urdf"), NO_INERTIAL).unwrap();
+    std::fs::write(dir.join("ghost.toml"), "urdf = \"ghost.urdf\"\n").unwrap();
+    let e = sroc_io::load_robot(&dir.join("ghost.toml")).unwrap_err().to_string();
+    assert!(e.contains("ghost.urdf (urdf of ") && e.contains("links 'upper', 'fore': have no <inertial>"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn xacro_is_refused_with_the_command_that_expands_it() {
+    let text = r#"<?xml version="1.0"?>
+<robot name="arm" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:property name="l" value="0.5"/>
+  <link name="base"/>
+</robot>"#;
+    let e = parse_urdf(text, "arm.urdf.xacro", &UrdfOptions::default()).unwrap_err();
+    assert!(matches!(&e, IoError::Invalid { key, .. } if key == "element <xacro:property> (line 3)"), "{e:?}");
+    let msg = e.to_string();
+    assert!(msg.contains("xacro is not supported") && msg.contains("`xacro arm.urdf.xacro > arm.urdf`"), "{msg}");
+    // By file name, before reading it (the file need not exist).
+    let e = load_urdf(std::path::Path::new("robots/arm.xacro"), &UrdfOptions::default()).unwrap_err().to_string();
+    assert!(e.starts_with("robots/arm.xacro: file name: xacro is not supported") && e.contains("`xacro arm.xacro > arm.urdf`"), "{e}");
+    let e = sroc_io::resolve_robot("my_arm.urdf.xacro").unwrap_err().to_string();
+    assert!(e.contains("`xacro my_arm.urdf.xacro > my_arm.urdf`"), "{e}");
+    // Unexpanded substitutions make the URDF parser fail; the message points at xacro.
+    let e = urdf_err(&chain("", "").replace(r#"upper="1""#, r#"upper="${pi}""#));
+    assert!(e.contains("expand it with xacro first"), "{e}");
+    // A plain URDF that merely declares the namespace (as kinova.urdf does) loads.
+    let plain = chain("", "").replace(r#"<robot name="r">"#, r#"<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro">"#);
+    assert_eq!(parse_urdf(&plain, "ok.urdf", &UrdfOptions::default()).unwrap().dof(), 1);
+}
+
+#[test]
+fn duplicate_names_are_refused_naming_them() {
+    let msg = urdf_err(&chain(
+        r#"<link name="l2"/>"#,
+        r#"<joint name="j1" type="revolute"><parent link="l1"/><child link="l2"/><axis xyz="0 0 1"/></joint>"#,
+    ));
+    assert_eq!(msg, "bad.urdf: joint 'j1': is defined twice; expected unique joint names");
+    let msg = urdf_err(&chain(r#"<link name="l1"/>"#, ""));
+    assert_eq!(msg, "bad.urdf: link 'l1': is defined twice; expected unique link names");
+}
+
+#[test]
+fn long_fixed_chains_load_without_deep_recursion() {
+    // 20 000 welded links past the last joint: walked iteratively, in linear time.
+    let mut links = String::new();
+    let mut joints = String::new();
+    let mut parent = "l1".to_string();
+    for k in 0..20_000 {
+        links.push_str(&format!(r#"<link name="f{k}"/>"#));
+        joints.push_str(&format!(
+            r#"<joint name="w{k}" type="fixed"><parent link="{parent}"/><child link="f{k}"/><origin xyz="0 0 0.001"/></joint>"#
+        ));
+        parent = format!("f{k}");
+    }
+    let m = parse_urdf(&chain(&links, &joints), "long.urdf", &UrdfOptions::default()).unwrap();
+    assert_eq!((m.dof(), m.control_point().name.as_str()), (1, "f19999"));
+    assert!((m.tool().translation.vector.z - 20.0).abs() < 1e-9);
+}

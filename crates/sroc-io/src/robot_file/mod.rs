@@ -593,3 +593,39 @@ fn joint_spec(c: &Checker, i: usize, j: &JointFile, convention: DhConvention) ->
         None => spec,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::first_duplicate;
+    use std::cell::Cell;
+    use std::hash::{Hash, Hasher};
+
+    /// A name that counts how often it is compared.
+    struct Counted<'a>(String, &'a Cell<usize>);
+    impl PartialEq for Counted<'_> {
+        fn eq(&self, other: &Self) -> bool {
+            self.1.set(self.1.get() + 1);
+            self.0 == other.0
+        }
+    }
+    impl Eq for Counted<'_> {}
+    impl Hash for Counted<'_> {
+        fn hash<H: Hasher>(&self, h: &mut H) {
+            self.0.hash(h)
+        }
+    }
+
+    #[test]
+    fn duplicate_pose_names_are_found_with_linear_work() {
+        let comparisons = Cell::new(0);
+        let n = 20_000;
+        let names = |n: usize| (0..n).map(|i| Counted(format!("p{i}"), &comparisons)).collect::<Vec<_>>();
+        assert_eq!(first_duplicate(names(n)), None);
+        // The quadratic check made n (n − 1) / 2 = 2e8 comparisons here; hashing makes ~none
+        // (only names in the same bucket are compared).
+        assert!(comparisons.get() < n, "{} comparisons for {n} names", comparisons.get());
+        let mut v = names(10);
+        v.push(Counted("p3".into(), &comparisons));
+        assert_eq!(first_duplicate(v), Some((3, 10)));
+    }
+}
