@@ -396,3 +396,28 @@ fn robot_files_select_chains_with_base_link_and_tip_link() {
     assert!(e.contains("arm.toml: tip_link: expected `tip_link` only with `urdf"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The scenarios for the real arms (`scenarios/ur5-*.toml`, `panda-*.toml`) name a shipped robot
+/// file and start from one of its named poses, within the limits. (They are run by `sroc
+/// simulate`; here only the robot half is checked, as this crate does not simulate.)
+#[test]
+fn arm_scenarios_start_from_named_poses() {
+    let dir = robots_dir("../scenarios");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let file = path.file_name().unwrap().to_str().unwrap().to_string();
+        if !(file.starts_with("ur5-") || file.starts_with("panda-")) {
+            continue;
+        }
+        let t: toml::Table = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let robot = t["robot"].as_str().unwrap();
+        let m = load_robot(&dir.join(robot)).unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert!(robot == "../robots/ur5.toml" || robot == "../robots/panda.toml", "{file}: {robot}");
+        let pose = t["initial"]["pose"].as_str().unwrap_or_else(|| panic!("{file}: expected initial.pose"));
+        within_limits(&m, pose);
+        assert!(t["description"].as_str().unwrap().len() > 100, "{file}: a description saying what it tests");
+        seen += 1;
+    }
+    assert_eq!(seen, 5, "ur5-wrist-crossing, ur5-elbow-reach, ur5-shoulder-crossing, panda-wrist-crossing, panda-hold");
+}
