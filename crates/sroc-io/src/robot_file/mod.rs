@@ -4,8 +4,10 @@
 //! [`load_robot`] reads a file, [`parse_robot_toml`] parses text; both return a validated
 //! [`sroc::Model`] built with [`sroc::model::ModelBuilder`]. The shipped examples are
 //! `robots/puma560.toml` (the AKB PUMA 560, identical to the built-in `puma560`),
-//! `robots/planar3.toml` (a planar three-link arm) and `robots/planar2-urdf.toml` (the built-in
-//! `planar2`, wrapping `robots/planar2.urdf`); `robots/README.md` repeats this reference.
+//! `robots/planar3.toml` (a planar three-link arm), `robots/planar2-urdf.toml` (the built-in
+//! `planar2`, wrapping `robots/planar2.urdf`) and the real arms `robots/ur5.toml`,
+//! `robots/panda.toml`, `robots/jaco2.toml` (wrapping public URDFs; also built into the crate
+//! and loadable by name, [`shipped`]); `robots/README.md` repeats this reference.
 //!
 //! # Format
 //!
@@ -146,18 +148,22 @@
 //! # Wrapping a URDF
 //!
 //! With a `urdf` key the chain (joints, inertia, limits, base and tool) comes from a URDF,
-//! imported as by [`crate::urdf`], and the TOML file adds gravity, the task, the control point,
-//! named poses and the singularity catalog:
+//! imported as by [`crate::urdf`], and the TOML file says where the chain runs and adds
+//! gravity, the task, the control point, named poses and the singularity catalog:
 //!
 //! ```toml
 //! name = "my-arm"                 # optional: default the URDF robot name
 //! urdf = "my_arm.urdf"            # required: path relative to this file's directory
-//! gravity = [0.0, -9.81, 0.0]     # optional, root-link frame; default [0, 0, -9.81]
+//! base_link = "base_link"         # optional: the base frame; default the URDF's root link
+//! tip_link = "tool0"              # optional: where the chain ends (the flange); default the
+//!                                 #   end of the serial chain (required if the URDF branches)
+//! gravity = [0.0, -9.81, 0.0]     # optional, base-link frame; default [0, 0, -9.81]
 //! task_axes = ["vx", "vy"]        # optional, default all six
 //!
-//! [control_point]                 # optional; default: the end of the chain, named after its link
-//! link = "tool0"                  # a URDF link (name default: the link name), or else
-//!                                 #   frame = k / "flange" / "base" as in any robot file
+//! [control_point]                 # optional; default: the tip link, named after it
+//! link = "tool0"                  # a link of the chain or rigidly attached to it (name
+//!                                 #   default: the link name), or else frame = k / "flange" /
+//!                                 #   "base" as in any robot file; neither: the tip link
 //! xyz = [0, 0, 0.05]              # optional offset in that link's (or frame's) axes
 //! rpy = [0, 0, 0]                 # optional
 //!
@@ -165,11 +171,17 @@
 //! [[singularities]]               # optional, as above
 //! ```
 //!
-//! * `convention`, `joints`, `base` and `tool` must be absent (an error naming the key).
+//! * `convention`, `joints`, `base` and `tool` must be absent (an error naming the key);
+//!   `base_link` and `tip_link` need `urdf`.
+//! * The chain is the path of joints from `base_link` to `tip_link`; joints past the tip or
+//!   off the chain (fingers, mimic joints, other branches) are locked at 0 and their links
+//!   carried as a payload (see [`crate::urdf`]). [`load_robot_with`] (the command line's
+//!   `--base` / `--tip`) replaces either end.
 //! * Model frames: link frame `k` is the URDF frame of the child link of the `k`-th movable
-//!   joint, `0` (`"base"`) the root link, `"flange"` the end of the chain; joints are numbered
-//!   1, 2, … along the movable joints. Singularities and `control_point.frame` use these
-//!   numbers; `control_point.link` takes any link, also one welded by fixed joints.
+//!   joint, `0` (`"base"`) the base link, `"flange"` the tip link; joints are numbered 1, 2, …
+//!   along the movable joints. Singularities and `control_point.frame` use these numbers;
+//!   `control_point.link` takes any link of the model, also one welded by fixed joints or
+//!   locked past the tip.
 //! * Errors in the TOML file name its keys as elsewhere (an unknown link is
 //!   `control_point.link`, an unreadable URDF `urdf`); errors in the URDF name its elements
 //!   and both files, e.g. `robots/arm.urdf (urdf of robots/arm.toml): joint 'wrist': …`.
@@ -224,9 +236,13 @@ pub fn load_robot(path: &Path) -> Result<Model, IoError> {
 /// ```
 /// use sroc_io::{load_robot_with, ChainSelection};
 /// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/panda.toml");
-/// let flange = load_robot_with(&path, &ChainSelection::tip("panda_link8")).unwrap_err().to_string();
-/// // The file's control point (the hand's TCP) lies past the new tip, so it is no longer a link of the chain:
-/// assert!(flange.contains("control_point.link"), "{flange}");
+/// // End the chain at the flange: the hand becomes a payload, the file's control point (the
+/// // hand's TCP) stays rigidly attached to the chain.
+/// let flange = load_robot_with(&path, &ChainSelection::tip("panda_link8")).unwrap();
+/// assert_eq!((flange.dof(), flange.control_point().name.as_str()), (7, "panda_hand_tcp"));
+/// // A tip that shortens the chain leaves the file's 7-joint poses the wrong length:
+/// let e = load_robot_with(&path, &ChainSelection::tip("panda_link6")).unwrap_err().to_string();
+/// assert!(e.contains("poses[0].q: expected 6 entries"), "{e}");
 /// ```
 pub fn load_robot_with(path: &Path, chain: &ChainSelection) -> Result<Model, IoError> {
     let origin = path.display().to_string();
