@@ -222,10 +222,12 @@ fn panda_singular_poses_are_as_described() {
 #[test]
 fn urdf_limits_are_the_models_joint_limits() {
     let ur5 = resolve_robot("ur5").unwrap();
+    // The URDF writes π to 12 digits.
+    let urdf_pi: f64 = "3.14159265359".parse().unwrap();
     let j = &ur5.joints()[2];
     assert_eq!(
         (j.name.as_str(), j.limits.lower, j.limits.upper, j.limits.velocity, j.limits.torque),
-        ("elbow_joint", -3.14159265359, 3.14159265359, 3.15, 150.0)
+        ("elbow_joint", -urdf_pi, urdf_pi, 3.15, 150.0)
     );
     assert_eq!((ur5.joints()[5].limits.velocity, ur5.joints()[5].limits.torque), (3.2, 28.0));
     let panda = resolve_robot("panda").unwrap();
