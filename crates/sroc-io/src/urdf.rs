@@ -208,8 +208,13 @@ pub(crate) fn xacro_error(origin: &str, element: Option<(&str, usize)>) -> IoErr
     // A URDF wrapped by a robot file is shown as `path (urdf of file.toml)`.
     let stem = Path::new(origin.split(" (urdf of ").next().unwrap_or(origin));
     let name = stem.file_name().and_then(|f| f.to_str()).unwrap_or("arm.urdf.xacro");
-    let urdf = name.trim_end_matches(".xacro").trim_end_matches(".XACRO");
-    let urdf = if urdf.ends_with(".urdf") { urdf.to_string() } else { format!("{urdf}.urdf") };
+    // `arm.urdf.xacro` → `arm.urdf`, `arm.xacro` → `arm.urdf`; a file already named `.urdf`
+    // must not be overwritten by its own expansion: `arm.urdf` → `arm.expanded.urdf`.
+    let urdf = match name.len().checked_sub(6).filter(|&i| name.is_char_boundary(i) && name[i..].eq_ignore_ascii_case(".xacro")) {
+        Some(i) if name[..i].ends_with(".urdf") => name[..i].to_string(),
+        Some(i) => format!("{}.urdf", &name[..i]),
+        None => format!("{}.expanded.urdf", name.strip_suffix(".urdf").unwrap_or(name)),
+    };
     let key = match element {
         Some((e, line)) => format!("element <{e}> (line {line})"),
         None => "file name".to_string(),

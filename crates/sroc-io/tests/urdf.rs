@@ -585,6 +585,9 @@ fn xacro_is_refused_with_the_command_that_expands_it() {
     assert!(e.starts_with("robots/arm.xacro: file name: xacro is not supported") && e.contains("`xacro arm.xacro > arm.urdf`"), "{e}");
     let e = sroc_io::resolve_robot("my_arm.urdf.xacro").unwrap_err().to_string();
     assert!(e.contains("`xacro my_arm.urdf.xacro > my_arm.urdf`"), "{e}");
+    // A file named .urdf is not overwritten by the suggested command.
+    let e = parse_urdf(text, "robots/arm.urdf", &UrdfOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("`xacro arm.urdf > arm.expanded.urdf`"), "{e}");
     // Unexpanded substitutions make the URDF parser fail; the message points at xacro.
     let e = urdf_err(&chain("", "").replace(r#"upper="1""#, r#"upper="${pi}""#));
     assert!(e.contains("expand it with xacro first"), "{e}");
