@@ -297,6 +297,33 @@ impl Joint {
     pub fn armature(&self) -> f64 {
         self.armature
     }
+    /// The constant transform `X_i` that places this joint's frame, before its own motion
+    /// `M_i(q_i)`, in the previous joint frame (after that joint's motion); for joint 1 in the
+    /// world frame, base transform included. So `⁰T_i = ⁰T_{i−1} · X_i · M_i(q_i)` with
+    /// `M_i = Rz(q_i + offset)` or `Tz(q_i + offset)` (see the [module docs](self)); exporters
+    /// (MJCF) nest bodies with it.
+    ///
+    /// ```
+    /// use sroc::{kinematics::forward_kinematics, model::robots, spatial::rot_z};
+    /// let p = robots::puma560();
+    /// let q = p.joint_vector("q", &[0.3, -0.2, 0.1, 0.5, 0.4, -0.6]).unwrap();
+    /// let (r1, _) = forward_kinematics(&p, &q).joint_frame(0);
+    /// let x1 = p.joints()[0].placement();
+    /// assert!((r1 - x1.rotation.to_rotation_matrix().matrix() * rot_z(0.3 + p.joints()[0].offset())).norm() < 1e-15);
+    /// ```
+    pub fn placement(&self) -> Iso3 {
+        crate::spatial::iso(&self.x_rot, &self.x_pos)
+    }
+    /// The constant transform `P_i` from the joint frame to the link frame (identity for
+    /// modified DH; `Tx(a_i) Rx(α_i)` for standard DH; the URDF link frame's pose otherwise).
+    pub fn joint_to_link(&self) -> &Iso3 {
+        &self.joint_to_link
+    }
+    /// The link's inertial parameters expressed in the joint frame (the [`Joint::inertial`]
+    /// given in the link frame, moved by [`Joint::joint_to_link`]): what the dynamics use.
+    pub fn joint_frame_inertia(&self) -> &Inertia {
+        &self.inertia
+    }
 }
 
 /// An immutable, validated serial-chain robot model.
