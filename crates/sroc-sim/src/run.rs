@@ -446,4 +446,12 @@ impl Simulation {
             inner_gains: (400.0, 40.0),
         }
     }
+
+    /// The summary of `records` of a run of this set-up, computed by the same code as
+    /// [`simulate`]'s: for loops closed elsewhere (another simulator as the plant) that record
+    /// their ticks as [`Record`]s. `diagnosis` says why the run stopped early (`None`: it ran to
+    /// the end); `saturated_ticks` counts the ticks with a clamped joint torque.
+    pub fn summarise(&self, records: &[Record], diagnosis: Option<String>, saturated_ticks: usize) -> Summary {
+        summarise(self, records, diagnosis, saturated_ticks)
+    }
 }
