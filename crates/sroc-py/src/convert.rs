@@ -1,0 +1,201 @@
+//! numpy in and out: every array argument is read as float64 (a float64 array is borrowed, not
+//! copied; anything else array-like is converted once by `numpy.asarray`), its shape checked,
+//! and joint vectors validated by [`Model::joint_vector`] (length, finiteness), whose message is
+//! the Python error's. Results are new float64 arrays that own their Rust buffers (no copy).
+
+use numpy::ndarray::{ArrayView2, ArrayViewD, Axis, Ix2};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyUntypedArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use sroc::spatial::{Mat3, Vec3};
+use sroc::{JVec, Model, MAX_DOF};
+
+create_exception!(sroc, SrocError, PyValueError, "Base class of sroc's errors (a ValueError); the message is the library's.");
+create_exception!(
+    sroc,
+    ModelError,
+    SrocError,
+    "A robot model or a joint-space vector is invalid (length, non-finite entry, unknown pose)."
+);
+create_exception!(sroc, OptionsError, SrocError, "A controller option is unknown or out of range, or the controller name is unknown.");
+create_exception!(
+    sroc,
+    RobotFileError,
+    SrocError,
+    "A robot file (TOML, URDF) cannot be read or is invalid; the message names the file and key."
+);
+create_exception!(sroc, ScenarioError, SrocError, "A scenario file cannot be read or is invalid; the message names the file and key.");
+create_exception!(sroc, DynamicsError, SrocError, "The dynamics failed (e.g. a joint-space inertia that is not positive definite).");
+
+/// Any array-like argument, read as float64.
+pub type Input<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+
+/// A [`sroc::ModelError`] as a Python `sroc.ModelError`.
+pub fn model_error(e: sroc::ModelError) -> PyErr {
+    ModelError::new_err(e.to_string())
+}
+
+/// A `ValueError` naming the argument.
+pub fn value_error(what: &str, message: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(format!("{what}: {message}"))
+}
+
+/// A joint vector (1-D, one finite value per joint).
+pub fn jvec(model: &Model, what: &str, a: &Input<'_>) -> PyResult<JVec> {
+    let v = a.as_array();
+    if v.ndim() != 1 {
+        return Err(value_error(what, format!("expected a 1-D array of {} joint values, got shape {:?}", model.dof(), v.shape())));
+    }
+    match v.as_slice() {
+        Some(s) => model.joint_vector(what, s),
+        None => model.joint_vector(what, &v.iter().copied().collect::<Vec<_>>()),
+    }
+    .map_err(model_error)
+}
+
+/// `true` for a batch (2-D) argument, `false` for a single state (1-D); anything else is an
+/// error naming the argument.
+pub fn is_batch(model: &Model, what: &str, a: &Input<'_>) -> PyResult<bool> {
+    match a.ndim() {
+        1 => Ok(false),
+        2 => Ok(true),
+        _ => Err(value_error(what, format!("expected shape ({n},) or (m, {n}) (one state per row), got {:?}", a.shape(), n = model.dof()))),
+    }
+}
+
+/// The 2-D view of a batch argument with `rows` rows of `n` joint values each.
+pub fn batch_view<'a>(model: &Model, what: &str, a: &'a ArrayViewD<'a, f64>, rows: Option<usize>) -> PyResult<ArrayView2<'a, f64>> {
+    let n = model.dof();
+    let v =
+        a.view().into_dimensionality::<Ix2>().map_err(|_| value_error(what, format!("expected shape (m, {n}), got {:?}", a.shape())))?;
+    if v.ncols() != n || rows.is_some_and(|r| r != v.nrows()) {
+        let m = rows.map_or("m".to_string(), |r| r.to_string());
+        return Err(value_error(what, format!("expected shape ({m}, {n}) (one state per row), got {:?}", v.shape())));
+    }
+    Ok(v)
+}
+
+/// Row `i` of a batch as a validated joint vector; errors name the row.
+pub fn row(model: &Model, what: &str, v: &ArrayView2<'_, f64>, i: usize) -> Result<JVec, String> {
+    let mut buf = [0.0; MAX_DOF];
+    for (b, x) in buf.iter_mut().zip(v.index_axis(Axis(0), i).iter()) {
+        *b = *x;
+    }
+    model.joint_vector(what, &buf[..model.dof()]).map_err(|e| format!("row {i}: {e}"))
+}
+
+/// A 3-vector.
+pub fn vec3(what: &str, a: &Input<'_>) -> PyResult<Vec3> {
+    let v = a.as_array();
+    if v.shape() != [3] {
+        return Err(value_error(what, format!("expected shape (3,), got {:?}", v.shape())));
+    }
+    let out = Vec3::from_iterator(v.iter().copied());
+    finite(what, out.as_slice())?;
+    Ok(out)
+}
+
+/// A 6-vector `[linear; angular]`.
+pub fn vec6(what: &str, a: &Input<'_>) -> PyResult<sroc::spatial::Vec6> {
+    let v = a.as_array();
+    if v.shape() != [6] {
+        return Err(value_error(what, format!("expected shape (6,) [vx vy vz wx wy wz], got {:?}", v.shape())));
+    }
+    let out = sroc::spatial::Vec6::from_iterator(v.iter().copied());
+    finite(what, out.as_slice())?;
+    Ok(out)
+}
+
+fn finite(what: &str, v: &[f64]) -> PyResult<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(value_error(what, format!("entry {i}: expected a finite number, got {}", v[i]))),
+        None => Ok(()),
+    }
+}
+
+/// A rotation matrix (3×3, orthonormal with determinant +1 to 1e-6).
+pub fn rotation(what: &str, a: &Input<'_>) -> PyResult<Mat3> {
+    let v = a.as_array();
+    if v.shape() != [3, 3] {
+        return Err(value_error(what, format!("expected a 3×3 rotation matrix, got shape {:?}", v.shape())));
+    }
+    let r = Mat3::from_fn(|i, j| v[[i, j]]);
+    finite(what, r.transpose().as_slice())?;
+    let err = (r.transpose() * r - Mat3::identity()).amax();
+    if !(err < 1e-6 && r.determinant() > 0.0) {
+        return Err(value_error(what, format!("expected a rotation matrix (RᵀR = I to 1e-6, det R = +1), got |RᵀR − I| = {err:.3e}")));
+    }
+    Ok(r)
+}
+
+/// A 4×4 homogeneous pose `[[R, p], [0, 0, 0, 1]]`.
+pub fn pose(what: &str, a: &Input<'_>) -> PyResult<(Vec3, Mat3)> {
+    let v = a.as_array();
+    if v.shape() != [4, 4] {
+        return Err(value_error(what, format!("expected a 4×4 homogeneous transform, got shape {:?}", v.shape())));
+    }
+    let p = Vec3::new(v[[0, 3]], v[[1, 3]], v[[2, 3]]);
+    finite(what, p.as_slice())?;
+    let r = Mat3::from_fn(|i, j| v[[i, j]]);
+    let bottom = [v[[3, 0]], v[[3, 1]], v[[3, 2]], v[[3, 3]]];
+    if bottom != [0.0, 0.0, 0.0, 1.0] {
+        return Err(value_error(what, format!("expected the last row [0, 0, 0, 1], got {bottom:?}")));
+    }
+    let err = (r.transpose() * r - Mat3::identity()).amax();
+    if !(err < 1e-6 && r.determinant() > 0.0) {
+        return Err(value_error(what, format!("expected a rotation block (RᵀR = I to 1e-6, det R = +1), got |RᵀR − I| = {err:.3e}")));
+    }
+    Ok((p, r))
+}
+
+/// The first `n` entries of a joint vector as a new array.
+pub fn out_jvec<'py>(py: Python<'py>, v: &JVec, n: usize) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, &v.as_slice()[..n])
+}
+
+/// A new array of `shape` from a row-major buffer (moved, not copied).
+pub fn out_buf<'py>(py: Python<'py>, shape: &[usize], data: Vec<f64>) -> Bound<'py, PyArrayDyn<f64>> {
+    numpy::ndarray::ArrayD::from_shape_vec(shape, data).expect("buffer length matches shape").into_pyarray(py)
+}
+
+/// The leading `rows × cols` block of a matrix as a new 2-D array.
+pub fn out_mat<'py, const R: usize, const C: usize>(
+    py: Python<'py>,
+    m: &nalgebra::SMatrix<f64, R, C>,
+    rows: usize,
+    cols: usize,
+) -> Bound<'py, PyArrayDyn<f64>> {
+    let mut data = Vec::with_capacity(rows * cols);
+    write_mat(m, rows, cols, &mut data);
+    out_buf(py, &[rows, cols], data)
+}
+
+/// Appends the leading `rows × cols` block of `m`, row-major.
+pub fn write_mat<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>, rows: usize, cols: usize, out: &mut Vec<f64>) {
+    for r in 0..rows {
+        for c in 0..cols {
+            out.push(m[(r, c)]);
+        }
+    }
+}
+
+/// Writes the leading `rows × cols` block of `m` row-major into `out` (`rows · cols` long).
+pub fn fill_mat<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>, rows: usize, cols: usize, out: &mut [f64]) {
+    for r in 0..rows {
+        for c in 0..cols {
+            out[r * cols + c] = m[(r, c)];
+        }
+    }
+}
+
+/// A homogeneous 4×4 transform, row-major, into `out` (16 long).
+pub fn fill_pose(r: &Mat3, p: &Vec3, out: &mut [f64]) {
+    for i in 0..3 {
+        for j in 0..3 {
+            out[4 * i + j] = r[(i, j)];
+        }
+        out[4 * i + 3] = p[i];
+    }
+    out[12..16].copy_from_slice(&[0.0, 0.0, 0.0, 1.0]);
+}
