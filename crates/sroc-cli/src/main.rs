@@ -5,6 +5,7 @@
 mod args;
 mod bench;
 mod demo;
+mod export;
 mod inspect;
 mod map;
 mod plots;
@@ -43,6 +44,8 @@ enum Command {
     /// Times the kernels (fk, jacobian, rnea, crba, forward_dynamics) and one tick of each
     /// controller inside and outside a singular region; median ns per call.
     Bench(bench::BenchArgs),
+    /// Writes a robot in another tool's format: `sroc export mjcf` (MuJoCo).
+    Export(export::ExportArgs),
 }
 
 /// A failure, classified by who must fix it.
@@ -91,6 +94,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => simulate::run(&a),
         Command::Demo(a) => demo::run(&a),
         Command::Bench(a) => bench::run(&a),
+        Command::Export(a) => export::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

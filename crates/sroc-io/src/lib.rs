@@ -16,6 +16,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod mjcf;
 mod pose;
 pub mod robot_file;
 pub mod urdf;

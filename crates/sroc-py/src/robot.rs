@@ -421,6 +421,15 @@ impl Robot {
         })
     }
 
+    /// The robot as a MuJoCo model (MJCF text, as ``sroc export mjcf`` writes it): bodies in
+    /// sroc's joint frames (``qpos = q``), armature, damping, inertials, torque-limited motors
+    /// (``ctrl`` = joint torque), sites ``control_point`` and ``flange``; contacts disabled.
+    #[pyo3(signature = (timestep=2e-4, integrator="RK4", visual=true))]
+    fn to_mjcf(&self, timestep: f64, integrator: &str, visual: bool) -> PyResult<String> {
+        let o = sroc_io::mjcf::MjcfOptions { timestep, integrator: integrator.to_string(), visual };
+        sroc_io::mjcf::to_mjcf(&self.model, &o).map_err(|e| crate::convert::SrocError::new_err(e.to_string()))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Robot('{}', dof={}, control_point='{}', singularities=[{}])",
