@@ -149,8 +149,10 @@ def render_strip(path, model, frames, width=320, height=240):
         return f"{type(e).__name__}: {e}"
     data = mujoco.MjData(model)
     cam = mujoco.MjvCamera()
-    cam.lookat[:] = [0.3, 0.1, 0.4]
-    cam.distance, cam.azimuth, cam.elevation = 1.6, 135.0, -20.0
+    data.qpos[:] = frames[0][1]
+    mujoco.mj_forward(model, data)
+    cam.lookat[:] = data.site("control_point").xpos
+    cam.distance, cam.azimuth, cam.elevation = 0.9, 150.0, -25.0
     images = []
     for _, q in frames:
         data.qpos[:] = q

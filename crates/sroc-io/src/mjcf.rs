@@ -219,6 +219,9 @@ pub fn to_mjcf(model: &Model, options: &MjcfOptions) -> Result<String, MjcfError
     );
     w.line(2, r#"<flag contact="disable"/>"#);
     w.line(1, "</option>");
+    if options.visual {
+        w.line(1, r#"<visual><headlight ambient="0.35 0.35 0.35" diffuse="0.7 0.7 0.7"/></visual>"#);
+    }
     w.line(1, "<worldbody>");
     // The control point (or flange) of a frame: (body index or None for the world, pose there).
     let site_of = |frame: FrameId, offset: &Iso3| -> (Option<usize>, Iso3) {
@@ -288,6 +291,23 @@ pub fn to_mjcf(model: &Model, options: &MjcfOptions) -> Result<String, MjcfError
                     &format!(
                         r#"<geom type="capsule" fromto="0 0 0 {}" size="0.03" rgba="0.7 0.7 0.75 1" contype="0" conaffinity="0"/>"#,
                         w.nums(&what("visual"), end.as_slice())?
+                    ),
+                );
+            }
+        }
+        if options.visual && i + 1 == n {
+            // The flange's axes (x red, y green, z blue), to see the tool turn.
+            let f = j.joint_to_link() * model.tool();
+            for (k, rgba) in ["1 0.2 0.2 1", "0.2 0.9 0.2 1", "0.3 0.4 1 1"].iter().enumerate() {
+                let mut tip = Vec3::zeros();
+                tip[k] = 0.08;
+                let (a, b) = (f.translation.vector, f * nalgebra::Point3::from(tip));
+                w.line(
+                    d + 1,
+                    &format!(
+                        r#"<geom type="capsule" fromto="{} {}" size="0.008" rgba="{rgba}" contype="0" conaffinity="0"/>"#,
+                        w.nums(&what("visual"), a.as_slice())?,
+                        w.nums(&what("visual"), &[b.x, b.y, b.z])?
                     ),
                 );
             }
