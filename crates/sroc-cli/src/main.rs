@@ -6,6 +6,7 @@ mod args;
 mod bench;
 mod campaign;
 mod demo;
+mod discover;
 mod export;
 mod inspect;
 mod map;
@@ -51,6 +52,10 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Writes a robot in another tool's format: `sroc export mjcf` (MuJoCo).
     Export(export::ExportArgs),
+    /// Finds a robot's singularity catalog automatically (closed-form factors, thresholds,
+    /// singular frames, lost directions, associated joints, types, boundary flags) and writes it
+    /// as a catalog file a robot file can include; Markdown or JSON report of the evidence.
+    Discover(discover::DiscoverArgs),
 }
 
 /// A failure, classified by who must fix it.
@@ -101,6 +106,7 @@ fn main() -> ExitCode {
         Command::Campaign(a) => campaign::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::Export(a) => export::run(&a),
+        Command::Discover(a) => discover::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -493,6 +493,13 @@ impl From<&sroc::model::SingularityDecl> for SingularityDecl {
             Measure::PointCoordinate { frame, axis, scale } => {
                 format!("{scale} * {} of the control point in frame {}", ["x", "y", "z"][axis], frame_name(frame))
             }
+            Measure::LinkPointCoordinate { link, point, frame, axis, offset, scale } => format!(
+                "{scale} * ({} of the point {:?} of frame {} in frame {} - {offset})",
+                ["x", "y", "z"][axis],
+                point.as_slice(),
+                frame_name(link),
+                frame_name(frame)
+            ),
             Measure::TaskDeterminant => "det J_t".into(),
             Measure::SigmaMin => "sigma_min".into(),
         };

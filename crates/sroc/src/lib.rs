@@ -15,6 +15,7 @@
 pub struct ReadmeDoctests;
 
 pub mod control;
+pub mod discover;
 pub mod dynamics;
 pub mod inverse_kinematics;
 pub mod kinematics;

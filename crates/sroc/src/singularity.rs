@@ -228,8 +228,22 @@ pub fn measure_value(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> f6
             let (_, p) = kin.point_frame(model, &Point::control_point(model));
             scale * (rf.transpose() * (p - of))[axis]
         }
+        Measure::LinkPointCoordinate { link, point, frame, axis, offset, scale } => {
+            let (rf, of) = kin.frame(model, frame);
+            let (rl, ol) = kin.frame(model, link);
+            scale * ((rf.transpose() * (ol + rl * point - of))[axis] - offset)
+        }
         Measure::TaskDeterminant => measures(model, kin).s,
         Measure::SigmaMin => measures(model, kin).sigma_min,
+    }
+}
+
+/// Index (0-based) of the last joint that moves frame `f` (`None` for the base).
+fn last_joint(model: &Model, f: FrameId) -> Option<usize> {
+    match f {
+        FrameId::Base => None,
+        FrameId::Link(k) => Some(k.clamp(1, model.dof()) - 1),
+        FrameId::Flange => Some(model.dof() - 1),
     }
 }
 
@@ -239,6 +253,32 @@ pub fn measure_value(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> f6
 /// For `PointCoordinate` in frame `f`: joints up to `f`'s move the point and the frame rigidly
 /// together, so `∂s/∂qᵢ = scale · e_axisᵀ ᶠRᵀ (zᵢ × (p − oᵢ))` for revolute joints after `f`
 /// (`e_axisᵀ ᶠRᵀ zᵢ` if prismatic) and zero before.
+///
+/// For `LinkPointCoordinate` (point `p` fixed in link frame `l`, coordinate in frame `f`): a
+/// joint that moves both, or neither, leaves the coordinate unchanged; one that moves only `p`
+/// gives `scale · e_axisᵀ ᶠRᵀ (zᵢ × (p − oᵢ))`, one that moves only `f` the negative of that.
+///
+/// ```
+/// use sroc::{kinematics::forward_kinematics, model::*, singularity::*, spatial::Vec3};
+/// let p = robots::puma560();
+/// // The wrist centre (origin of frame 4) as a coordinate in frame 2: −(d4 c3 − a3 s3), the elbow.
+/// let d = SingularityDecl {
+///     measure: Measure::LinkPointCoordinate { link: FrameId::Link(4), point: Vec3::zeros(), frame: FrameId::Link(2), axis: 1, offset: 0.0, scale: -1.0 },
+///     ..p.singularities()[0].clone()
+/// };
+/// let q = p.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 0.2, -0.4]).unwrap();
+/// let kin = forward_kinematics(&p, &q);
+/// assert!((measure_value(&p, &kin, &d) - measure_value(&p, &kin, &p.singularities()[0])).abs() < 1e-12);
+/// let g = measure_gradient(&p, &kin, &d);
+/// let h = 1e-6;
+/// for i in 0..6 {
+///     let (mut qp, mut qm) = (q, q);
+///     qp[i] += h;
+///     qm[i] -= h;
+///     let fd = (measure_value(&p, &forward_kinematics(&p, &qp), &d) - measure_value(&p, &forward_kinematics(&p, &qm), &d)) / (2.0 * h);
+///     assert!((fd - g[i]).abs() < 1e-8, "joint {}: {fd} vs {}", i + 1, g[i]);
+/// }
+/// ```
 pub fn measure_gradient(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> JVec {
     let mut g = JVec::zeros();
     match d.measure {
@@ -259,6 +299,27 @@ pub fn measure_gradient(model: &Model, kin: &Kinematics, d: &SingularityDecl) ->
                     JointKind::Revolute => e.dot(&z.cross(&(p - o))),
                     JointKind::Prismatic => e.dot(&z),
                 };
+            }
+        }
+        Measure::LinkPointCoordinate { link, point, frame, axis, scale, .. } => {
+            let (rf, _) = kin.frame(model, frame);
+            let (rl, ol) = kin.frame(model, link);
+            let p = ol + rl * point;
+            let e = rf.column(axis).into_owned() * scale;
+            let (lp, lf) = (last_joint(model, link), last_joint(model, frame));
+            for i in 0..model.dof() {
+                let moves = |last: Option<usize>| if last.is_some_and(|l| i <= l) { 1.0 } else { 0.0 };
+                let sign = moves(lp) - moves(lf);
+                if sign == 0.0 {
+                    continue;
+                }
+                let (r, o) = kin.joint_frame(i);
+                let z = r.column(2).into_owned();
+                g[i] = sign
+                    * match model.joints()[i].kind {
+                        JointKind::Revolute => e.dot(&z.cross(&(p - o))),
+                        JointKind::Prismatic => e.dot(&z),
+                    };
             }
         }
         Measure::TaskDeterminant | Measure::SigmaMin => {

@@ -40,6 +40,12 @@ pub(super) fn singularity_decl(c: &Checker, i: usize, all: &[SingularityFile], n
             c.finite(&k("measure.scale"), &[scale])?;
             Measure::PointCoordinate { frame: frame.id(), axis: axis as usize, scale }
         }
+        MeasureFile::LinkPointCoordinate { link, point, frame, axis, offset, scale } => {
+            c.finite(&k("measure.point"), &point)?;
+            c.finite(&k("measure.offset"), &[offset])?;
+            c.finite(&k("measure.scale"), &[scale])?;
+            Measure::LinkPointCoordinate { link: link.id(), point: point.into(), frame: frame.id(), axis: axis as usize, offset, scale }
+        }
         MeasureFile::TaskDeterminant {} => Measure::TaskDeterminant,
         MeasureFile::SigmaMin {} => Measure::SigmaMin,
     };

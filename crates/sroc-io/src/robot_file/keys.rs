@@ -70,6 +70,8 @@ fn singularity_key(field: SingularityField) -> &'static str {
         SingularityField::MeasureScale => "measure.scale",
         SingularityField::MeasureFrame => "measure.frame",
         SingularityField::MeasureAxis => "measure.axis",
+        SingularityField::MeasureLink => "measure.link",
+        SingularityField::MeasurePoint => "measure.point",
         SingularityField::DirectionVector => "direction.vector",
         SingularityField::DirectionFrame => "direction.from",
         SingularityField::DirectionJoints => "direction.joints",

@@ -200,15 +200,19 @@
 //! ```
 
 mod catalog;
+mod catalog_file;
 mod keys;
 mod schema;
 mod shipped;
+
+pub use catalog_file::{catalog_toml, load_catalog, parse_catalog, Catalog, CatalogMeta};
 
 use crate::error::{line_column, IoError};
 use crate::pose::{fmt_num, xyz_rpy};
 use crate::urdf::{ChainSelection, SelectionKeys, UrdfChain};
 use schema::{
-    Axis, ControlPointFile, Convention, FrameRef, JointFile, Kind, NamedPoseFile, PoseFile, RobotFile, SingularityFile, UrdfRobotFile,
+    Axis, ControlPointFile, Convention, FrameRef, Include, JointFile, Kind, NamedPoseFile, PoseFile, RobotFile, SingularityFile,
+    UrdfRobotFile,
 };
 use sroc::model::{Dh, DhConvention, Drive, Field, FrameId, Inertial, JointSpec, Limits, ModelBuilder, TaskAxes, MAX_SINGULARITIES};
 use sroc::spatial::Iso3;
@@ -331,7 +335,7 @@ fn parse_in(text: &str, origin: &str, source: &UrdfSource, chain: &ChainSelectio
             ));
         }
         let file: RobotFile = from_toml(text, origin)?;
-        return file.into_model(origin);
+        return file.into_model(origin, source);
     }
     if let Some(key) = CHAIN_KEYS.iter().find(|k| table.contains_key(**k)) {
         return Err(IoError::invalid(
@@ -396,7 +400,7 @@ impl Checker<'_> {
 }
 
 impl RobotFile {
-    fn into_model(self, origin: &str) -> Result<Model, IoError> {
+    fn into_model(self, origin: &str, source: &UrdfSource) -> Result<Model, IoError> {
         let c = Checker { origin };
         let convention = match self.convention {
             Convention::Standard => DhConvention::Standard,
@@ -418,8 +422,11 @@ impl RobotFile {
         for (i, j) in self.joints.iter().enumerate() {
             b = b.joint(joint_spec(&c, i, j, convention)?);
         }
-        let b = add_task(&c, b, self.task_axes.as_deref(), &self.poses, &self.singularities, n)?;
-        b.build().map_err(|e| keys::map_model_error(origin, e))
+        let included = read_includes(&c, self.include.as_ref(), source, n)?;
+        let b = add_task(&c, b, self.task_axes.as_deref(), &self.poses, &self.singularities, &included, n)?;
+        let m = b.build().map_err(|e| map_build_error(origin, self.singularities.len(), &included, e))?;
+        check_included_control_point(origin, &m, &included)?;
+        Ok(m)
     }
 }
 
@@ -470,15 +477,17 @@ impl UrdfRobotFile {
             let (name, frame, offset) = control_point(&c, cp, Some(&chain))?;
             b = b.control_point(name, frame, offset);
         }
-        let b = add_task(&c, b, self.task_axes.as_deref(), &self.poses, &self.singularities, chain.dof())?;
+        let included = read_includes(&c, self.include.as_ref(), source, chain.dof())?;
+        let b = add_task(&c, b, self.task_axes.as_deref(), &self.poses, &self.singularities, &included, chain.dof())?;
         let m = b.build().map_err(|e| match &e {
             // The chain's own values are the URDF's.
             ModelError::Invalid { field: Field::Joints | Field::Joint { .. } | Field::BaseTransform | Field::ToolTransform, .. } => {
                 chain.map_model_error(e)
             }
-            _ => keys::map_model_error(origin, e),
+            _ => map_build_error(origin, self.singularities.len(), &included, e),
         })?;
         chain.check_inertia(&m)?;
+        check_included_control_point(origin, &m, &included)?;
         Ok(m)
     }
 }
@@ -517,13 +526,88 @@ fn control_point(c: &Checker, cp: &ControlPointFile, chain: Option<&UrdfChain>) 
     }
 }
 
-/// Applies `task_axes`, `[[poses]]` and `[[singularities]]` (validated; `n` joints) to `b`.
+/// A catalog file a robot file includes: the origin its errors name and its contents.
+struct Included {
+    origin: String,
+    catalog: Catalog,
+}
+
+/// Reads the catalog files of `include` (paths relative to the robot file's directory), each
+/// of whose `[catalog] dof` must be `n`.
+fn read_includes(c: &Checker, include: Option<&Include>, source: &UrdfSource, n: usize) -> Result<Vec<Included>, IoError> {
+    let Some(include) = include else { return Ok(Vec::new()) };
+    let paths = include.paths();
+    let key = |i: usize| if matches!(include, Include::One(_)) { "include".to_string() } else { format!("include[{i}]") };
+    let mut out = Vec::new();
+    for (i, p) in paths.iter().enumerate() {
+        let dir = match source {
+            UrdfSource::Dir(dir) => dir,
+            UrdfSource::Shipped(_) => return Err(c.err(key(i), "expected no `include` in a robot file built into sroc")),
+        };
+        if p.is_empty() {
+            return Err(c.err(key(i), "expected the path of a catalog file, got \"\""));
+        }
+        let path = dir.join(p);
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| c.err(key(i), format!("expected a readable catalog file, cannot read '{shown}': {e}")))?;
+        let origin = format!("{shown} (included by {})", c.origin);
+        let catalog = parse_catalog(&text, &origin)?;
+        if let Some(d) = catalog.meta.dof {
+            if d != n {
+                return Err(IoError::invalid(&origin, "catalog.dof", format!("expected {n} (the joints of {}), got {d}", c.origin)));
+            }
+        }
+        out.push(Included { origin, catalog });
+    }
+    Ok(out)
+}
+
+/// A builder error as the key of the robot file, or of the included catalog file that holds the
+/// offending singularity (the file's own `own` singularities come first, then each include's).
+fn map_build_error(origin: &str, own: usize, included: &[Included], e: ModelError) -> IoError {
+    if let ModelError::Invalid { field: Field::Singularity { index, name, field }, reason } = &e {
+        let mut start = own;
+        for inc in included {
+            let len = inc.catalog.singularities.len();
+            if *index >= start && *index < start + len {
+                let local = Field::Singularity { index: index - start, name: name.clone(), field: *field };
+                return IoError::invalid(&inc.origin, keys::toml_key(&local), format!("expected {reason}"));
+            }
+            start += len;
+        }
+    }
+    keys::map_model_error(origin, e)
+}
+
+/// Each included catalog's `[catalog] control_point`, if given, must be the model's.
+fn check_included_control_point(origin: &str, m: &Model, included: &[Included]) -> Result<(), IoError> {
+    for inc in included {
+        if let Some(cp) = &inc.catalog.meta.control_point {
+            if cp != &m.control_point().name {
+                return Err(IoError::invalid(
+                    &inc.origin,
+                    "catalog.control_point",
+                    format!(
+                        "expected '{}' (the control point of {origin}: the catalog's coordinates and directions refer to its control point), got '{cp}'",
+                        m.control_point().name
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Applies `task_axes`, `[[poses]]` and `[[singularities]]` (validated; `n` joints), then the
+/// included catalogs' singularities, to `b`.
 fn add_task(
     c: &Checker,
     mut b: ModelBuilder,
     task_axes: Option<&[Axis]>,
     poses: &[NamedPoseFile],
     singularities: &[SingularityFile],
+    included: &[Included],
     n: usize,
 ) -> Result<ModelBuilder, IoError> {
     if let Some(axes) = task_axes {
@@ -552,6 +636,15 @@ fn add_task(
     }
     for i in 0..singularities.len() {
         b = b.singularity(catalog::singularity_decl(c, i, singularities, n)?);
+    }
+    let total = singularities.len() + included.iter().map(|i| i.catalog.singularities.len()).sum::<usize>();
+    if total > MAX_SINGULARITIES {
+        return Err(c.err("include", format!("expected at most {MAX_SINGULARITIES} singularities with the included catalogs, got {total}")));
+    }
+    for inc in included {
+        for d in &inc.catalog.singularities {
+            b = b.singularity(d.clone());
+        }
     }
     Ok(b)
 }

@@ -26,6 +26,25 @@ pub(super) struct RobotFile {
     pub(super) poses: Vec<NamedPoseFile>,
     #[serde(default)]
     pub(super) singularities: Vec<SingularityFile>,
+    /// Catalog files whose `[[singularities]]` are appended (paths relative to this file).
+    pub(super) include: Option<Include>,
+}
+
+/// `include = "catalog.toml"` or `include = ["a.toml", "b.toml"]`.
+#[derive(Deserialize)]
+#[serde(untagged)]
+pub(super) enum Include {
+    One(String),
+    Many(Vec<String>),
+}
+
+impl Include {
+    pub(super) fn paths(&self) -> Vec<&str> {
+        match self {
+            Include::One(p) => vec![p.as_str()],
+            Include::Many(v) => v.iter().map(String::as_str).collect(),
+        }
+    }
 }
 
 /// A robot file wrapping a URDF (`urdf = "..."`): the URDF gives the chain, the file the rest.
@@ -48,6 +67,8 @@ pub(super) struct UrdfRobotFile {
     pub(super) poses: Vec<NamedPoseFile>,
     #[serde(default)]
     pub(super) singularities: Vec<SingularityFile>,
+    /// Catalog files whose `[[singularities]]` are appended (paths relative to this file).
+    pub(super) include: Option<Include>,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -230,6 +251,17 @@ pub(super) enum MeasureFile {
     PointCoordinate {
         frame: FrameRef,
         axis: CoordinateAxis,
+        #[serde(default = "one")]
+        scale: f64,
+    },
+    LinkPointCoordinate {
+        link: FrameRef,
+        #[serde(default)]
+        point: [f64; 3],
+        frame: FrameRef,
+        axis: CoordinateAxis,
+        #[serde(default)]
+        offset: f64,
         #[serde(default = "one")]
         scale: f64,
     },

@@ -12,7 +12,7 @@
 
 use super::error::{check_finite, check_frame, invalid, Field, ModelError, SingularityField};
 use super::FrameId;
-use crate::spatial::Vec6;
+use crate::spatial::{Vec3, Vec6};
 
 /// Largest number of declared singularities a model may carry (the capacity of the fixed-size
 /// per-singularity arrays of [`crate::singularity`] and the controllers).
@@ -47,6 +47,26 @@ pub enum Measure {
         frame: FrameId,
         /// Axis 0, 1, 2 = x, y, z.
         axis: usize,
+        /// Scale factor.
+        scale: f64,
+    },
+    /// `s = scale · (e_axisᵀ ᶠRᵀ (p − o_f) − offset)` with `p = o_l + ˡR · point`: a coordinate of
+    /// a point fixed in a link frame `l` (not necessarily the control point) in a frame `f`,
+    /// minus a constant. Real arms need it where the factor is a coordinate of an inner point
+    /// while the control point is elsewhere (the UR5's shoulder singularity with the control
+    /// point at the flange: `a2 c2 + a3 c23 − d5 s234` is a coordinate of the wrist point, the
+    /// origin of `wrist_3_link`, in frame 1), as `sroc discover` finds.
+    LinkPointCoordinate {
+        /// Frame the point is fixed in.
+        link: FrameId,
+        /// The point in that frame (m).
+        point: Vec3,
+        /// Frame the coordinate is measured in.
+        frame: FrameId,
+        /// Axis 0, 1, 2 = x, y, z.
+        axis: usize,
+        /// Constant subtracted from the coordinate (m).
+        offset: f64,
         /// Scale factor.
         scale: f64,
     },
@@ -135,6 +155,16 @@ pub(crate) fn validate(decls: &[SingularityDecl], n: usize) -> Result<(), ModelE
                 if axis > 2 {
                     return Err(invalid(f(SingularityField::MeasureAxis), "x, y or z"));
                 }
+                check_finite(f(SingularityField::MeasureScale), &[scale])?;
+            }
+            Measure::LinkPointCoordinate { link, point, frame, axis, offset, scale } => {
+                check_frame(f(SingularityField::MeasureLink), link, n)?;
+                check_finite(f(SingularityField::MeasurePoint), point.as_slice())?;
+                check_frame(f(SingularityField::MeasureFrame), frame, n)?;
+                if axis > 2 {
+                    return Err(invalid(f(SingularityField::MeasureAxis), "x, y or z"));
+                }
+                check_finite(f(SingularityField::MeasureOffset), &[offset])?;
                 check_finite(f(SingularityField::MeasureScale), &[scale])?;
             }
             Measure::TaskDeterminant | Measure::SigmaMin => {}

@@ -168,6 +168,10 @@ pub enum SingularityField {
     MeasureFrame,
     /// The axis of a [`super::Measure::PointCoordinate`]: `measure axis`.
     MeasureAxis,
+    /// The link frame of a [`super::Measure::LinkPointCoordinate`]: `measure link`.
+    MeasureLink,
+    /// The point of a [`super::Measure::LinkPointCoordinate`]: `measure point`.
+    MeasurePoint,
     /// The vector of a [`super::LostDirection::InFrame`]: `direction`.
     DirectionVector,
     /// The frame of a [`super::LostDirection::TowardControlPoint`]: `direction frame`.
@@ -240,6 +244,8 @@ impl fmt::Display for SingularityField {
             SingularityField::MeasureOffset | SingularityField::MeasureScale => "measure",
             SingularityField::MeasureFrame => "measure frame",
             SingularityField::MeasureAxis => "measure axis",
+            SingularityField::MeasureLink => "measure link",
+            SingularityField::MeasurePoint => "measure point",
             SingularityField::DirectionVector => "direction",
             SingularityField::DirectionFrame => "direction frame",
             SingularityField::DirectionJoints => "direction joints",

@@ -1,0 +1,172 @@
+//! Properties of an identified singularity: threshold, type, associated joint, boundary.
+
+use super::locus::{LocusPoint, SampleBox, SplitMix64};
+use crate::inverse_kinematics::{inverse_kinematics, IkOptions};
+use crate::kinematics::{forward_kinematics, Point};
+use crate::model::{Model, SingularityDecl, SingularityType};
+use crate::singularity::{classify, direction_base, measure_gradient, measure_value, measures};
+use crate::spatial::{JVec, Mat3, Vec3, Vec6};
+
+/// The median of `v` (NaN if empty).
+pub(crate) fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let k = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[k]
+    } else {
+        0.5 * (v[k - 1] + v[k])
+    }
+}
+
+/// `σ_min` of the task Jacobian at `q`.
+fn sigma_min(model: &Model, q: &JVec) -> f64 {
+    measures(model, &forward_kinematics(model, q)).sigma_min
+}
+
+/// `|s|` where `σ_min` first rises to `target` walking from the locus point `q` along `±∇s/|∇s|`
+/// (joint space), by bracketing (steps doubling from 1e-3 rad up to 0.8 rad) and bisection;
+/// `None` if `σ_min` does not reach `target` within 0.8 rad.
+pub(crate) fn level_crossing(model: &Model, d: &SingularityDecl, q: &JVec, sense: f64, target: f64) -> Option<(f64, f64)> {
+    let g = measure_gradient(model, &forward_kinematics(model, q), d);
+    let dir = g * (sense / g.norm());
+    let mut lo = 0.0;
+    let mut hi = 1e-3;
+    loop {
+        if sigma_min(model, &(q + dir * hi)) >= target {
+            break;
+        }
+        lo = hi;
+        hi *= 2.0;
+        if hi > 0.8 {
+            return None;
+        }
+    }
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if sigma_min(model, &(q + dir * mid)) >= target {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let t = 0.5 * (lo + hi);
+    Some((measure_value(model, &forward_kinematics(model, &(q + dir * t)), d).abs(), t))
+}
+
+/// The numerical type test ([`classify`]) at each point: `(votes for I, votes for II, escape
+/// rates, turn rates)`.
+pub(crate) fn types(model: &Model, d: &SingularityDecl, pts: &[LocusPoint]) -> (usize, usize, Vec<f64>, Vec<f64>) {
+    let (mut i, mut ii, mut esc, mut turn) = (0, 0, Vec::new(), Vec::new());
+    for p in pts {
+        let c = classify(model, &p.q, d, 1e-6);
+        match c.kind {
+            SingularityType::I => i += 1,
+            SingularityType::II => ii += 1,
+        }
+        esc.push(c.escape_rate);
+        turn.push(c.turn_rate);
+    }
+    (i, ii, esc, turn)
+}
+
+/// How fast the declared lost direction turns under a unit motion of joint `j` at `q` (central
+/// difference, sign-aligned).
+pub(crate) fn turn_rate(model: &Model, d: &SingularityDecl, q: &JVec, j: usize) -> f64 {
+    let h = 1e-6;
+    let (mut qp, mut qm) = (*q, *q);
+    qp[j] += h;
+    qm[j] -= h;
+    let a = direction_base(model, &forward_kinematics(model, &qp), d);
+    let mut b = direction_base(model, &forward_kinematics(model, &qm), d);
+    if a.dot(&b) < 0.0 {
+        b = -b;
+    }
+    (a - b).norm() / (2.0 * h)
+}
+
+/// The associated joint and the evidence: per joint the mean null-motion weight `‖P_N e_j‖`
+/// and mean turn rate of the lost direction. The joints that *act on* the singularity are those
+/// whose motion changes `s` (the locus depends on them) or turns the lost direction (rate >
+/// 1e-3); the others only compensate in the null motion. Type II: among the acting joints the
+/// factor does not depend on (the null motion keeps `s = 0` and turns the direction), the one
+/// taking the largest part in the null motion; type I: among all acting joints, the one taking
+/// the largest part in the null motion; if none qualifies, the joint taking the largest part.
+/// Ties within 1e-6 relative go to the lower joint.
+pub(crate) fn associated_joint(
+    model: &Model,
+    d: &SingularityDecl,
+    pts: &[LocusPoint],
+    kind: SingularityType,
+    support: u32,
+) -> (usize, Vec<f64>, Vec<f64>) {
+    let n = model.dof();
+    let c = pts.len().max(1) as f64;
+    let weight: Vec<f64> = (0..n).map(|j| pts.iter().map(|p| p.null_weight(j)).sum::<f64>() / c).collect();
+    let turn: Vec<f64> = (0..n).map(|j| pts.iter().map(|p| turn_rate(model, d, &p.q, j)).sum::<f64>() / c).collect();
+    let pick = |allowed: &dyn Fn(usize) -> bool| -> Option<usize> {
+        let best = (0..n).filter(|j| allowed(*j)).map(|j| weight[j]).fold(f64::NEG_INFINITY, f64::max);
+        if !(best > 1e-9) {
+            return None;
+        }
+        (0..n).find(|j| allowed(*j) && weight[*j] >= best * (1.0 - 1e-6))
+    };
+    let on_s = |j: usize| support & (1 << j) != 0;
+    let joint = match kind {
+        SingularityType::II => pick(&|j| !on_s(j) && turn[j] > 1e-3),
+        SingularityType::I => pick(&|j| on_s(j) || turn[j] > 1e-3),
+    }
+    .or_else(|| pick(&|_| true))
+    .unwrap_or(0);
+    (joint, weight, turn)
+}
+
+/// Reachability of the two senses along the lost direction at one locus point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Reach {
+    /// The pose displaced by `+ε u` was reached.
+    pub plus: bool,
+    /// The pose displaced by `−ε u` was reached.
+    pub minus: bool,
+}
+
+/// The rotation `exp([ω]×)` (Rodrigues).
+fn exp_rot(w: &Vec3) -> Mat3 {
+    let t = w.norm();
+    if t < 1e-15 {
+        return Mat3::identity();
+    }
+    nalgebra::Rotation3::from_scaled_axis(*w).into_inner()
+}
+
+/// Whether the poses `x* ± ε u` (position `p* ± ε u_v`, rotation `exp(±ε [u_ω]×) R*`,
+/// `ε = 0.01`) next to the locus point are reachable: damped least-squares IK
+/// ([`inverse_kinematics`], 300 steps, error < 1e-9) from the point itself, 8 seeds within
+/// 0.15 rad of it and 16 random seeds of the box (`seed` fixes them).
+pub(crate) fn reach(model: &Model, bx: &SampleBox, p: &LocusPoint, seed: u64) -> Reach {
+    let kin = forward_kinematics(model, &p.q);
+    let (r0, p0) = kin.point_frame(model, &Point::control_point(model));
+    let eps = 0.01;
+    let u: Vec6 = p.lost;
+    let mut rng = SplitMix64::new(seed);
+    let mut seeds = vec![p.q];
+    for _ in 0..8 {
+        let mut s = p.q;
+        for j in 0..model.dof() {
+            s[j] += 0.3 * (rng.uniform() - 0.5);
+        }
+        seeds.push(s);
+    }
+    for _ in 0..16 {
+        seeds.push(bx.sample(&mut rng));
+    }
+    let opts = IkOptions { damping: 1e-3, max_step: 0.3, tolerance: 1e-10 };
+    let reached = |sense: f64| {
+        let target_p = p0 + Vec3::new(u[0], u[1], u[2]) * (sense * eps);
+        let target_r = exp_rot(&(Vec3::new(u[3], u[4], u[5]) * (sense * eps))) * r0;
+        seeds.iter().any(|s| inverse_kinematics(model, s, &target_p, &target_r, 300, &opts).error < 1e-9)
+    };
+    Reach { plus: reached(1.0), minus: reached(-1.0) }
+}
