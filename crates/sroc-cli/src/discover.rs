@@ -9,7 +9,9 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::{json, Value};
-use sroc::discover::{describe_direction, discover, frame_text, DirectionCandidate, DiscoverOptions, Discovery, Executor, Found, Stage};
+use sroc::discover::{
+    describe_direction, discover, frame_text, DirectionCandidate, DiscoverOptions, Discovery, Executor, Found, Part, Stage,
+};
 use sroc::model::{FrameId, LostDirection, Measure, SingularityType};
 use sroc_io::robot_file::{catalog_toml, CatalogMeta};
 use std::path::PathBuf;
@@ -139,6 +141,7 @@ fn measure_json(m: &Measure) -> Value {
 fn direction_json(d: &LostDirection) -> Value {
     match d {
         LostDirection::InFrame(v) => json!({"kind": "in-frame", "vector": v.as_slice()}),
+        LostDirection::ScrewInFrame(v) => json!({"kind": "screw-in-frame", "vector": v.as_slice()}),
         LostDirection::TowardControlPoint { from } => json!({"kind": "toward-control-point", "from": frame_json(*from)}),
         LostDirection::LinearBlock { joints } => json!({"kind": "linear-block", "joints": joints}),
         LostDirection::Svd => json!({"kind": "svd"}),
@@ -150,6 +153,13 @@ fn candidate_json(c: &DirectionCandidate) -> Value {
         "direction": direction_json(&c.direction),
         "frame": frame_json(c.frame),
         "text": describe_direction(&c.direction, c.frame),
+        "part": match c.part {
+            Part::Whole => "whole",
+            Part::Rotation => "rotation",
+            Part::Translation => "translation",
+        },
+        "fixed_in_frame": jnum(c.fixed),
+        "exact": c.is_exact(),
         "min_cos": jnum(c.min_cos),
         "mean_cos": jnum(c.mean_cos),
     })
@@ -202,8 +212,9 @@ fn found_json(f: &Found) -> Value {
         "direction_evidence": {
             "text": describe_direction(&d.direction, d.frame),
             "exact": f.direction.exact,
+            "min_cos": jnum(f.direction.chosen_min_cos),
             "best_in_frame": candidate_json(&f.direction.best_in_frame),
-            "candidates": cands.iter().take(8).map(|c| candidate_json(c)).collect::<Vec<_>>(),
+            "candidates": cands.iter().map(|c| candidate_json(c)).collect::<Vec<_>>(),
         },
         "type_evidence": {
             "votes_type_i": f.kind.votes.0,
@@ -222,7 +233,8 @@ fn found_json(f: &Found) -> Value {
             "one_sided": f.boundary.one_sided,
             "both": f.boundary.both,
             "neither": f.boundary.neither,
-            "rule": "boundary when, at most tested locus points, exactly one of x* ± 0.01 u is reachable (IK from 25 seeds)",
+            "outward_reached_by_another_branch": f.boundary.outward_elsewhere,
+            "rule": "boundary when, at most tested locus points, exactly one of x* ± 0.01 u is reachable within the configuration branch (IK seeded within 0.15 rad, solutions within 0.5 rad)",
         },
     })
 }

@@ -505,6 +505,7 @@ impl From<&sroc::model::SingularityDecl> for SingularityDecl {
         };
         let direction = match d.direction {
             LostDirection::InFrame(v) => format!("{:?} in frame {}", v.as_slice(), frame_name(d.frame)),
+            LostDirection::ScrewInFrame(v) => format!("{:?} in frame {} about its origin", v.as_slice(), frame_name(d.frame)),
             LostDirection::TowardControlPoint { from } => format!("toward the control point from frame {}", frame_name(from)),
             LostDirection::LinearBlock { joints } => format!("the translation joints 1..{joints} reach least"),
             LostDirection::Svd => "the last left singular vector".into(),

@@ -342,6 +342,14 @@ pub fn measure_gradient(model: &Model, kin: &Kinematics, d: &SingularityDecl) ->
 pub fn direction_base(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> Vec6 {
     match d.direction {
         LostDirection::InFrame(v) => twist_rotation(&kin.frame(model, d.frame).0) * v,
+        LostDirection::ScrewInFrame(v) => {
+            let (rf, of) = kin.frame(model, d.frame);
+            let (_, p) = kin.point_frame(model, &Point::control_point(model));
+            let w = rf * Vec3::new(v[3], v[4], v[5]);
+            let vp = rf * Vec3::new(v[0], v[1], v[2]) + w.cross(&(p - of));
+            let t = Vec6::new(vp.x, vp.y, vp.z, w.x, w.y, w.z);
+            t / t.norm()
+        }
         LostDirection::TowardControlPoint { from } => {
             let (rf, of) = kin.frame(model, from);
             let (_, p) = kin.point_frame(model, &Point::control_point(model));

@@ -54,6 +54,10 @@ pub(super) fn singularity_decl(c: &Checker, i: usize, all: &[SingularityFile], n
             c.finite(&k("direction.vector"), &vector)?;
             LostDirection::InFrame(Vec6::from(vector))
         }
+        DirectionFile::ScrewInFrame { vector } => {
+            c.finite(&k("direction.vector"), &vector)?;
+            LostDirection::ScrewInFrame(Vec6::from(vector))
+        }
         DirectionFile::TowardControlPoint { from } => LostDirection::TowardControlPoint { from: from.id() },
         DirectionFile::LinearBlock { joints } => LostDirection::LinearBlock { joints },
         DirectionFile::Svd {} => LostDirection::Svd,

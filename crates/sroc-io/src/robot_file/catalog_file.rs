@@ -148,6 +148,7 @@ fn table(d: &SingularityDecl) -> String {
     };
     let direction = match d.direction {
         LostDirection::InFrame(v) => format!("{{ kind = \"in-frame\", vector = [{}] }}", nums(v.as_slice())),
+        LostDirection::ScrewInFrame(v) => format!("{{ kind = \"screw-in-frame\", vector = [{}] }}", nums(v.as_slice())),
         LostDirection::TowardControlPoint { from } => format!("{{ kind = \"toward-control-point\", from = {} }}", frame_toml(from)),
         LostDirection::LinearBlock { joints } => format!("{{ kind = \"linear-block\", joints = {joints} }}"),
         LostDirection::Svd => "{ kind = \"svd\" }".into(),

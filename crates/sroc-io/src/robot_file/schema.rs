@@ -282,6 +282,7 @@ pub(super) enum CoordinateAxis {
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub(super) enum DirectionFile {
     InFrame { vector: [f64; 6] },
+    ScrewInFrame { vector: [f64; 6] },
     TowardControlPoint { from: FrameRef },
     LinearBlock { joints: usize },
     Svd {},

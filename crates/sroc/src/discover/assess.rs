@@ -126,47 +126,59 @@ pub(crate) fn associated_joint(
 /// Reachability of the two senses along the lost direction at one locus point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Reach {
-    /// The pose displaced by `+ε u` was reached.
+    /// The pose displaced by `+ε u` was reached within the branch (a solution within 0.5 rad
+    /// of the point).
     pub plus: bool,
-    /// The pose displaced by `−ε u` was reached.
+    /// The pose displaced by `−ε u` was reached within the branch.
     pub minus: bool,
+    /// `+ε u` was reached by any configuration.
+    pub global_plus: bool,
+    /// `−ε u` was reached by any configuration.
+    pub global_minus: bool,
 }
 
 /// The rotation `exp([ω]×)` (Rodrigues).
 fn exp_rot(w: &Vec3) -> Mat3 {
-    let t = w.norm();
-    if t < 1e-15 {
+    if w.norm() < 1e-15 {
         return Mat3::identity();
     }
     nalgebra::Rotation3::from_scaled_axis(*w).into_inner()
 }
 
 /// Whether the poses `x* ± ε u` (position `p* ± ε u_v`, rotation `exp(±ε [u_ω]×) R*`,
-/// `ε = 0.01`) next to the locus point are reachable: damped least-squares IK
-/// ([`inverse_kinematics`], 300 steps, error < 1e-9) from the point itself, 8 seeds within
-/// 0.15 rad of it and 16 random seeds of the box (`seed` fixes them).
+/// `ε = 0.01`) next to the locus point are reachable by damped least-squares IK
+/// ([`inverse_kinematics`], 400 steps of at most 0.05 rad, error < 1e-9): within the branch
+/// from the point and 8 seeds within 0.05 rad of it, accepting solutions whose joints the locus
+/// depends on are within 0.5 rad of the point's (the self-motion along the locus is free); globally, also from 16 random seeds of the box (`seed` fixes the seeds).
 pub(crate) fn reach(model: &Model, bx: &SampleBox, p: &LocusPoint, seed: u64) -> Reach {
     let kin = forward_kinematics(model, &p.q);
     let (r0, p0) = kin.point_frame(model, &Point::control_point(model));
     let eps = 0.01;
     let u: Vec6 = p.lost;
     let mut rng = SplitMix64::new(seed);
-    let mut seeds = vec![p.q];
+    let mut near = vec![p.q];
     for _ in 0..8 {
         let mut s = p.q;
         for j in 0..model.dof() {
-            s[j] += 0.3 * (rng.uniform() - 0.5);
+            s[j] += 0.1 * (rng.uniform() - 0.5);
         }
-        seeds.push(s);
+        near.push(s);
     }
-    for _ in 0..16 {
-        seeds.push(bx.sample(&mut rng));
-    }
-    let opts = IkOptions { damping: 1e-3, max_step: 0.3, tolerance: 1e-10 };
-    let reached = |sense: f64| {
+    let far: Vec<JVec> = (0..16).map(|_| bx.sample(&mut rng)).collect();
+    let opts = IkOptions { damping: 1e-3, max_step: 0.05, tolerance: 1e-10 };
+    let solve = |sense: f64, s: &JVec| {
         let target_p = p0 + Vec3::new(u[0], u[1], u[2]) * (sense * eps);
         let target_r = exp_rot(&(Vec3::new(u[3], u[4], u[5]) * (sense * eps))) * r0;
-        seeds.iter().any(|s| inverse_kinematics(model, s, &target_p, &target_r, 300, &opts).error < 1e-9)
+        let sol = inverse_kinematics(model, s, &target_p, &target_r, 400, &opts);
+        (sol.error < 1e-9).then_some(sol.q)
     };
-    Reach { plus: reached(1.0), minus: reached(-1.0) }
+    // Within the branch: the joints the locus depends on stay within 0.5 rad (the self-motion
+    // along the locus, e.g. a wrist turning round at wrist lock, is free).
+    let local = |sense: f64| {
+        near.iter()
+            .any(|s| solve(sense, s).is_some_and(|q| (0..model.dof()).all(|j| p.support & (1 << j) == 0 || (q[j] - p.q[j]).abs() <= 0.5)))
+    };
+    let (plus, minus) = (local(1.0), local(-1.0));
+    let global = |sense: f64, here: bool| here || near.iter().chain(&far).any(|s| solve(sense, s).is_some());
+    Reach { plus, minus, global_plus: global(1.0, plus), global_minus: global(-1.0, minus) }
 }

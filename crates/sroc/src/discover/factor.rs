@@ -22,10 +22,6 @@ pub(crate) struct Fitted {
     /// Preference rank (lower first): joint sine, control-point coordinate, link-origin
     /// coordinate, with offset, fitted point, fitted point with offset.
     pub(crate) rank: u32,
-    /// Largest `|s|/|∇s|` over the points (rad).
-    pub(crate) residual: f64,
-    /// Smallest `‖P_N ∇s‖ / ‖∇s‖` over the points (1: `∇s` lies in the normal space).
-    pub(crate) alignment: f64,
     /// How the scale was chosen.
     pub(crate) scale_rule: String,
 }
@@ -98,14 +94,14 @@ fn half_turn(theta: f64) -> f64 {
 ///
 /// A candidate counts when `|s|/|∇s| < 1e-8` rad at every point, `∇s` is non-zero and lies in
 /// the locus' normal space (`‖P_N ∇s‖ ≥ (1 − 1e-6) ‖∇s‖`).
-pub(crate) fn fit(model: &Model, pts: &[LocusPoint], rotational: bool) -> Vec<Fitted> {
+pub(crate) fn fit(model: &Model, pts: &[LocusPoint]) -> Vec<Fitted> {
     let n = model.dof();
     let kins: Vec<Kinematics> = pts.iter().map(|p| forward_kinematics(model, &p.q)).collect();
     let mut out = Vec::new();
     let accept = |measure: Measure, rank: u32, scale_rule: String, out: &mut Vec<Fitted>| {
         let (residual, alignment, gmin) = evaluate(model, pts, &kins, measure);
         if residual < FIT_TOL && alignment > 1.0 - ALIGN_TOL && gmin > 1e-6 {
-            out.push(Fitted { measure, rank, residual, alignment, scale_rule });
+            out.push(Fitted { measure, rank, scale_rule });
         }
     };
     // Joint sines: every joint on which the locus depends whose value is constant modulo π.
@@ -126,12 +122,9 @@ pub(crate) fn fit(model: &Model, pts: &[LocusPoint], rotational: bool) -> Vec<Fi
         if (offset - quarter).abs() < 1e-10 {
             offset = quarter + 0.0;
         }
-        let (scale, rule) = if rotational {
-            (1.0, "1: the lost direction is a rotation, s is the sine of the angle from the locus".to_string())
-        } else {
-            lever_arm(model, &kins, j)
-        };
-        accept(Measure::JointSine { joint: j, offset, scale }, 0, rule, &mut out);
+        // The scale is set with the lost direction ([`joint_sine_scale`]); the fit does not
+        // depend on it.
+        accept(Measure::JointSine { joint: j, offset, scale: 1.0 }, 0, String::new(), &mut out);
     }
     let frames = frames(model);
     let length = "1: s is a length (m)".to_string();
@@ -236,6 +229,16 @@ fn fit_point(model: &Model, kins: &[Kinematics], l: FrameId, f: FrameId, axis: u
     // Clean rounding noise: components below 1e-9 m are zero.
     let clean = |v: f64| if v.abs() < 1e-9 { 0.0 } else { v };
     Some((point.map(clean), clean(offset)))
+}
+
+/// The joint sine's scale `L`: 1 if the lost direction is a rotation (`s` is the sine of the
+/// angle from the locus), else the lever arm ([`lever_arm`]); with the rule as text.
+pub(crate) fn joint_sine_scale(model: &Model, pts: &[LocusPoint], j: usize, rotational: bool) -> (f64, String) {
+    if rotational {
+        return (1.0, "1: the lost direction is a rotation, s is the sine of the angle from the locus".to_string());
+    }
+    let kins: Vec<Kinematics> = pts.iter().map(|p| forward_kinematics(model, &p.q)).collect();
+    lever_arm(model, &kins, j)
 }
 
 /// The joint sine's length scale for a translational lost direction: the distance from axis

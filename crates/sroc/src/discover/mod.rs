@@ -45,8 +45,9 @@
 //!    motion turns the lost direction and that takes the largest part in the null motion
 //!    (`‖P_ker e_j‖`), for type I the joint taking the largest part in the null motion;
 //!    **boundary**: at locus points `q*`, whether exactly one of the poses `x* ± 0.01 u` is
-//!    reachable (damped least-squares IK from 25 seeds): outward motion along the lost
-//!    direction impossible.
+//!    reachable within the configuration branch (damped least-squares IK from seeds within
+//!    0.05 rad; solutions whose joints the locus depends on are within 0.5 rad of `q*`'s):
+//!    outward motion along the lost direction impossible. Whether another branch reaches the outward pose is reported too.
 //! 10. **Coverage**: fresh locus points (from new samples) explained by the catalog found.
 //!
 //! Codimension-2 loci (a redundant arm's) have no sign-changing scalar factor of these kinds;
@@ -286,6 +287,9 @@ pub struct DirectionReport {
     /// Whether the chosen direction matches the SVD's lost direction exactly on the locus (a
     /// physical direction); false when it fell back to the SVD.
     pub exact: bool,
+    /// `min |dᵀu|` of the chosen direction over the locus points (1 for the SVD's): how far
+    /// from the range of `J` it stays (the collapsed task's conditioning scales with it).
+    pub chosen_min_cos: f64,
     /// The best vector fixed in a frame (the frame the lost direction varies least in).
     pub best_in_frame: DirectionCandidate,
     /// Every candidate scored.
@@ -314,7 +318,9 @@ pub struct JointReport {
     pub rule: String,
 }
 
-/// The boundary test's evidence.
+/// The boundary test's evidence: at locus points, whether `x* ± 0.01 u` are reachable by a
+/// configuration of the point's branch (the joints the locus depends on within 0.5 rad), and
+/// by any configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BoundaryReport {
     /// Locus points tested.
@@ -325,6 +331,10 @@ pub struct BoundaryReport {
     pub both: usize,
     /// Points where neither was (inconclusive).
     pub neither: usize,
+    /// Of the one-sided points, those where another configuration (IK from random seeds, any
+    /// branch) reaches the outward pose: the locus bounds the workspace of its configuration
+    /// branch, not the whole workspace.
+    pub outward_elsewhere: usize,
 }
 
 /// One identified singularity: the catalog declaration and its evidence.
@@ -456,6 +466,11 @@ pub fn describe_direction(d: &LostDirection, frame: FrameId) -> String {
             let parts: Vec<String> = (0..6).filter(|k| v[*k] != 0.0).map(|k| format!("{} {}", sig(v[k]), names[k])).collect();
             format!("[{}] in frame {}", parts.join(" + "), frame_text(frame))
         }
+        LostDirection::ScrewInFrame(v) => {
+            let names = ["vx", "vy", "vz", "wx", "wy", "wz"];
+            let parts: Vec<String> = (0..6).filter(|k| v[*k] != 0.0).map(|k| format!("{} {}", sig(v[k]), names[k])).collect();
+            format!("[{}] about the origin of frame {}", parts.join(" + "), frame_text(frame))
+        }
         LostDirection::TowardControlPoint { from } => format!("toward the control point from frame {}", frame_text(*from)),
         LostDirection::LinearBlock { joints } => format!("the translation joints 1–{joints} reach least"),
         LostDirection::Svd => "the SVD's last left singular vector".into(),
@@ -518,35 +533,28 @@ pub fn discover(model: &Model, opts: &DiscoverOptions, exec: &impl Executor) -> 
     groups.sort_by(|a, b| b.1.len().cmp(&a.1.len()).then(a.0.cmp(&b.0)));
 
     #[allow(clippy::type_complexity)]
-    let mut found: Vec<(SingularityDecl, LocusSummary, FactorReport, Vec<LocusPoint>, (DirectionCandidate, Vec<DirectionCandidate>))> =
-        Vec::new();
+    let mut found: Vec<(SingularityDecl, LocusSummary, FactorReport, Vec<LocusPoint>, Vec<LocusPoint>)> = Vec::new();
     let mut unidentified = Vec::new();
     for (gi, ((codim, support), pts)) in groups.iter().enumerate() {
         let pts: Vec<LocusPoint> = pts.iter().filter(|p| !found.iter().any(|(d, ..)| explains(model, d, &p.q))).copied().collect();
         if pts.len() < opts.min_points {
             continue;
         }
-        let dir_pts = spread(&pts, 64);
-        let (dir, dir_all) = direction::choose(model, &dir_pts, FrameId::Base);
-        let rotational = match (dir.direction, dir.part) {
-            (LostDirection::InFrame(_), direction::Part::Rotation) => true,
-            (LostDirection::InFrame(_), direction::Part::Translation) => false,
-            (LostDirection::InFrame(v), _) => v.fixed_rows::<3>(3).norm() > v.fixed_rows::<3>(0).norm(),
-            (LostDirection::LinearBlock { .. } | LostDirection::TowardControlPoint { .. }, _) => false,
-            _ => {
-                pts.iter().map(|p| p.lost.fixed_rows::<3>(3).norm_squared()).sum::<f64>()
-                    > pts.iter().map(|p| p.lost.fixed_rows::<3>(0).norm_squared()).sum::<f64>()
-            }
-        };
-        let summary = LocusSummary {
+        // Directions are scored at points away from other loci (the next singular value at
+        // least half the typical σ_min), where the lost direction is this locus' own.
+        let clean: Vec<LocusPoint> = pts.iter().filter(|p| p.sigma_next >= 0.5 * typical_sigma).copied().collect();
+        let dir_pts = spread(if clean.len() >= 8 { &clean } else { &pts }, 64);
+        let mut summary = LocusSummary {
             codim: *codim,
             joints: (0..model.dof()).filter(|j| support & (1 << j) != 0).collect(),
             points: pts.len(),
-            rotational,
+            rotational: false,
         };
         let fit_pts = spread(&pts, 64);
-        let fits = factor::fit(model, &fit_pts, rotational);
+        let fits = factor::fit(model, &fit_pts);
         if *codim != 1 {
+            let (dir, dir_all) = direction::choose(model, &dir_pts, None, false);
+            summary.rotational = direction::is_rotational(&dir, &dir_pts);
             let best_direction = if dir.is_exact() { dir } else { direction::best_in_frame(&dir_all).unwrap_or(dir) };
             unidentified.push(Unidentified {
                 locus: summary,
@@ -599,24 +607,7 @@ pub fn discover(model: &Model, opts: &DiscoverOptions, exec: &impl Executor) -> 
                     alternatives,
                     verification,
                 };
-                let factor_frame = match f.measure {
-                    Measure::JointSine { joint: 0, .. } => FrameId::Base,
-                    Measure::JointSine { joint, .. } => FrameId::Link(joint),
-                    Measure::PointCoordinate { frame, .. } | Measure::LinkPointCoordinate { frame, .. } => frame,
-                    _ => FrameId::Base,
-                };
-                let dir = match dir.direction {
-                    LostDirection::InFrame(_) => dir,
-                    _ => DirectionCandidate { frame: factor_frame, ..dir },
-                };
-                let dir_all = dir_all
-                    .iter()
-                    .map(|c| match c.direction {
-                        LostDirection::InFrame(_) => *c,
-                        _ => DirectionCandidate { frame: factor_frame, ..*c },
-                    })
-                    .collect();
-                found.push((decl, summary, report, pts, (dir, dir_all)));
+                found.push((decl, summary, report, pts, dir_pts));
             }
             None => unidentified.push(Unidentified {
                 locus: summary,
@@ -626,7 +617,14 @@ pub fn discover(model: &Model, opts: &DiscoverOptions, exec: &impl Executor) -> 
                     format!("every fitted factor failed verification: {}", rejected.join("; "))
                 },
                 conditions: Vec::new(),
-                best_direction: if dir.is_exact() { dir } else { direction::best_in_frame(&dir_all).unwrap_or(dir) },
+                best_direction: {
+                    let (dir, dir_all) = direction::choose(model, &dir_pts, None, false);
+                    if dir.is_exact() {
+                        dir
+                    } else {
+                        direction::best_in_frame(&dir_all).unwrap_or(dir)
+                    }
+                },
             }),
         }
         if found.len() == MAX_SINGULARITIES {
@@ -635,14 +633,14 @@ pub fn discover(model: &Model, opts: &DiscoverOptions, exec: &impl Executor) -> 
     }
 
     let mut singularities = Vec::new();
-    for (gi, (probe_decl, locus, factor_report, pts, dir)) in found.into_iter().enumerate() {
-        singularities.push(identify(model, &bx, opts, typical_sigma, gi, probe_decl, locus, factor_report, &pts, dir, exec));
+    for (gi, (probe_decl, locus, factor_report, pts, dir_pts)) in found.into_iter().enumerate() {
+        singularities.push(identify(model, &bx, opts, typical_sigma, gi, probe_decl, locus, factor_report, &pts, &dir_pts, exec));
     }
     singularities.sort_by_key(|f| {
         let j = &f.locus.joints;
         (j.last().copied().unwrap_or(0), j.len(), j.first().copied().unwrap_or(0))
     });
-    name_all(&mut singularities);
+    name_all(&mut singularities, model.dof());
     for (name, t) in &opts.thresholds {
         match singularities.iter_mut().find(|f| &f.decl.name == name) {
             Some(f) => {
@@ -700,7 +698,10 @@ fn verify(model: &Model, bx: &SampleBox, d: &SingularityDecl, count: usize, seed
     v
 }
 
-/// Threshold, direction, type, associated joint and boundary flag of a verified factor.
+/// Type, lost direction, scale, threshold, associated joint and boundary flag of a verified
+/// factor, in that order: the type test needs only the factor; a type II direction must be one
+/// the null motion turns; the scale depends on whether the direction is a rotation; the
+/// threshold is in the units of the scaled factor.
 #[allow(clippy::too_many_arguments)]
 fn identify(
     model: &Model,
@@ -709,13 +710,32 @@ fn identify(
     typical_sigma: f64,
     gi: usize,
     probe_decl: SingularityDecl,
-    locus: LocusSummary,
-    factor_report: FactorReport,
+    mut locus: LocusSummary,
+    mut factor_report: FactorReport,
     pts: &[LocusPoint],
-    (chosen, candidates): (DirectionCandidate, Vec<DirectionCandidate>),
+    clean_pts: &[LocusPoint],
     exec: &impl Executor,
 ) -> Found {
     let support = locus.joints.iter().fold(0u32, |a, j| a | 1 << j);
+    // Type, at points away from other loci (the next singular value at least half the typical
+    // σ_min: near another locus the null motion is dominated by that locus' compensation).
+    let type_pts = spread(clean_pts, 48);
+    let (vi, vii, mut esc, _) = assess::types(model, &probe_decl, &type_pts);
+    let kind_found = if vi >= vii { SingularityType::I } else { SingularityType::II };
+    // Direction, given the factor and the type.
+    let (chosen, candidates) = direction::choose(model, clean_pts, Some(&probe_decl.measure), kind_found == SingularityType::II);
+    locus.rotational = direction::is_rotational(&chosen, clean_pts);
+    // Scale: an angle for a rotation, a length otherwise.
+    let measure = match probe_decl.measure {
+        Measure::JointSine { joint, offset, .. } => {
+            let (scale, rule) = factor::joint_sine_scale(model, pts, joint, locus.rotational);
+            factor_report.scale_rule = rule;
+            Measure::JointSine { joint, offset, scale }
+        }
+        m => m,
+    };
+    factor_report.description = describe_measure(&measure);
+    let probe_decl = SingularityDecl { measure, ..probe_decl };
     // Threshold: where σ_min reaches f σ̄ walking off the locus along ±∇s.
     let target = opts.threshold_fraction * typical_sigma;
     let mut cross = Vec::new();
@@ -741,16 +761,11 @@ fn identify(
         range,
         overridden: false,
     };
-    // Direction (chosen with the factor).
     let best_in_frame = direction::best_in_frame(&candidates).unwrap_or(chosen);
     let exact = chosen.is_exact();
-    let mut decl = SingularityDecl { threshold: value, frame: chosen.frame, direction: chosen.direction, ..probe_decl };
-    // Type, at points away from other loci (the next singular value at least half the typical
-    // σ_min: near another locus the null motion is dominated by that locus' compensation).
-    let clean: Vec<LocusPoint> = pts.iter().filter(|p| p.sigma_next >= 0.5 * typical_sigma).copied().collect();
-    let type_pts = spread(if clean.len() >= 8 { &clean } else { pts }, 48);
-    let (vi, vii, mut esc, mut turn) = assess::types(model, &decl, &type_pts);
-    decl.kind = if vi >= vii { SingularityType::I } else { SingularityType::II };
+    let mut decl = SingularityDecl { threshold: value, frame: chosen.frame, direction: chosen.direction, kind: kind_found, ..probe_decl };
+    // The turn rates of the chosen direction under the null motions.
+    let (_, _, _, mut turn) = assess::types(model, &decl, &type_pts);
     let e_lo = esc.iter().copied().fold(f64::INFINITY, f64::min);
     let e_hi = esc.iter().copied().fold(0.0, f64::max);
     let kind = TypeReport { votes: (vi, vii), escape: (e_lo, assess::median(&mut esc), e_hi), turn: assess::median(&mut turn) };
@@ -762,16 +777,21 @@ fn identify(
         SingularityType::I => "type I: among the joints whose motion changes s or turns the lost direction, the one taking the largest part in the null motion",
     };
     // Boundary.
-    let bpts = spread(pts, opts.boundary_points);
+    let bpts = spread(clean_pts, opts.boundary_points);
     let seeds: Vec<(LocusPoint, u64)> =
         bpts.iter().enumerate().map(|(k, p)| (*p, opts.seed ^ (0xB0B0_0000 + (gi as u64) * 1000 + k as u64))).collect();
     let reach = exec.map(Stage::Boundary, &seeds, &|(p, s): &(LocusPoint, u64)| assess::reach(model, bx, p, *s));
-    let mut boundary = BoundaryReport { tested: reach.len(), one_sided: 0, both: 0, neither: 0 };
+    let mut boundary = BoundaryReport { tested: reach.len(), one_sided: 0, both: 0, neither: 0, outward_elsewhere: 0 };
     for r in &reach {
         match (r.plus, r.minus) {
             (true, true) => boundary.both += 1,
             (false, false) => boundary.neither += 1,
-            _ => boundary.one_sided += 1,
+            _ => {
+                boundary.one_sided += 1;
+                if r.global_plus && r.global_minus {
+                    boundary.outward_elsewhere += 1;
+                }
+            }
         }
     }
     decl.boundary = 2 * boundary.one_sided > boundary.tested;
@@ -780,21 +800,21 @@ fn identify(
         locus,
         factor: factor_report,
         threshold,
-        direction: DirectionReport { exact, best_in_frame, candidates },
+        direction: DirectionReport { exact, chosen_min_cos: chosen.min_cos, best_in_frame, candidates },
         kind,
         joint: JointReport { null_weight, turn_rate, rule: rule.into() },
         boundary,
     }
 }
 
-/// Names: `wrist` (a joint sine with a rotational lost direction), `elbow` (a joint sine with a
-/// translational one), `shoulder` (a coordinate), else `singularity`; repeated names get
-/// `-2`, `-3`, ….
-fn name_all(found: &mut [Found]) {
+/// Names: `wrist` (a joint sine on one of the last three joints of an arm of six or more),
+/// `elbow` (another joint sine), `shoulder` (a coordinate), else `singularity`; repeated names
+/// get `-2`, `-3`, ….
+fn name_all(found: &mut [Found], n: usize) {
     let mut used: Vec<String> = Vec::new();
     for f in found.iter_mut() {
         let base = match f.decl.measure {
-            Measure::JointSine { .. } if f.locus.rotational => "wrist",
+            Measure::JointSine { joint, .. } if n >= 6 && joint + 3 >= n => "wrist",
             Measure::JointSine { .. } => "elbow",
             Measure::PointCoordinate { .. } | Measure::LinkPointCoordinate { .. } => "shoulder",
             _ => "singularity",

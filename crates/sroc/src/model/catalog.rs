@@ -82,6 +82,12 @@ pub enum LostDirection {
     /// A fixed unit `[v; ω]` 6-vector expressed in the singular frame (wrist lock: rotation about
     /// `x4` = `[0,0,0,1,0,0]` in frame 4; head lock: translation along `y1`).
     InFrame(Vec6),
+    /// A unit twist `[v; ω]` fixed in the singular frame and referred to the frame's origin `o`
+    /// (`v` is the velocity of the point at `o`): at the control point `p` it is
+    /// `[R v + R ω × (p − o); R ω]`, normalised. A lost rotation about a point fixed in a link
+    /// (the wrist centre) when the control point is elsewhere (a tool frame), as
+    /// `sroc discover` finds it on the Jaco2.
+    ScrewInFrame(Vec6),
     /// Translation along the line from the origin of `from` to the control point, with its
     /// component along `from`'s z axis removed (the planar arm's radial direction).
     TowardControlPoint {
@@ -170,7 +176,7 @@ pub(crate) fn validate(decls: &[SingularityDecl], n: usize) -> Result<(), ModelE
             Measure::TaskDeterminant | Measure::SigmaMin => {}
         }
         match d.direction {
-            LostDirection::InFrame(v) => {
+            LostDirection::InFrame(v) | LostDirection::ScrewInFrame(v) => {
                 check_finite(f(SingularityField::DirectionVector), v.as_slice())?;
                 if (v.norm() - 1.0).abs() > 1e-9 {
                     return Err(invalid(f(SingularityField::DirectionVector), format!("a unit 6-vector, got norm {}", v.norm())));
