@@ -266,6 +266,10 @@ fn report_json(d: &Discovery, seconds: f64, out: &str) -> Value {
             "locus": {"codim": u.locus.codim, "joints": u.locus.joints.iter().map(|j| j + 1).collect::<Vec<_>>(), "points": u.locus.points, "rotational": u.locus.rotational},
             "reason": u.reason,
             "conditions": u.conditions,
+            "conditions_verified": u.verification.map(|v| json!({
+                "tried": v.tried, "projected": v.projected, "singular": v.singular, "regular": v.regular,
+                "max_relative_sigma": jnum(v.max_relative_sigma),
+            })),
             "best_direction": candidate_json(&u.best_direction),
         })).collect::<Vec<_>>(),
     })
@@ -341,10 +345,10 @@ fn report_markdown(d: &Discovery, seconds: f64, out: &str) -> String {
     }
     if !d.unidentified.is_empty() {
         s.push_str("Loci without a catalog entry:\n\n");
-        s.push_str("| codim | joints | points | lost direction | reason | conditions vanishing on it |\n|---|---|---|---|---|---|\n");
+        s.push_str("| codim | joints | points | lost direction | reason | independent conditions vanishing on it | their common zero set singular (of projected) |\n|---|---|---|---|---|---|---|\n");
         for u in &d.unidentified {
             s.push_str(&format!(
-                "| {} | {} | {} | {} (best fixed frame: {}, min cos {}) | {} | {} |\n",
+                "| {} | {} | {} | {} (best fixed frame: {}, min cos {}) | {} | {} | {} |\n",
                 u.locus.codim,
                 joints_text(&u.locus.joints),
                 u.locus.points,
@@ -352,7 +356,17 @@ fn report_markdown(d: &Discovery, seconds: f64, out: &str) -> String {
                 describe_direction(&u.best_direction.direction, u.best_direction.frame),
                 num(u.best_direction.min_cos, 3),
                 u.reason,
-                if u.conditions.is_empty() { "-".to_string() } else { u.conditions.join("; ") },
+                if u.conditions.is_empty() {
+                    "-".to_string()
+                } else if u.conditions.len() < u.locus.codim {
+                    format!("{}; the other is of no catalog kind", u.conditions.join("; "))
+                } else {
+                    u.conditions.join("; ")
+                },
+                match u.verification {
+                    Some(v) => format!("{} of {} ({} regular)", v.singular, v.projected, v.regular),
+                    None => "-".into(),
+                },
             ));
         }
         s.push('\n');

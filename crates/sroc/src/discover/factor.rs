@@ -176,6 +176,36 @@ pub(crate) fn fit(model: &Model, pts: &[LocusPoint]) -> Vec<Fitted> {
     out
 }
 
+/// Of the conditions `fits` (each vanishing on a codimension-2 locus), a most-preferred pair
+/// whose gradients span the locus' normal space (the mean `|sin|` of the angle between their
+/// gradients projected onto it at least 0.1 over the points); a single condition if no other
+/// is independent of it.
+pub(crate) fn independent(model: &Model, pts: &[LocusPoint], fits: &[Fitted]) -> Vec<Fitted> {
+    let kins: Vec<Kinematics> = pts.iter().map(|p| forward_kinematics(model, &p.q)).collect();
+    let planar = |m: Measure| -> Vec<[f64; 2]> {
+        let d = probe(m);
+        pts.iter()
+            .zip(&kins)
+            .map(|(p, kin)| {
+                let g = measure_gradient(model, kin, &d);
+                let a = [p.normal[0].dot(&g), p.normal[1].dot(&g)];
+                let n = (a[0] * a[0] + a[1] * a[1]).sqrt().max(f64::MIN_POSITIVE);
+                [a[0] / n, a[1] / n]
+            })
+            .collect()
+    };
+    let Some(first) = fits.first() else { return Vec::new() };
+    let a = planar(first.measure);
+    for f in &fits[1..] {
+        let b = planar(f.measure);
+        let sin = a.iter().zip(&b).map(|(x, y)| (x[0] * y[1] - x[1] * y[0]).abs()).sum::<f64>() / a.len().max(1) as f64;
+        if sin >= 0.1 {
+            return vec![first.clone(), f.clone()];
+        }
+    }
+    vec![first.clone()]
+}
+
 /// Coordinates `e_aᵀ ᶠRᵀ (p − o_f)` at each point, `p` the control point (`None`) or the origin
 /// of frame `l`.
 fn coordinate_values(model: &Model, kins: &[Kinematics], l: Option<FrameId>, f: FrameId, axis: usize) -> Vec<f64> {
@@ -273,23 +303,35 @@ fn lever_arm(model: &Model, kins: &[Kinematics], j: usize) -> (f64, String) {
     (1.0, format!("1: no point keeps a constant distance from axis {} on the locus", j + 1))
 }
 
-/// Projects `q0` onto the zero set `s = 0` by Newton's method along `∇s`
-/// (`q ← q − s ∇s/|∇s|²`, at most 0.25 rad per joint per step, 40 steps); `None` if it does not
-/// reach `|s|/|∇s| < 1e-13`.
-pub(crate) fn project(model: &Model, d: &SingularityDecl, q0: &JVec) -> Option<JVec> {
+/// Projects `q0` onto the common zero set of the factors `ds` (one, or two for a
+/// codimension-2 locus) by Gauss–Newton, `δq = −G⁺ s` with the rows `G_k = ∇s_k` (for one
+/// factor `q ← q − s ∇s/|∇s|²`), at most 0.25 rad per joint per step, 40 steps; `None` if it
+/// does not reach `max_k |s_k|/|∇s_k| < 1e-13`.
+pub(crate) fn project(model: &Model, ds: &[SingularityDecl], q0: &JVec) -> Option<JVec> {
     let mut q = *q0;
+    let k = ds.len().min(2);
     for _ in 0..40 {
         let kin = forward_kinematics(model, &q);
-        let s = measure_value(model, &kin, d);
-        let g = measure_gradient(model, &kin, d);
-        let g2 = g.norm_squared();
-        if !(g2 > 1e-24) {
+        let s: Vec<f64> = ds[..k].iter().map(|d| measure_value(model, &kin, d)).collect();
+        let g: Vec<JVec> = ds[..k].iter().map(|d| measure_gradient(model, &kin, d)).collect();
+        if g.iter().any(|g| !(g.norm_squared() > 1e-24)) {
             return None;
         }
-        if s.abs() / g2.sqrt() < 1e-13 {
+        if s.iter().zip(&g).all(|(s, g)| s.abs() / g.norm() < 1e-13) {
             return Some(q);
         }
-        let mut step = g * (-s / g2);
+        // Minimum-norm solution of G δq = −s through the k × k Gram matrix.
+        let mut step = if k == 1 {
+            g[0] * (-s[0] / g[0].norm_squared())
+        } else {
+            let (a, b, c) = (g[0].dot(&g[0]), g[0].dot(&g[1]), g[1].dot(&g[1]));
+            let det = a * c - b * b;
+            if !(det > 1e-12 * a * c) {
+                return None;
+            }
+            let (l0, l1) = ((-s[0] * c + s[1] * b) / det, (-s[1] * a + s[0] * b) / det);
+            g[0] * l0 + g[1] * l1
+        };
         let big = step.amax();
         if big > 0.25 {
             step *= 0.25 / big;

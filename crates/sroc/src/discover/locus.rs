@@ -176,9 +176,11 @@ fn min_index(m: usize, n: usize) -> usize {
 }
 
 /// Converges from `q0` onto the singular locus by Newton's method on the smallest singular
-/// value, `q ← q − σ_min ∇σ_min / |∇σ_min|²` (at most 0.25 rad per joint per step; the
-/// analytic gradient [`singular_value_gradient`]); converged when
-/// `σ_min ≤ 1e-13 σ_max`. Returns the point with its local analysis ([`analyse`]).
+/// value: `q ← q − σ_min ∇σ_min / |∇σ_min|²` for a square Jacobian (the analytic gradient
+/// [`singular_value_gradient`]), generally the Gauss–Newton step `δq = −N⁺ [σ_min, 0, …]ᵀ` with
+/// the rows `N_r = uᵀ (∂J/∂q) v_r` over the singular vector of `σ_min` and the null motions
+/// (at most 0.25 rad per joint per step); converged when `σ_min ≤ 1e-13 σ_max`. Returns the
+/// point with its local analysis ([`analyse`]).
 ///
 /// ```
 /// use sroc::discover::{converge, SampleBox, SplitMix64};
@@ -208,13 +210,29 @@ pub fn converge(model: &Model, bx: &SampleBox, q0: &JVec, iterations: usize) -> 
             break;
         }
         let u = ms.task.unpack(&ms.svd.u.column(k).into_owned());
-        let v = ms.svd.v.column(k).into_owned();
-        let g = singular_value_gradient(model, &kin, &u, &v);
-        let g2 = g.norm_squared();
-        if !(g2 > 1e-24) {
+        // Gauss–Newton on the reduced matrix uᵀ J [v_k … v_{n−1}] = [σ, 0, …]: its derivative
+        // rows N_r = uᵀ (∂J/∂q) v_r; the minimum-norm step with N δq = −[σ, 0, …] lands on the
+        // locus to first order, whatever its codimension (for a square Jacobian this is the
+        // Newton step −σ ∇σ/|∇σ|²).
+        let rows = (n - k).min(3);
+        let mut nm = Jac::zeros();
+        for r in 0..rows {
+            let g = singular_value_gradient(model, &kin, &u, &ms.svd.v.column(k + r).into_owned());
+            for c in 0..n {
+                nm[(r, c)] = g[c];
+            }
+        }
+        let ns = svd(&nm, rows, n);
+        if !(ns.sigma[0] > 1e-12) {
             break;
         }
-        let mut step = g * (-sigma / g2);
+        // δq = −N⁺ [σ, 0, …]ᵀ = −Σ_c v_c (u_cᵀ e_0 σ) / σ_c.
+        let mut step = JVec::zeros();
+        for c in 0..rows.min(n) {
+            if ns.sigma[c] > 1e-9 * ns.sigma[0] {
+                step -= ns.v.column(c) * (ns.u[(0, c)] * sigma / ns.sigma[c]);
+            }
+        }
         let big = step.amax();
         if big > 0.25 {
             step *= 0.25 / big;

@@ -366,8 +366,14 @@ pub struct Unidentified {
     /// Why no entry was written.
     pub reason: String,
     /// Simple conditions (catalog measure kinds) that vanish on every point of the group, as
-    /// text (for a codimension-2 locus: the equations whose intersection it is).
+    /// text: for a codimension-2 locus, two independent equations whose intersection it is (or
+    /// the one found).
     pub conditions: Vec<String>,
+    /// The same conditions as measures.
+    pub condition_measures: Vec<Measure>,
+    /// When as many independent conditions as the codimension were found: fresh samples
+    /// projected onto their common zero set, and `σ_min` there.
+    pub verification: Option<Verification>,
     /// The best vector fixed in a frame for its lost direction.
     pub best_direction: DirectionCandidate,
 }
@@ -556,12 +562,20 @@ pub fn discover(model: &Model, opts: &DiscoverOptions, exec: &impl Executor) -> 
             let (dir, dir_all) = direction::choose(model, &dir_pts, None, false);
             summary.rotational = direction::is_rotational(&dir, &dir_pts);
             let best_direction = if dir.is_exact() { dir } else { direction::best_in_frame(&dir_all).unwrap_or(dir) };
+            // Two independent conditions: verify that their common zero set is singular.
+            let ind = factor::independent(model, &fit_pts, &fits);
+            let verification = (ind.len() == *codim).then(|| {
+                let ds: Vec<SingularityDecl> = ind.iter().map(|f| factor::probe(f.measure)).collect();
+                verify(model, &bx, &ds, opts.verify_samples, opts.seed ^ (0xA5A5_0000 + gi as u64), exec)
+            });
             unidentified.push(Unidentified {
                 locus: summary,
                 reason: format!(
                     "codimension {codim}: the singular set is where {codim} independent conditions hold, so no sign-changing scalar factor of the catalog's kinds vanishes exactly on it"
                 ),
-                conditions: fits.iter().take(6).map(|f| describe_measure(&f.measure)).collect(),
+                conditions: ind.iter().map(|f| describe_measure(&f.measure)).collect(),
+                condition_measures: ind.iter().map(|f| f.measure).collect(),
+                verification,
                 best_direction,
             });
             continue;
@@ -577,7 +591,7 @@ pub fn discover(model: &Model, opts: &DiscoverOptions, exec: &impl Executor) -> 
                 rejected.push(format!("{} (fails on the full group: residual {residual:.1e})", describe_measure(&f.measure)));
                 continue;
             }
-            let v = verify(model, &bx, &d, opts.verify_samples, opts.seed ^ (0xA5A5_0000 + gi as u64), exec);
+            let v = verify(model, &bx, std::slice::from_ref(&d), opts.verify_samples, opts.seed ^ (0xA5A5_0000 + gi as u64), exec);
             if v.regular > 0 || v.singular == 0 {
                 rejected.push(format!(
                     "{} (vanishes where the arm is regular: {} of {} projections)",
@@ -617,6 +631,8 @@ pub fn discover(model: &Model, opts: &DiscoverOptions, exec: &impl Executor) -> 
                     format!("every fitted factor failed verification: {}", rejected.join("; "))
                 },
                 conditions: Vec::new(),
+                condition_measures: Vec::new(),
+                verification: None,
                 best_direction: {
                     let (dir, dir_all) = direction::choose(model, &dir_pts, None, false);
                     if dir.is_exact() {
@@ -675,8 +691,9 @@ pub fn discover(model: &Model, opts: &DiscoverOptions, exec: &impl Executor) -> 
     })
 }
 
-/// Projects `count` fresh samples (from `seed`) onto `s = 0` and classifies `σ_min` there.
-fn verify(model: &Model, bx: &SampleBox, d: &SingularityDecl, count: usize, seed: u64, exec: &impl Executor) -> Verification {
+/// Projects `count` fresh samples (from `seed`) onto the common zero set of the factors `d`
+/// and classifies `σ_min` there.
+fn verify(model: &Model, bx: &SampleBox, d: &[SingularityDecl], count: usize, seed: u64, exec: &impl Executor) -> Verification {
     let mut rng = SplitMix64::new(seed);
     let qs: Vec<JVec> = (0..count).map(|_| bx.sample(&mut rng)).collect();
     let res = exec.map(Stage::Verify, &qs, &|q: &JVec| {
