@@ -296,7 +296,9 @@ fn lever_arm(model: &Model, kins: &[Kinematics], j: usize) -> (f64, String) {
             .collect();
         let (lo, hi) = d.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), x| (lo.min(*x), hi.max(*x)));
         if lo > 1e-6 && hi - lo <= 1e-9 * hi {
+            // The mean, to 12 significant digits (rounding noise removed).
             let mean = d.iter().sum::<f64>() / d.len() as f64;
+            let mean = format!("{mean:.11e}").parse().unwrap_or(mean);
             return (mean, format!("the distance from axis {} to {what} (m): s is a length", j + 1));
         }
     }
