@@ -150,8 +150,19 @@ fn simulate_writes_csv_summary_and_plots() {
 #[test]
 fn simulate_prints_text_and_reports_divergence_with_exit_0() {
     let dir = tmp("diverge");
-    // Far too stiff for a 50 Hz loop, unsaturated: blows up within a few ticks.
+    // Far too stiff for a 50 Hz loop, on an arm whose torque limits are out of reach (so that
+    // the controllers' command bound cannot save it): blows up within a few ticks.
+    let robot = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/planar3.toml")).unwrap();
+    let robot: String = robot
+        .lines()
+        .map(|l| if l.starts_with("limits") { "limits = { torque = 1e12 }".to_string() } else { l.to_string() })
+        .collect::<Vec<_>>()
+        .join("\n");
+    write(&dir, "arm.toml", &robot);
     let text = short_scenario()
+        .replace("robot = \"puma560\"", "robot = \"arm.toml\"")
+        .replace("pose = \"qz\"", "q = [0.3, 0.9, 0.6]")
+        .replace("frame = \"start:4\"", "frame = \"base\"")
         .replace("control_dt = 0.001", "control_dt = 0.02")
         .replace("name = \"sr-osc\"", "name = \"osc-dls\"\nkp = 100000.0\nkv = 600.0")
         + "\n[plant]\nsaturation = \"none\"\n";

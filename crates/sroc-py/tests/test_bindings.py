@@ -152,7 +152,7 @@ def test_controller_options_map_onto_the_core_spec():
             elif key not in ("kp", "kv"):
                 with pytest.raises(sroc.OptionsError, match=key):
                     cls(r, **{key: -1.0})
-    assert "null_gain=25" in sroc.SrOsc.__doc__ and "preview=0.3" in sroc.SrOsc.__doc__
+    assert "null_gain=400" in sroc.SrOsc.__doc__ and "preview=0.3" in sroc.SrOsc.__doc__
     assert "lambda=0.05" in sroc.OscDls.__doc__ and "null_gain" not in sroc.OscDls.__doc__
     with pytest.raises(sroc.OptionsError, match=r"kp/kv"):
         sroc.SrOsc(r, kv=[40, 40, 40, 40, 40, 0])

@@ -26,7 +26,7 @@ def test_mujoco_plant_reproduces_sroc_simulate(path, controller, sroc_bin, tmp_p
     mjcf = None
     if "ur5" in path.name:  # the UR5 through the command-line export, as the README shows
         mjcf = tmp_path / "ur5.xml"
-        subprocess.run([str(sroc_bin), "export", "mjcf", "--robot", str(ROOT / "robots/urdf/ur5_robot.urdf"), "--out", str(mjcf)], check=True)
+        subprocess.run([str(sroc_bin), "export", "mjcf", "--robot", str(ROOT / "robots/ur5_robot.urdf"), "--out", str(mjcf)], check=True)
     summary, ts, _ = closed_loop.run(path, controller, mjcf)
     ref, ts_ref = sroc.simulate(path, controller)
     assert len(ts["t"]) == len(ts_ref["t"]) == sroc.Scenario.load(path).ticks + 1

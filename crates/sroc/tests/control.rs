@@ -102,8 +102,12 @@ fn outside_regions_the_commanded_acceleration_is_achieved() {
     for mut c in cs {
         let out = c.tick(&p, &st, &r);
         assert_eq!(out.diagnostics.removed, 0, "{}", c.name());
+        // Exactly the commanded acceleration, scaled along itself if the torque limits need it.
+        let alpha = out.diagnostics.task_scale;
+        assert!(alpha > 0.0 && alpha <= 1.0, "{}: task scale {alpha}", c.name());
         let a = task_accel(&p, &st, &out.command);
-        assert!((a - td.xdd_star()).norm() < 1e-9 * td.xdd_star().norm(), "{}: {a} vs {}", c.name(), td.xdd_star());
+        let want = td.xdd_star() * alpha;
+        assert!((a - want).norm() < 1e-9 * want.norm(), "{}: {a} vs {want}", c.name());
     }
 }
 
@@ -131,7 +135,7 @@ fn inside_regions_retained_directions_are_exact_and_null_command_is_invisible() 
         for out in [&with, &without] {
             let a = task_accel(&p, &st, &out.command);
             let got = (st6 * a).rows(0, rr).into_owned();
-            let want = (st6 * td.xdd_star()).rows(0, rr).into_owned();
+            let want = (st6 * td.xdd_star() * out.diagnostics.task_scale).rows(0, rr).into_owned();
             assert!((&got - &want).norm() < 1e-8 * (1.0 + want.norm()), "{name}: retained {got} vs {want}");
         }
         let diff = (with.command - without.command).norm();
@@ -207,4 +211,41 @@ fn type_ii_null_motion_starts_from_exact_alignment() {
     assert!(out.diagnostics.active[2]);
     let qdd = forward_dynamics(&p, &st.q, &st.qd, &out.command).unwrap();
     assert!(qdd[3].abs() > 1.0, "q4 must start turning, q̈4 = {}", qdd[3]);
+}
+
+/// Every controller's command stays within the model's limits and finite, at the triple
+/// singularity head + elbow + wrist (where the catalog's three directions leave `Λ_C⁻¹`
+/// near-singular) and at random states with large velocities; the singularity-robust ones keep
+/// `Λ_C` well conditioned there.
+#[test]
+fn commands_are_bounded_at_simultaneous_singularities() {
+    let p = robots::puma560();
+    let triple = [-2.1545586037118465, std::f64::consts::FRAC_PI_2, 0.4331f64.atan2(-0.0203), 0.1656172125623464, 0.0, 2.528849398916082];
+    let st = state(&p, &triple, &[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+    let kin = sroc::kinematics::forward_kinematics(&p, &st.q);
+    let active = region_state(&p, &kin).entries().iter().filter(|e| e.active).count();
+    assert_eq!(active, 3, "the test state must be a triple singularity");
+    let limit: Vec<f64> = p.joints().iter().map(|j| j.limits.torque).collect();
+    let mut seed = 11u64;
+    let mut states = vec![st];
+    for _ in 0..300 {
+        let q: Vec<f64> = (0..6).map(|_| 3.0 * lcg(&mut seed)).collect();
+        let qd: Vec<f64> = (0..6).map(|_| 5.0 * lcg(&mut seed)).collect();
+        states.push(state(&p, &q, &qd));
+    }
+    for name in names() {
+        let mut c = by_name(name).unwrap();
+        for (k, st) in states.iter().enumerate() {
+            let out = c.tick(&p, st, &TaskReference::hold(&p, &st.q));
+            assert!(out.command.iter().all(|x| x.is_finite()), "{name} state {k}");
+            if out.kind == CommandKind::Torque {
+                for (i, l) in limit.iter().enumerate() {
+                    assert!(out.command[i].abs() <= l * (1.0 + 1e-12), "{name} state {k}: τ{} = {} beyond {l}", i + 1, out.command[i]);
+                }
+            }
+            if name.starts_with("sr-osc") {
+                assert!(out.diagnostics.condition <= CONDITION_LIMIT * 1.01, "{name} state {k}: condition {}", out.diagnostics.condition);
+            }
+        }
+    }
 }

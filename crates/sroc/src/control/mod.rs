@@ -60,6 +60,7 @@
 //!   `1 − β_k`. Every term is finite in the band (`|s_k| ≥ inner·s0_k > 0`) and the weights are
 //!   C¹ in `q`, so `τ(q)` is continuous across the region boundary.
 
+mod bound;
 mod branch;
 mod options;
 mod osc;
@@ -80,7 +81,7 @@ pub use osc_dls::OscDls;
 pub use registry::{by_name, from_spec, names, BoxedController, Entry, REGISTRY};
 pub use rmrc::{DlsRmrc, SrRmrc};
 pub use sr_osc::SrOsc;
-pub use task::{operational_space, operational_space_into, retained_basis, tick_data, JacT, OperationalSpace, TickData};
+pub use task::{operational_space, operational_space_into, retained_basis, tick_data, JacT, OperationalSpace, TickData, CONDITION_LIMIT};
 
 use crate::model::Model;
 pub(crate) use crate::model::MAX_SINGULARITIES;
@@ -194,6 +195,16 @@ pub struct Diagnostics {
     pub sigma_min: f64,
     /// Blend weight of the fully controlled term (1 outside every region).
     pub blend: f64,
+    /// Scale `α ∈ [0, 1]` of the task part of the command that keeps it within the model's
+    /// limits (1: unscaled; see the command bound in `control::bound`).
+    pub task_scale: f64,
+    /// Scale `β ∈ [0, 1]` of the null-space part within the headroom the task leaves.
+    pub null_scale: f64,
+    /// The part that is not scaled (`b + g`) alone exceeded a limit, and was clamped.
+    pub clamped: bool,
+    /// `Λ_C⁻¹` was regularised to keep it well conditioned (see
+    /// [`CONDITION_LIMIT`]).
+    pub regularised: bool,
     /// Position error `p_d − p` (m).
     pub position_error: Vec3,
     /// Orientation error `δΦ` (eq. 25).

@@ -4,6 +4,7 @@
 //!
 //! and the tick it shares with `osc-dls` (`Λ = (J A⁻¹ Jᵀ + λ² I)⁻¹`, [`super::OscDls`]).
 
+use super::bound::{bound, Limit};
 use super::task::{
     base_diagnostics, factor_a, finite_or, health_of, operational_space, retained_basis, smallest_sigma, task_torque, tick_data,
     torque_output,
@@ -74,7 +75,15 @@ pub(crate) fn full_task_tick(
     let os = operational_space(&td, &chol, &s, r, lambda_sq);
     d.condition = os.condition;
     d.health = health_of(os.ok, os.condition);
-    let cmd = if os.ok { task_torque(&td, &os) + td.nle } else { td.nle };
-    let cmd = finite_or(cmd, td.nle, &mut d);
+    let (task, bias) = if os.ok {
+        let t = task_torque(&td, &os);
+        (t.accel, t.bias)
+    } else {
+        (JVec::zeros(), JVec::zeros())
+    };
+    let b = bound(model, Limit::Torque, &(td.nle + bias), &task, &JVec::zeros(), 1.0);
+    d.task_scale = b.task_scale;
+    d.clamped = b.clamped;
+    let cmd = finite_or(b.command, td.nle, &mut d);
     torque_output(cmd, d)
 }

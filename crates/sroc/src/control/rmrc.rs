@@ -7,6 +7,7 @@
 //!   directions like `sr-osc`;
 //! * `dls-rmrc`: damped least squares, `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ*` (Nakamura–Hanafusa, Wampler).
 
+use super::bound::{bound, Limit};
 use super::branch::{BranchTracker, Goal};
 use super::potential::potential_gradient;
 use super::region::{lost_directions, CatalogEval, RegionTracker};
@@ -217,12 +218,17 @@ impl Controller for SrRmrc {
                 d.removed = td.task.m - r;
                 d.task_rank = r;
             }
-            cmd += (sol.qd + sol.null) * w;
+            cmd += sol.qd * w;
             nullv += sol.null * w;
         }
         d.condition = worst;
         d.health = health_of(ok_all, worst);
-        d.null_command = nullv;
+        let b = bound(model, Limit::Velocity, &JVec::zeros(), &cmd, &nullv, 1.0);
+        d.task_scale = b.task_scale;
+        d.null_scale = b.null_scale;
+        d.clamped = b.clamped;
+        d.null_command = nullv * b.null_scale;
+        let cmd = b.command;
         d.blend = lost.blend();
         let cmd = finite_or(cmd, JVec::zeros(), &mut d);
         velocity_output(cmd, d)
@@ -243,7 +249,10 @@ impl Controller for DlsRmrc {
         let sol = rmrc_solve(&td, &s, r, self.options.damping.lambda_sq(sig), &x, &JVec::zeros());
         d.condition = sol.condition;
         d.health = health_of(sol.ok, sol.condition);
-        let cmd = finite_or(sol.qd, JVec::zeros(), &mut d);
+        let b = bound(model, Limit::Velocity, &JVec::zeros(), &sol.qd, &JVec::zeros(), 1.0);
+        d.task_scale = b.task_scale;
+        d.clamped = b.clamped;
+        let cmd = finite_or(b.command, JVec::zeros(), &mut d);
         velocity_output(cmd, d)
     }
 }

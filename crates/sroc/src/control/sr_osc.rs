@@ -12,12 +12,13 @@
 //! docs of [`crate::control`]). The potentials `v₀` are those of the module docs; the software
 //! workspace limit clips the reference at boundary singularities first.
 
+use super::bound::{bound, Limit};
 use super::branch::{solve_ahead, BranchTracker, Goal};
 use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
 use super::region::{apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, CatalogEval, RegionTracker};
 use super::task::{
-    base_diagnostics, factor_a, finite_or, health_of, operational_space_into, retained_basis, task_torque, torque_output, OperationalSpace,
-    TickData,
+    base_diagnostics, factor_a, finite_or, health_of, operational_space_conditioned, retained_basis, task_torque, torque_output,
+    OperationalSpace, TickData,
 };
 use super::{Controller, DirectionSource, Escape, Health, JointState, NullMotion, OptionsError, Output, SrOscOptions, TaskReference};
 use crate::kinematics::forward_kinematics;
@@ -121,10 +122,13 @@ impl Controller for SrOsc {
         let parts = lost.partition();
         // The subset removing every blending direction is also the space the null motion is
         // designed in, so it is built first and reused.
+        let regularised = std::cell::Cell::new(false);
         let subset_space = |mask: usize, os: &mut OperationalSpace| -> f64 {
             let (removed, w) = parts.subset(mask);
             let (sb, r) = retained_basis(td.task.m, removed.as_slice());
-            operational_space_into(os, td, &chol, &sb, r, 0.0);
+            if operational_space_conditioned(os, td, &chol, &sb, r) {
+                regularised.set(true);
+            }
             w
         };
         let all_mask = parts.all_mask();
@@ -217,6 +221,7 @@ impl Controller for SrOsc {
             }
         }
         let mut cmd = JVec::zeros();
+        let mut bias = JVec::zeros();
         let mut null_applied = JVec::zeros();
         let (mut worst_cond, mut all_ok) = (1.0f64, true);
         let mut top_weight = -1.0;
@@ -237,7 +242,9 @@ impl Controller for SrOsc {
             }
             let nt = if has_lost { os.project_null(&tau0) } else { JVec::zeros() };
             null_applied += nt * w;
-            cmd += task_torque(td, os) * w;
+            let t = task_torque(td, os);
+            cmd += t.accel * w;
+            bias += t.bias * w;
         };
         if all_mask > 0 {
             let mut os = OperationalSpace::default();
@@ -247,35 +254,19 @@ impl Controller for SrOsc {
             }
         }
         accumulate(os_all, w_all);
-        cmd += td.nle;
-        // The null-space torque fills at most the headroom the task leaves (same scale on every
-        // joint, so it stays in the null space).
-        let scale = headroom_scale(model, &cmd, &null_applied, o.headroom);
-        null_applied *= scale;
-        cmd += null_applied;
         d.blend = lost.blend();
+        d.regularised = regularised.get();
         d.condition = worst_cond;
         d.health = health_of(all_ok, worst_cond);
-        d.null_command = null_applied;
-        let cmd = finite_or(cmd, td.nle, &mut d);
+        // Within the torque limits: the task scaled along its direction, the null-space torque
+        // within the headroom the task leaves (one scale on every joint, so it stays in the null
+        // space).
+        let b = bound(model, Limit::Torque, &(td.nle + bias), &cmd, &null_applied, o.headroom);
+        d.task_scale = b.task_scale;
+        d.null_scale = b.null_scale;
+        d.clamped = b.clamped;
+        d.null_command = null_applied * b.null_scale;
+        let cmd = finite_or(b.command, td.nle, &mut d);
         torque_output(cmd, d)
     }
-}
-
-/// The largest `α ∈ [0, 1]` with `|τ_i + α ν_i| ≤ h τ_max,i` on every joint (0 where the task
-/// torque `τ` alone exceeds the bound).
-pub(crate) fn headroom_scale(model: &Model, task: &JVec, null: &JVec, h: f64) -> f64 {
-    let mut alpha = 1.0f64;
-    for (i, j) in model.joints().iter().enumerate() {
-        let (t, n, lim) = (task[i], null[i], h * j.limits.torque);
-        let room = if n > 0.0 {
-            (lim - t) / n
-        } else if n < 0.0 {
-            (lim + t) / -n
-        } else {
-            continue;
-        };
-        alpha = alpha.min(room.max(0.0));
-    }
-    alpha
 }

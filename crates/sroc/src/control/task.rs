@@ -175,6 +175,8 @@ pub struct OperationalSpace {
     pub(crate) condition: f64,
     /// Whether `Λ_C⁻¹ + λ² I` was factorised.
     pub(crate) ok: bool,
+    /// `tr(Λ_C⁻¹)` (undamped).
+    pub(crate) trace: f64,
 }
 
 impl OperationalSpace {
@@ -337,6 +339,7 @@ impl Default for OperationalSpace {
             lambda_inv: None,
             condition: 1.0,
             ok: false,
+            trace: 0.0,
         }
     }
 }
@@ -366,6 +369,33 @@ pub fn operational_space_into(
     os.lambda_inv = SmallCholesky::factor(&linv, r);
     os.condition = os.lambda_inv.as_ref().map_or(f64::INFINITY, |c| c.condition_estimate());
     os.ok = os.lambda_inv.is_some();
+    os.trace = (0..r.min(6)).map(|i| linv[(i, i)]).sum();
+}
+
+/// Largest condition (estimate) of `Λ_C⁻¹` the singularity-robust controllers accept before
+/// regularising it.
+pub const CONDITION_LIMIT: f64 = 1e8;
+
+/// [`operational_space_into`] with `Λ_C⁻¹` kept well conditioned whatever the retained task:
+/// where it cannot be factorised or its condition estimate exceeds [`CONDITION_LIMIT`] (a
+/// direction the retained task cannot carry, e.g. more simultaneous singularities than the
+/// catalog's directions account for), it is regularised as `Λ_C⁻¹ + λ² I` with
+/// `λ² = tr(Λ_C⁻¹) / CONDITION_LIMIT`, which bounds its condition by `1 + CONDITION_LIMIT`
+/// (its largest eigenvalue is at most the trace; Tikhonov). Returns whether it regularised.
+pub(crate) fn operational_space_conditioned(
+    os: &mut OperationalSpace,
+    td: &TickData,
+    chol_a: &SmallCholesky<MAX_DOF>,
+    s: &Mat6,
+    r: usize,
+) -> bool {
+    operational_space_into(os, td, chol_a, s, r, 0.0);
+    if r == 0 || (os.ok && os.condition <= CONDITION_LIMIT) {
+        return false;
+    }
+    let lambda_sq = os.trace.max(f64::MIN_POSITIVE) / CONDITION_LIMIT;
+    operational_space_into(os, td, chol_a, s, r, lambda_sq);
+    true
 }
 
 pub(crate) fn factor_a(td: &TickData, n: usize) -> Option<SmallCholesky<MAX_DOF>> {
@@ -373,9 +403,20 @@ pub(crate) fn factor_a(td: &TickData, n: usize) -> Option<SmallCholesky<MAX_DOF>
 }
 
 /// `J_Cᵀ Λ_C Sᵀ (ẍ* − J̇q̇)`: the task torque of an operational space.
-pub(crate) fn task_torque(td: &TickData, os: &OperationalSpace) -> JVec {
-    let xc = os.s.tr_mul(&(td.xdd_star - td.jdot_qd));
-    os.jc.transpose() * os.apply_lambda(&xc)
+pub(crate) fn task_torque(td: &TickData, os: &OperationalSpace) -> TaskTorque {
+    let jct = os.jc.transpose();
+    TaskTorque { accel: jct * os.apply_lambda(&os.s.tr_mul(&td.xdd_star)), bias: -(jct * os.apply_lambda(&os.s.tr_mul(&td.jdot_qd))) }
+}
+
+/// The two parts of the task torque `J_Cᵀ Λ_C Sᵀ (ẍ* − J̇ q̇)`: the one the command bound may
+/// scale (the commanded acceleration `ẍ*`) and the velocity-product compensation it keeps, so
+/// that a scaled command gives the task acceleration `α ẍ*`, along `ẍ*`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TaskTorque {
+    /// `J_Cᵀ Λ_C Sᵀ ẍ*`.
+    pub(crate) accel: JVec,
+    /// `−J_Cᵀ Λ_C Sᵀ J̇ q̇`.
+    pub(crate) bias: JVec,
 }
 
 impl TickData {
@@ -398,6 +439,10 @@ pub(crate) fn base_diagnostics(td: &TickData) -> Diagnostics {
         condition: f64::NAN,
         sigma_min: f64::NAN,
         blend: 1.0,
+        task_scale: 1.0,
+        null_scale: 1.0,
+        clamped: false,
+        regularised: false,
         position_error: td.error.fixed_rows::<3>(0).into_owned(),
         orientation_error: td.error.fixed_rows::<3>(3).into_owned(),
         health: Health::Ok,
