@@ -26,7 +26,7 @@
 //!    pose the solutions form a continuum along the null motion, and the one reached from `q*_H`
 //!    is already turned toward where the previewed motion needs it; near, not at, a singularity
 //!    the solution is unique and `q*` follows it. Where following it would need more than
-//!    [`FEASIBLE_FRACTION`] of the acceleration the torque headroom gives a joint (the current
+//!    [`FEASIBLE_FRACTION`] of the acceleration the torque headroom gives a joint, or of its velocity limit (the current
 //!    pose's solution swings to the other wrist branch faster than the arm can: a crossing that
 //!    misses the singular pose), the target **jumps** to `q*_H` without feed-forward for the rest
 //!    of the visit: the arm passes the singular region on the branch of the pose ahead, taking
@@ -46,8 +46,9 @@ use crate::spatial::{JVec, Mat3, Vec3, Vec6};
 pub const SEED_OFFSET: f64 = 0.2;
 /// Joint-space distance (rad) below which the two candidate branches count as equally far.
 pub const SYMMETRY_MARGIN: f64 = 0.05;
-/// Fraction of a joint's available acceleration (headroom torque over its inertia) that the
-/// target's feed-forward acceleration may demand before the target jumps to the branch ahead.
+/// Fraction of a joint's available acceleration (headroom torque over its inertia), and of its
+/// velocity limit, that the target's feed-forward may demand before the target jumps to the
+/// branch ahead.
 pub const FEASIBLE_FRACTION: f64 = 0.5;
 /// Inverse-kinematics steps of the decision and of the first target, per solve.
 const DECISION_STEPS: usize = 30;
@@ -123,7 +124,9 @@ impl BranchTracker {
             if q_now.iter().all(|x| x.is_finite()) {
                 let (qd, qdd) =
                     differential_inverse_kinematics(model, &q_now, goal.twist, goal.accel, &IkOptions { damping: 0.01, ..opts });
-                let feasible = (0..model.dof()).all(|i| qdd[i].abs() <= FEASIBLE_FRACTION * accel_available[i]);
+                let feasible = model.joints().iter().enumerate().all(|(i, j)| {
+                    qdd[i].abs() <= FEASIBLE_FRACTION * accel_available[i] && qd[i].abs() <= FEASIBLE_FRACTION * j.limits.velocity
+                });
                 if feasible && qd.iter().chain(qdd.iter()).all(|x| x.is_finite()) {
                     self.now = Some(q_now);
                     return Some(BranchTarget { q: q_now, qd, qdd });
