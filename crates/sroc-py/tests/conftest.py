@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[3]
-UR5 = ROOT / "robots" / "urdf" / "ur5_robot.urdf"
+UR5 = ROOT / "robots" / "ur5_robot.urdf"
 
 
 @pytest.fixture(scope="session")
