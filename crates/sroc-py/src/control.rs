@@ -12,8 +12,8 @@ use numpy::{PyArray1, PyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sroc::control::{
-    self, BoxedController, CommandKind, ControllerSpec, Damping, DirectionSource, Entry, Escape, Health, JointState, NullMotion, PerAxis,
-    Transition, WorkspaceLimit,
+    self, BoxedController, CommandKind, ControllerSpec, Damping, DirectionSource, Entry, Escape, Health, JointState, LimitHandling,
+    NullMotion, PerAxis, Posture, Transition, WorkspaceLimit,
 };
 use sroc::spatial::{Mat3, Vec3, Vec6};
 use sroc::Model;
@@ -45,7 +45,7 @@ fn options_error(e: control::OptionsError) -> PyErr {
 
 /// Every key of [`ControllerSpec`] but `name`, with what it means. The exhaustive destructuring
 /// in [`spec_keys`] makes a new `ControllerSpec` field a compile error here until it is listed.
-const KEYS: [(&str, &str); 19] = [
+const KEYS: [(&str, &str); 26] = [
     ("kp", "task stiffness K_p (1/s²), one value or six [x y z rx ry rz]"),
     ("kv", "task damping K_v (1/s), one value or six"),
     ("null_motion", "\"on\" / \"off\": null-space motion inside a region"),
@@ -64,6 +64,13 @@ const KEYS: [(&str, &str); 19] = [
     ("escape_damping", "joint damping D_B of the branch escape (torque level)"),
     ("preview", "preview horizon of the branch escape (s)"),
     ("headroom", "fraction of the torque limits the null torque may fill"),
+    ("limits", "\"on\" / \"off\": joint limits honoured (null-space potential, hard bounds)"),
+    ("limit_gain", "stiffness k_L of the joint-limit potential (1/s²)"),
+    ("limit_damping", "damping D_L of the joint-limit potential (1/s)"),
+    ("posture", "\"hold\" / \"centre\" / \"off\": posture of a redundant arm"),
+    ("posture_q", "a fixed posture, one value per joint"),
+    ("posture_gain", "posture stiffness k_P (1/s²)"),
+    ("posture_damping", "posture damping D_P (1/s)"),
     ("name", "controller name (given by the class)"),
 ];
 
@@ -89,6 +96,13 @@ fn spec_keys(s: ControllerSpec) {
         escape_damping: _,
         preview: _,
         headroom: _,
+        limits: _,
+        limit_gain: _,
+        limit_damping: _,
+        posture: _,
+        posture_q: _,
+        posture_gain: _,
+        posture_damping: _,
     } = s;
 }
 
@@ -132,6 +146,18 @@ pub fn spec(name: &str, options: Option<&Bound<'_, PyDict>>) -> PyResult<Control
             "escape_damping" => s.escape_damping = Some(num()?),
             "preview" => s.preview = Some(num()?),
             "headroom" => s.headroom = Some(num()?),
+            "limits" => s.limits = Some(text()?),
+            "limit_gain" => s.limit_gain = Some(num()?),
+            "limit_damping" => s.limit_damping = Some(num()?),
+            "posture" => s.posture = Some(text()?),
+            "posture_q" => {
+                s.posture_q = Some(
+                    v.extract::<Vec<f64>>()
+                        .map_err(|_| OptionsError::new_err(format!("{key}: expected a list of numbers, got {}", repr(&v))))?,
+                )
+            }
+            "posture_gain" => s.posture_gain = Some(num()?),
+            "posture_damping" => s.posture_damping = Some(num()?),
             _ => return Err(OptionsError::new_err(format!("unknown option '{key}'; known: {}", known_keys()))),
         }
     }
@@ -232,6 +258,25 @@ pub fn controller_options(name: &str) -> PyResult<Vec<(&'static str, String, &'s
             workspace(&mut out, o.workspace_limit);
             escape(&mut out, o.escape, true);
             out.push(("headroom", format!("{}", o.headroom)));
+            match o.joint.limits {
+                LimitHandling::On { gain, damping } => {
+                    out.push(("limits", on(true)));
+                    out.push(("limit_gain", format!("{gain}")));
+                    out.push(("limit_damping", format!("{damping}")));
+                }
+                LimitHandling::Off => out.push(("limits", on(false))),
+            }
+            out.push((
+                "posture",
+                match o.joint.posture {
+                    Posture::HoldStart | Posture::Fixed(_) => "\"hold\"",
+                    Posture::Centre => "\"centre\"",
+                    Posture::Off => "\"off\"",
+                }
+                .into(),
+            ));
+            out.push(("posture_gain", format!("{}", o.joint.posture_gains.0)));
+            out.push(("posture_damping", format!("{}", o.joint.posture_gains.1)));
         }
         "sr-rmrc" => {
             let o = s.rmrc_options().map_err(options_error)?;

@@ -18,8 +18,11 @@ proptest! {
         dp in proptest::collection::vec(-10f64..10.0, 3),
         tw in proptest::collection::vec(-10f64..10.0, 6),
         snap in 0usize..4,
+        limited in proptest::bool::ANY,
     ) {
-        let p = robots::puma560();
+        // The standard-DH PUMA carries position limits: states far outside them exercise the
+        // joint-limit bounds.
+        let p = if limited { robots::puma560_std() } else { robots::puma560() };
         let mut q = q;
         // Sometimes land exactly on a singularity (wrist lock, stretched elbow).
         match snap {

@@ -62,6 +62,7 @@
 
 mod bound;
 mod branch;
+mod joint_space;
 mod options;
 mod osc;
 mod osc_dls;
@@ -72,6 +73,7 @@ mod rmrc;
 mod sr_osc;
 mod task;
 
+pub use joint_space::{JointObjectives, LimitHandling, Posture, LIMIT_HORIZON};
 pub use options::{
     ControllerSpec, Damping, DirectionSource, Escape, Gains, NullMotion, OptionsError, OscDlsOptions, OscOptions, PerAxis, RmrcOptions,
     SrOscOptions, Transition, WorkspaceLimit, DEFAULT_SIGMA0,
@@ -205,6 +207,13 @@ pub struct Diagnostics {
     /// `Λ_C⁻¹` was regularised to keep it well conditioned (see
     /// [`CONDITION_LIMIT`]).
     pub regularised: bool,
+    /// Scale of the task acceleration that keeps every joint within the acceleration bounds of
+    /// its position and velocity limits (1: unscaled; see `control::joint_space`).
+    pub limit_scale: f64,
+    /// Some joint is within the band of its position limits (the null-space potential acts).
+    pub near_limit: bool,
+    /// Some joint's acceleration was set to its bound against the rest of the command.
+    pub limit_braking: bool,
     /// Position error `p_d − p` (m).
     pub position_error: Vec3,
     /// Orientation error `δΦ` (eq. 25).

@@ -380,6 +380,9 @@ pub struct SrOscOptions {
     /// Fraction of each joint's torque limit the command may use before the null-space torque
     /// is scaled down (default 0.9; the task torque is never scaled here).
     pub headroom: f64,
+    /// Joint limits and the posture of a redundant arm (default: limits honoured, posture held
+    /// from the first tick).
+    pub joint: super::JointObjectives,
 }
 
 impl Default for SrOscOptions {
@@ -392,6 +395,7 @@ impl Default for SrOscOptions {
             workspace_limit: WorkspaceLimit::default(),
             escape: Escape::default(),
             headroom: 0.9,
+            joint: super::JointObjectives::default(),
         }
     }
 }
@@ -414,7 +418,7 @@ impl SrOscOptions {
         if !(self.headroom > 0.0 && self.headroom <= 1.0) {
             return Err(invalid("headroom", format!("0 < headroom ≤ 1, got {}", self.headroom)));
         }
-        Ok(())
+        self.joint.validate()
     }
 }
 
@@ -500,6 +504,8 @@ impl PerAxis {
 /// | `workspace_limit`, `workspace_margin` | `sr-*` | `"on"` / `"off"`, margin ([`WorkspaceLimit`]) |
 /// | `escape`, `escape_gain`, `escape_damping`, `preview` | `sr-*` | `"branch"` / `"angle"`, `k_B`, `D_B`, horizon (s) ([`Escape`]) |
 /// | `headroom` | `sr-osc`, `sr-osc-svd` | fraction of the torque limits the null torque may fill |
+/// | `limits`, `limit_gain`, `limit_damping` | `sr-osc`, `sr-osc-svd` | `"on"` / `"off"`, `k_L`, `D_L` ([`super::LimitHandling`]) |
+/// | `posture`, `posture_q`, `posture_gain`, `posture_damping` | `sr-osc`, `sr-osc-svd` (redundant arms) | `"hold"` / `"centre"` / `"off"` or a configuration, `k_P`, `D_P` ([`super::Posture`]) |
 ///
 /// ```
 /// use sroc::control::{from_spec, ControllerSpec};
@@ -549,6 +555,21 @@ pub struct ControllerSpec {
     pub preview: Option<f64>,
     /// Torque headroom fraction of the null motion (`sr-osc`).
     pub headroom: Option<f64>,
+    /// `on` / `off`: joint limits honoured (`sr-osc`).
+    pub limits: Option<String>,
+    /// `k_L` of the joint-limit potential.
+    pub limit_gain: Option<f64>,
+    /// `D_L` of the joint-limit potential.
+    pub limit_damping: Option<f64>,
+    /// `hold` / `centre` / `off`: posture of a redundant arm (`sr-osc`); or the posture itself as
+    /// `posture_q`.
+    pub posture: Option<String>,
+    /// A fixed posture (one value per joint; overrides `posture`).
+    pub posture_q: Option<Vec<f64>>,
+    /// `k_P` of the posture.
+    pub posture_gain: Option<f64>,
+    /// `D_P` of the posture.
+    pub posture_damping: Option<f64>,
 }
 
 fn choice<'a>(key: &'static str, given: Option<&'a str>, default: &'a str, allowed: [&str; 2]) -> Result<&'a str, OptionsError> {
@@ -572,6 +593,7 @@ impl ControllerSpec {
         self.workspace_limit(WorkspaceLimit::default())?;
         self.escape(Escape::default())?;
         self.headroom(SrOscOptions::default().headroom)?;
+        self.joint_objectives(super::JointObjectives::default())?;
         Ok(())
     }
     /// `escape`, `escape_gain`, `escape_damping`, `preview` over `default`.
@@ -594,6 +616,42 @@ impl ControllerSpec {
             "branch" => branch,
             _ => Escape::Angle,
         })
+    }
+    /// `limits`, `limit_gain`, `limit_damping`, `posture`, `posture_q`, `posture_gain`,
+    /// `posture_damping` over `default`.
+    pub fn joint_objectives(&self, default: super::JointObjectives) -> Result<super::JointObjectives, OptionsError> {
+        use super::{LimitHandling, Posture};
+        let (g, d) = match default.limits {
+            LimitHandling::On { gain, damping } => (gain, damping),
+            LimitHandling::Off => (400.0, 40.0),
+        };
+        let on = if matches!(default.limits, LimitHandling::Off) { "off" } else { "on" };
+        let limits = match choice("limits", self.limits.as_deref(), on, ["on", "off"])? {
+            "on" => LimitHandling::On { gain: self.limit_gain.unwrap_or(g), damping: self.limit_damping.unwrap_or(d) },
+            _ => LimitHandling::Off,
+        };
+        let posture = match (&self.posture_q, self.posture.as_deref()) {
+            (Some(q), _) => {
+                if q.len() > crate::MAX_DOF || q.iter().any(|x| !x.is_finite()) {
+                    return Err(invalid("posture_q", format!("at most {} finite joint values, got {:?}", crate::MAX_DOF, q)));
+                }
+                let mut t = crate::JVec::zeros();
+                t.as_mut_slice()[..q.len()].copy_from_slice(q);
+                Posture::Fixed(t)
+            }
+            (None, None) => default.posture,
+            (None, Some("hold")) => Posture::HoldStart,
+            (None, Some("centre")) => Posture::Centre,
+            (None, Some("off")) => Posture::Off,
+            (None, Some(x)) => return Err(invalid("posture", format!("\"hold\", \"centre\" or \"off\", got \"{x}\""))),
+        };
+        let o = super::JointObjectives {
+            limits,
+            posture,
+            posture_gains: (self.posture_gain.unwrap_or(default.posture_gains.0), self.posture_damping.unwrap_or(default.posture_gains.1)),
+        };
+        o.validate()?;
+        Ok(o)
     }
     /// `headroom` over `default`.
     pub fn headroom(&self, default: f64) -> Result<f64, OptionsError> {
@@ -727,6 +785,7 @@ impl ControllerSpec {
             workspace_limit: self.workspace_limit(d.workspace_limit)?,
             escape: self.escape(d.escape)?,
             headroom: self.headroom(d.headroom)?,
+            joint: self.joint_objectives(d.joint)?,
         };
         o.validate()?;
         Ok(o)

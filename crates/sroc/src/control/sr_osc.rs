@@ -14,6 +14,7 @@
 
 use super::bound::{bound, Limit};
 use super::branch::{solve_ahead, BranchTracker, Goal};
+use super::joint_space::{acceleration_bounds, fit_between, limit_accel, LimitHandling, PostureTracker};
 use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
 use super::region::{apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, CatalogEval, RegionTracker};
 use super::task::{
@@ -46,6 +47,7 @@ pub struct SrOsc {
     pub options: SrOscOptions,
     region: RegionTracker,
     branch: BranchTracker,
+    posture: PostureTracker,
     /// Workspace: the tick's intermediate results, written in place each tick.
     ws: TickData,
     /// Workspace: the fully collapsed operational space of the tick.
@@ -59,6 +61,7 @@ impl SrOsc {
             options,
             region: RegionTracker::default(),
             branch: BranchTracker::default(),
+            posture: PostureTracker::default(),
             ws: TickData::default(),
             os_all: OperationalSpace::default(),
         }
@@ -95,7 +98,7 @@ impl Controller for SrOsc {
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
-        let SrOsc { region, branch, ws: td, os_all, .. } = self;
+        let SrOsc { region, branch, posture, ws: td, os_all, .. } = self;
         td.fill(model, state, reference, &o.gains);
         let mut cat = CatalogEval::new(model, &td.kin);
         region.update_sides(model, &cat, o.workspace_limit);
@@ -220,12 +223,32 @@ impl Controller for SrOsc {
                 branch.reset();
             }
         }
+        // Joint-space objectives in the null space: the limit potential, and for a redundant arm
+        // the posture, weighted by the share the singularities leave it.
+        let mut joint_accel = JVec::zeros();
+        let mut near_limit = false;
+        if let LimitHandling::On { gain, damping } = o.joint.limits {
+            let (a, any) = limit_accel(model, &state.q, &state.qd, gain, damping);
+            joint_accel += a;
+            near_limit = any;
+        }
+        let redundant = model.dof() > td.task.m;
+        if redundant {
+            if let Some(target) = posture.target(model, &state.q, o.joint.posture) {
+                let share = 1.0 - lost.as_slice().iter().map(|l| 1.0 - l.beta).fold(0.0, f64::max);
+                let (kp, kd) = o.joint.posture_gains;
+                joint_accel += ((target - state.q) * kp - state.qd * kd) * share;
+            }
+        }
+        if near_limit || redundant {
+            tau0 += td.a * joint_accel;
+        }
         let mut cmd = JVec::zeros();
         let mut bias = JVec::zeros();
         let mut null_applied = JVec::zeros();
         let (mut worst_cond, mut all_ok) = (1.0f64, true);
         let mut top_weight = -1.0;
-        let has_lost = !lost.is_empty();
+        let has_lost = !lost.is_empty() || near_limit || redundant;
         let mut accumulate = |os: &OperationalSpace, w: f64| {
             if w <= 0.0 {
                 return;
@@ -261,6 +284,31 @@ impl Controller for SrOsc {
         // Within the torque limits: the task scaled along its direction, the null-space torque
         // within the headroom the task leaves (one scale on every joint, so it stays in the null
         // space).
+        // Hard joint limits: the task acceleration, then the null part, scaled so that every
+        // joint's acceleration stays within the bounds of its position and velocity limits.
+        let mut limit_scale = 1.0;
+        if matches!(o.joint.limits, LimitHandling::On { .. }) {
+            let (lo, hi) = acceleration_bounds(model, &state.q, &state.qd);
+            if lo.iter().chain(hi.iter()).any(|x| x.is_finite()) {
+                let (q0, qt, qn) = (chol.solve(&bias), chol.solve(&cmd), chol.solve(&null_applied));
+                limit_scale = fit_between(&q0, &qt, &lo, &hi, model.dof());
+                cmd *= limit_scale;
+                null_applied *= fit_between(&(q0 + qt * limit_scale), &qn, &lo, &hi, model.dof());
+                // A joint the rest of the command drives past its bound (momentum into a limit)
+                // gets the torque that brings its acceleration to the bound.
+                let qdd = q0 + qt * limit_scale + chol.solve(&null_applied);
+                let mut fix = JVec::zeros();
+                for i in 0..model.dof() {
+                    fix[i] = qdd[i].max(lo[i]).min(hi[i]) - qdd[i];
+                }
+                if fix.iter().any(|x| *x != 0.0) {
+                    d.limit_braking = true;
+                    cmd += td.a * fix;
+                }
+            }
+        }
+        d.limit_scale = limit_scale;
+        d.near_limit = near_limit;
         let b = bound(model, Limit::Torque, &(td.nle + bias), &cmd, &null_applied, o.headroom);
         d.task_scale = b.task_scale;
         d.null_scale = b.null_scale;
