@@ -70,18 +70,20 @@ mod potential;
 mod region;
 mod registry;
 mod rmrc;
+mod spec;
 mod sr_osc;
 mod task;
 
 pub use joint_space::{JointObjectives, LimitHandling, Posture, LIMIT_HORIZON};
 pub use options::{
-    ControllerSpec, Damping, DirectionSource, Escape, Gains, NullMotion, OptionsError, OscDlsOptions, OscOptions, PerAxis, RmrcOptions,
-    SrOscOptions, Transition, WorkspaceLimit, DEFAULT_SIGMA0,
+    Damping, DirectionSource, Escape, Gains, NullMotion, OptionsError, OscDlsOptions, OscOptions, RmrcOptions, SrOscOptions, Transition,
+    WorkspaceLimit, DEFAULT_SIGMA0,
 };
 pub use osc::Osc;
 pub use osc_dls::OscDls;
 pub use registry::{by_name, from_spec, names, BoxedController, Entry, REGISTRY};
 pub use rmrc::{DlsRmrc, SrRmrc};
+pub use spec::{ControllerSpec, PerAxis};
 pub use sr_osc::SrOsc;
 pub use task::{operational_space, operational_space_into, retained_basis, tick_data, JacT, OperationalSpace, TickData, CONDITION_LIMIT};
 
