@@ -201,3 +201,87 @@ pub fn differential_inverse_kinematics(model: &Model, q: &JVec, twist: &Vec6, ac
     let qdd = tj.j.transpose() * c.solve(&pack(&(accel - bias)));
     (qd, qdd)
 }
+
+/// One tick of tracking a moving pose: the biased step of [`inverse_kinematics_step_toward`]
+/// and the differential kinematics of [`differential_inverse_kinematics`] (with damping
+/// `diff_damping`), both at `q` from one forward-kinematics pass (the velocity and acceleration
+/// are those of the solution the step starts from).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tracking {
+    /// The configuration after the step.
+    pub q: JVec,
+    /// `q̇ = J⁺ ẋ` at the step's start.
+    pub qd: JVec,
+    /// `q̈ = J⁺ (ẍ − J̇ q̇)` at the step's start.
+    pub qdd: JVec,
+}
+
+/// See [`Tracking`]. `toward`, `mu` as in [`inverse_kinematics_step_toward`].
+///
+/// ```
+/// use sroc::inverse_kinematics::*;
+/// use sroc::kinematics::{forward_kinematics, Point};
+/// let puma = sroc::model::robots::puma560();
+/// let q = puma.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 1.1, -0.4]).unwrap();
+/// let (r, p) = forward_kinematics(&puma, &q).point_frame(&puma, &Point::control_point(&puma));
+/// let zero = sroc::spatial::Vec6::zeros();
+/// let t = inverse_kinematics_track(&puma, &q, &p, &r, &zero, &zero, &q, 0.0, &IkOptions::default(), 0.01);
+/// assert!((t.q - q).amax() < 1e-12 && t.qd.amax() < 1e-12); // at rest on the solution
+/// ```
+#[allow(clippy::too_many_arguments)]
+pub fn inverse_kinematics_track(
+    model: &Model,
+    q: &JVec,
+    position: &Vec3,
+    rotation: &Mat3,
+    twist: &Vec6,
+    accel: &Vec6,
+    toward: &JVec,
+    mu: f64,
+    opts: &IkOptions,
+    diff_damping: f64,
+) -> Tracking {
+    let kin = forward_kinematics(model, q);
+    let pt = Point::control_point(model);
+    let (r, p) = kin.point_frame(model, &pt);
+    let tj = task_jacobian(model, &kin);
+    let pack = |v: &Vec6| {
+        let mut out = Vec6::zeros();
+        for k in 0..tj.m {
+            out[k] = v[tj.rows[k]];
+        }
+        out
+    };
+    let gram = |lambda: f64| {
+        let mut g: Mat6 = tj.j * tj.j.transpose();
+        for k in 0..6 {
+            if k < tj.m {
+                g[(k, k)] += lambda * lambda;
+            } else {
+                g[(k, k)] = 1.0;
+            }
+        }
+        SmallCholesky::factor(&g, tj.m)
+    };
+    let dp = position - p;
+    let dphi = orientation_error(&r, rotation);
+    let e = pack(&Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z));
+    let d = (toward - q) * mu.clamp(0.0, 1.0);
+    let mut dq = match gram(opts.damping) {
+        Some(c) => d + tj.j.transpose() * c.solve(&(e - tj.j * d)),
+        None => JVec::zeros(),
+    };
+    let big = dq.amax();
+    if big > opts.max_step {
+        dq *= opts.max_step / big;
+    }
+    let (qd, qdd) = match gram(diff_damping) {
+        Some(c) => {
+            let qd = tj.j.transpose() * c.solve(&pack(twist));
+            let bias = crate::kinematics::bias_acceleration(model, &kin, &qd, &pt);
+            (qd, tj.j.transpose() * c.solve(&pack(&(accel - bias))))
+        }
+        None => (JVec::zeros(), JVec::zeros()),
+    };
+    Tracking { q: q + dq, qd, qdd }
+}

@@ -36,9 +36,7 @@
 //! `τ₀ = A (q̈* + k_B (q* − q) + D_B (q̇* − q̇))`, projected by `N_Cᵀ` and scaled into the torque
 //! headroom by the controller.
 
-use crate::inverse_kinematics::{
-    differential_inverse_kinematics, inverse_kinematics, inverse_kinematics_step, inverse_kinematics_step_toward, IkOptions,
-};
+use crate::inverse_kinematics::{inverse_kinematics, inverse_kinematics_step, inverse_kinematics_track, IkOptions};
 use crate::model::Model;
 use crate::spatial::{JVec, Mat3, Vec3, Vec6};
 
@@ -52,8 +50,6 @@ pub const SYMMETRY_MARGIN: f64 = 0.05;
 pub const FEASIBLE_FRACTION: f64 = 0.5;
 /// Inverse-kinematics steps of the decision and of the first target, per solve.
 const DECISION_STEPS: usize = 30;
-/// Steps per tick continuing the target toward the current pose.
-const TRACKING_STEPS: usize = 2;
 /// Pull `μ` of each tracking step toward `q*_H` (it selects, where the current pose's
 /// solutions form a continuum, the one nearest the branch ahead).
 const TRACKING_BIAS: f64 = 0.2;
@@ -112,23 +108,31 @@ impl BranchTracker {
         }
         self.ahead = Some(q_ahead);
         if !self.jumped {
-            let q_now = match self.now {
-                Some(mut t) => {
-                    for _ in 0..TRACKING_STEPS {
-                        t = inverse_kinematics_step_toward(model, &t, goal.position, goal.rotation, &q_ahead, TRACKING_BIAS, &opts).0;
-                    }
-                    t
-                }
+            // One pass at the committed solution: the tracking step toward the current pose and
+            // the differential kinematics there (from the decision: solved from `q*_H` first).
+            let start = match self.now {
+                Some(t) => t,
                 None => inverse_kinematics(model, &q_ahead, goal.position, goal.rotation, DECISION_STEPS, &opts).q,
             };
-            if q_now.iter().all(|x| x.is_finite()) {
-                let (qd, qdd) =
-                    differential_inverse_kinematics(model, &q_now, goal.twist, goal.accel, &IkOptions { damping: 0.01, ..opts });
+            let t = inverse_kinematics_track(
+                model,
+                &start,
+                goal.position,
+                goal.rotation,
+                goal.twist,
+                goal.accel,
+                &q_ahead,
+                TRACKING_BIAS,
+                &opts,
+                0.01,
+            );
+            let (q_now, qd, qdd) = (start, t.qd, t.qdd);
+            if q_now.iter().chain(t.q.iter()).all(|x| x.is_finite()) {
                 let feasible = model.joints().iter().enumerate().all(|(i, j)| {
                     qdd[i].abs() <= FEASIBLE_FRACTION * accel_available[i] && qd[i].abs() <= FEASIBLE_FRACTION * j.limits.velocity
                 });
                 if feasible && qd.iter().chain(qdd.iter()).all(|x| x.is_finite()) {
-                    self.now = Some(q_now);
+                    self.now = Some(t.q);
                     return Some(BranchTarget { q: q_now, qd, qdd });
                 }
             }
