@@ -60,7 +60,9 @@
 //!   `1 − β_k`. Every term is finite in the band (`|s_k| ≥ inner·s0_k > 0`) and the weights are
 //!   C¹ in `q`, so `τ(q)` is continuous across the region boundary.
 
+mod bound;
 mod branch;
+mod joint_space;
 mod options;
 mod osc;
 mod osc_dls;
@@ -68,19 +70,22 @@ mod potential;
 mod region;
 mod registry;
 mod rmrc;
+mod spec;
 mod sr_osc;
 mod task;
 
+pub use joint_space::{JointObjectives, LimitHandling, Posture, LIMIT_HORIZON};
 pub use options::{
-    ControllerSpec, Damping, DirectionSource, Escape, Gains, NullMotion, OptionsError, OscDlsOptions, OscOptions, PerAxis, RmrcOptions,
-    SrOscOptions, Transition, WorkspaceLimit, DEFAULT_SIGMA0,
+    Damping, DirectionSource, Escape, Gains, NullMotion, OptionsError, OscDlsOptions, OscOptions, RmrcOptions, SrOscOptions, Transition,
+    WorkspaceLimit, DEFAULT_SIGMA0,
 };
 pub use osc::Osc;
 pub use osc_dls::OscDls;
 pub use registry::{by_name, from_spec, names, BoxedController, Entry, REGISTRY};
 pub use rmrc::{DlsRmrc, SrRmrc};
+pub use spec::{ControllerSpec, PerAxis};
 pub use sr_osc::SrOsc;
-pub use task::{operational_space, operational_space_into, retained_basis, tick_data, JacT, OperationalSpace, TickData};
+pub use task::{operational_space, operational_space_into, retained_basis, tick_data, JacT, OperationalSpace, TickData, CONDITION_LIMIT};
 
 use crate::model::Model;
 pub(crate) use crate::model::MAX_SINGULARITIES;
@@ -194,6 +199,23 @@ pub struct Diagnostics {
     pub sigma_min: f64,
     /// Blend weight of the fully controlled term (1 outside every region).
     pub blend: f64,
+    /// Scale `α ∈ [0, 1]` of the task part of the command that keeps it within the model's
+    /// limits (1: unscaled; see the command bound in `control::bound`).
+    pub task_scale: f64,
+    /// Scale `β ∈ [0, 1]` of the null-space part within the headroom the task leaves.
+    pub null_scale: f64,
+    /// The part that is not scaled (`b + g`) alone exceeded a limit, and was clamped.
+    pub clamped: bool,
+    /// `Λ_C⁻¹` was regularised to keep it well conditioned (see
+    /// [`CONDITION_LIMIT`]).
+    pub regularised: bool,
+    /// Scale of the task acceleration that keeps every joint within the acceleration bounds of
+    /// its position and velocity limits (1: unscaled; see `control::joint_space`).
+    pub limit_scale: f64,
+    /// Some joint is within the band of its position limits (the null-space potential acts).
+    pub near_limit: bool,
+    /// Some joint's acceleration was set to its bound against the rest of the command.
+    pub limit_braking: bool,
     /// Position error `p_d − p` (m).
     pub position_error: Vec3,
     /// Orientation error `δΦ` (eq. 25).
