@@ -48,7 +48,7 @@ pub struct DiscoverArgs {
 }
 
 /// The rayon executor with a progress bar per stage (hidden when stderr is not a terminal).
-struct Parallel;
+pub(crate) struct Parallel;
 
 impl Executor for Parallel {
     fn map<T: Sync, R: Send>(&self, stage: Stage, items: &[T], f: &(dyn Fn(&T) -> R + Sync)) -> Vec<R> {
@@ -422,6 +422,37 @@ fn entry_comments(f: &Found) -> Vec<String> {
     ]
 }
 
+/// The catalog file of a discovery: header comments (what was found, what was not), the
+/// `[catalog]` table (`source`: the command that made it) and the commented entries.
+pub(crate) fn catalog_text(d: &Discovery, source: String) -> String {
+    let mut header = vec![
+        format!("Singularity catalog of {} (control point '{}'), discovered by `sroc discover`.", d.robot, d.control_point),
+        format!(
+            "{} samples, seed {}: {} locus points, {} entries; {} of {} fresh locus points explained.",
+            d.options.samples,
+            d.options.seed,
+            d.converged,
+            d.singularities.len(),
+            d.coverage.explained,
+            d.coverage.points
+        ),
+        "Include it in a robot file with `include = \"<this file>\"` (its control point must be the one named below).".into(),
+    ];
+    for u in &d.unidentified {
+        header.push(format!(
+            "Not written: a codimension-{} locus on {} ({} points): {}.",
+            u.locus.codim,
+            joints_text(&u.locus.joints),
+            u.locus.points,
+            u.reason
+        ));
+    }
+    let meta =
+        CatalogMeta { robot: Some(d.robot.clone()), dof: Some(d.dof), control_point: Some(d.control_point.clone()), source: Some(source) };
+    let entries: Vec<_> = d.singularities.iter().map(|f| (f.decl.clone(), entry_comments(f))).collect();
+    catalog_toml(&header, &meta, &entries)
+}
+
 /// Runs the command.
 pub fn run(a: &DiscoverArgs) -> Result<(), CliError> {
     let model = a.robot.load()?;
@@ -445,28 +476,6 @@ pub fn run(a: &DiscoverArgs) -> Result<(), CliError> {
     })?;
     let seconds = start.elapsed().as_secs_f64();
     let out = a.out.display().to_string();
-    let mut header = vec![
-        format!("Singularity catalog of {} (control point '{}'), discovered by `sroc discover`.", d.robot, d.control_point),
-        format!(
-            "{} samples, seed {}: {} locus points, {} entries; {} of {} fresh locus points explained.",
-            d.options.samples,
-            d.options.seed,
-            d.converged,
-            d.singularities.len(),
-            d.coverage.explained,
-            d.coverage.points
-        ),
-        "Include it in a robot file with `include = \"<this file>\"` (its control point must be the one named below).".into(),
-    ];
-    for u in &d.unidentified {
-        header.push(format!(
-            "Not written: a codimension-{} locus on {} ({} points): {}.",
-            u.locus.codim,
-            joints_text(&u.locus.joints),
-            u.locus.points,
-            u.reason
-        ));
-    }
     let mut source = format!("sroc discover --robot {} --samples {} --seed {}", a.robot.robot, a.samples, a.seed);
     if let Some(t) = &a.robot.chain.tip {
         source.push_str(&format!(" --tip {t}"));
@@ -474,10 +483,7 @@ pub fn run(a: &DiscoverArgs) -> Result<(), CliError> {
     if let Some(b) = &a.robot.chain.base {
         source.push_str(&format!(" --base {b}"));
     }
-    let meta =
-        CatalogMeta { robot: Some(d.robot.clone()), dof: Some(d.dof), control_point: Some(d.control_point.clone()), source: Some(source) };
-    let entries: Vec<_> = d.singularities.iter().map(|f| (f.decl.clone(), entry_comments(f))).collect();
-    let text = catalog_toml(&header, &meta, &entries);
+    let text = catalog_text(&d, source);
     if let Some(dir) = a.out.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| CliError::Other(format!("--out: cannot create {}: {e}", dir.display())))?;
     }

@@ -6,6 +6,7 @@ mod args;
 mod bench;
 mod campaign;
 mod demo;
+mod demo_ur5;
 mod discover;
 mod export;
 mod inspect;
@@ -56,6 +57,11 @@ enum Command {
     /// singular frames, lost directions, associated joints, types, boundary flags) and writes it
     /// as a catalog file a robot file can include; Markdown or JSON report of the evidence.
     Discover(discover::DiscoverArgs),
+    /// The discovered catalog in the closed loop: discovers the UR5's catalog, then runs the UR5
+    /// scenarios (wrist crossing, elbow reach, shoulder crossing) with sr-osc on it, sr-osc on
+    /// SVD regions and osc-dls; comparison.md, figures, summary.json.
+    #[command(name = "demo-ur5")]
+    DemoUr5(demo_ur5::DemoUr5Args),
 }
 
 /// A failure, classified by who must fix it.
@@ -107,6 +113,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => bench::run(&a),
         Command::Export(a) => export::run(&a),
         Command::Discover(a) => discover::run(&a),
+        Command::DemoUr5(a) => demo_ur5::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
