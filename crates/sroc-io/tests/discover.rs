@@ -33,7 +33,7 @@ fn value(model: &Model, d: &SingularityDecl, q: &JVec) -> f64 {
     measure_value(model, &forward_kinematics(model, q), d)
 }
 
-fn find<'a>(d: &'a Discovery, f: impl Fn(&Found) -> bool) -> &'a Found {
+fn find(d: &Discovery, f: impl Fn(&Found) -> bool) -> &Found {
     d.singularities.iter().find(|x| f(x)).unwrap_or_else(|| panic!("not found in {:#?}", d.catalog()))
 }
 
@@ -107,12 +107,25 @@ fn ur5_wrist_elbow_and_shoulder() {
         assert_eq!((shoulder.decl.kind, shoulder.decl.boundary, shoulder.decl.associated_joint), (SingularityType::I, true, 0));
         // The wrist's lost direction: the rotation about x4 that cannot be made with the
         // control point held; the shoulder's: translation along y1 (axis 2's direction).
-        assert_eq!((wrist.decl.direction, wrist.decl.frame), (LostDirection::InFrame([0.0, 0.0, 0.0, 1.0, 0.0, 0.0].into()), FrameId::Link(4)));
-        assert_eq!((shoulder.decl.direction, shoulder.decl.frame), (LostDirection::InFrame([0.0, 1.0, 0.0, 0.0, 0.0, 0.0].into()), FrameId::Link(1)));
+        assert_eq!(
+            (wrist.decl.direction, wrist.decl.frame),
+            (LostDirection::InFrame([0.0, 0.0, 0.0, 1.0, 0.0, 0.0].into()), FrameId::Link(4))
+        );
+        assert_eq!(
+            (shoulder.decl.direction, shoulder.decl.frame),
+            (LostDirection::InFrame([0.0, 1.0, 0.0, 0.0, 0.0, 0.0].into()), FrameId::Link(1))
+        );
         // With the control point at the wrist centre the shoulder factor is the wrist centre's
         // x in frame 1; at the flange, the x of wrist_3_link's origin (link frame 6) in frame 1.
         let expect = if cp == "tool0" {
-            Measure::LinkPointCoordinate { link: FrameId::Link(6), point: Default::default(), frame: FrameId::Link(1), axis: 0, offset: 0.0, scale: 1.0 }
+            Measure::LinkPointCoordinate {
+                link: FrameId::Link(6),
+                point: Default::default(),
+                frame: FrameId::Link(1),
+                axis: 0,
+                offset: 0.0,
+                scale: 1.0,
+            }
         } else {
             Measure::PointCoordinate { frame: FrameId::Link(1), axis: 0, scale: 1.0 }
         };
@@ -242,7 +255,10 @@ fn robot_files_include_discovered_catalogs() {
     assert!(e.contains("catalog.control_point: expected 'tool0'"), "{e}");
     let bad = text.replacen("associated_joint = 3", "associated_joint = 9", 1);
     let e = err(robot(&format!("include = \"bad.catalog.toml\"\n{own}")), &bad);
-    assert!(e.contains("bad.catalog.toml (included by") && e.contains("singularities[0].associated_joint: expected a joint in 1..=6, got 9"), "{e}");
+    assert!(
+        e.contains("bad.catalog.toml (included by") && e.contains("singularities[0].associated_joint: expected a joint in 1..=6, got 9"),
+        "{e}"
+    );
     let e = err(robot("include = \"missing.toml\""), "");
     assert!(e.contains(": include: expected a readable catalog file"), "{e}");
     let e = err(robot("include = \"bad.catalog.toml\""), &format!("{text}\nrobot = 1\n"));

@@ -39,7 +39,7 @@ fn diff_up_to_sign(model: &Model, a: &SingularityDecl, b: &SingularityDecl, qs: 
         .fold(f64::INFINITY, f64::min)
 }
 
-fn find<'a>(d: &'a Discovery, f: impl Fn(&Found) -> bool) -> &'a Found {
+fn find(d: &Discovery, f: impl Fn(&Found) -> bool) -> &Found {
     d.singularities.iter().find(|x| f(x)).unwrap_or_else(|| panic!("not found in {:#?}", d.catalog()))
 }
 

@@ -277,20 +277,22 @@ pub(crate) fn joint_sine_scale(model: &Model, pts: &[LocusPoint], j: usize, rota
 /// below `1e-9` relative) and non-zero over the points; 1 if none is.
 fn lever_arm(model: &Model, kins: &[Kinematics], j: usize) -> (f64, String) {
     let n = model.dof();
-    let mut pts: Vec<(String, Box<dyn Fn(&Kinematics) -> Vec3>)> = Vec::new();
     let cp = Point::control_point(model);
-    pts.push(("the control point".into(), Box::new(move |k: &Kinematics| k.point_frame(model, &cp).1)));
-    for k in j + 1..=n {
-        pts.push((format!("the origin of link frame {k}"), Box::new(move |kin: &Kinematics| kin.frame(model, FrameId::Link(k)).1)));
-    }
-    pts.push(("the flange".into(), Box::new(move |kin: &Kinematics| kin.frame(model, FrameId::Flange).1)));
-    for (what, at) in &pts {
+    // The candidate points: `None` the control point, `Some(f)` the origin of frame `f`.
+    let mut pts: Vec<(String, Option<FrameId>)> = vec![("the control point".into(), None)];
+    pts.extend((j + 1..=n).map(|k| (format!("the origin of link frame {k}"), Some(FrameId::Link(k)))));
+    pts.push(("the flange".into(), Some(FrameId::Flange)));
+    let at = |kin: &Kinematics, f: &Option<FrameId>| match f {
+        None => kin.point_frame(model, &cp).1,
+        Some(f) => kin.frame(model, *f).1,
+    };
+    for (what, f) in &pts {
         let d: Vec<f64> = kins
             .iter()
             .map(|kin| {
                 let (r, o) = kin.joint_frame(j);
                 let z = r.column(2).into_owned();
-                let x = at(kin) - o;
+                let x = at(kin, f) - o;
                 (x - z * z.dot(&x)).norm()
             })
             .collect();

@@ -288,9 +288,10 @@ pub fn analyse(model: &Model, q: &JVec) -> Option<LocusPoint> {
     }
     let mut support = 0u32;
     let stored = codim.min(2);
-    let scale = (0..stored).map(|r| normal[r].amax()).fold(0.0, f64::max);
+    let basis = &normal[..stored];
+    let scale = basis.iter().map(|v| v.amax()).fold(0.0, f64::max);
     for j in 0..n {
-        let w: f64 = (0..stored).map(|r| normal[r][j] * normal[r][j]).sum::<f64>().sqrt();
+        let w: f64 = basis.iter().map(|v| v[j] * v[j]).sum::<f64>().sqrt();
         if w > 1e-7 * scale {
             support |= 1 << j;
         }
