@@ -4,7 +4,7 @@ use super::locus::{LocusPoint, SampleBox, SplitMix64};
 use crate::inverse_kinematics::{inverse_kinematics, IkOptions};
 use crate::kinematics::{forward_kinematics, Point};
 use crate::model::{Model, SingularityDecl, SingularityType};
-use crate::singularity::{classify, direction_base, measure_gradient, measure_value, measures};
+use crate::singularity::{classify, direction_base};
 use crate::spatial::{JVec, Mat3, Vec3, Vec6};
 
 /// The median of `v` (NaN if empty).
@@ -19,41 +19,6 @@ pub(crate) fn median(v: &mut [f64]) -> f64 {
     } else {
         0.5 * (v[k - 1] + v[k])
     }
-}
-
-/// `σ_min` of the task Jacobian at `q`.
-fn sigma_min(model: &Model, q: &JVec) -> f64 {
-    measures(model, &forward_kinematics(model, q)).sigma_min
-}
-
-/// `|s|` where `σ_min` first rises to `target` walking from the locus point `q` along `±∇s/|∇s|`
-/// (joint space), by bracketing (steps doubling from 1e-3 rad up to 0.8 rad) and bisection;
-/// `None` if `σ_min` does not reach `target` within 0.8 rad.
-pub(crate) fn level_crossing(model: &Model, d: &SingularityDecl, q: &JVec, sense: f64, target: f64) -> Option<(f64, f64)> {
-    let g = measure_gradient(model, &forward_kinematics(model, q), d);
-    let dir = g * (sense / g.norm());
-    let mut lo = 0.0;
-    let mut hi = 1e-3;
-    loop {
-        if sigma_min(model, &(q + dir * hi)) >= target {
-            break;
-        }
-        lo = hi;
-        hi *= 2.0;
-        if hi > 0.8 {
-            return None;
-        }
-    }
-    for _ in 0..50 {
-        let mid = 0.5 * (lo + hi);
-        if sigma_min(model, &(q + dir * mid)) >= target {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    let t = 0.5 * (lo + hi);
-    Some((measure_value(model, &forward_kinematics(model, &(q + dir * t)), d).abs(), t))
 }
 
 /// The numerical type test ([`classify`]) at each point: `(votes for I, votes for II, escape

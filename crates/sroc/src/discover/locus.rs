@@ -142,6 +142,9 @@ pub struct LocusPoint {
     pub sigma_next: f64,
     /// The largest singular value.
     pub sigma_max: f64,
+    /// How fast `σ_min` grows leaving the locus along its normal: the largest singular value of
+    /// `N` (for a hypersurface `|∇σ_min|`, per rad of joint motion).
+    pub rate: f64,
 }
 
 impl LocusPoint {
@@ -306,5 +309,6 @@ pub fn analyse(model: &Model, q: &JVec) -> Option<LocusPoint> {
         support,
         sigma_next: if k > 0 { ms.svd.sigma[k - 1] } else { f64::INFINITY },
         sigma_max: ms.svd.sigma[0],
+        rate: s.sigma[0],
     })
 }

@@ -33,8 +33,10 @@
 //! 6. **Verify** that it vanishes nowhere else: fresh samples projected onto `s = 0` by Newton's
 //!    method along `∇s` must all be singular there (`σ_min < 1e-9 σ_max`); a candidate with one
 //!    regular projection (`σ_min > 1e-5 σ_max`) is rejected and the next one tried.
-//! 7. **Threshold** `s0`: walking from locus points along `±∇s/|∇s|`, the median of `|s|` where
-//!    `σ_min` first reaches `f σ̄` (default `f = 0.25`), rounded to three significant digits.
+//! 7. **Threshold** `s0`: the value of `|s|` where the locus' own singular value rises to `f σ̄`
+//!    (default `f = 0.25`), to first order in the distance `d` from the locus: with
+//!    `σ ≈ |∇σ| d` and `|s| ≈ |∇s| d`, `s0 = f σ̄ |∇s| / |∇σ|` at each locus point (away from
+//!    other loci), the median, rounded to three significant digits. Overridable per name.
 //! 8. **Singular frame and lost direction** ([`LostDirection`]): the first exact match
 //!    (`min |dᵀu| ≥ 1 − 1e-9` over the locus) among a vector fixed in a frame (base, link frames
 //!    1…n, flange: the principal axis of `Σ wᵢ wᵢᵀ`, `wᵢ = diag(Rᵀ, Rᵀ) uᵢ`), the
@@ -271,11 +273,11 @@ pub struct ThresholdReport {
     pub value: f64,
     /// The rule, as text.
     pub rule: String,
-    /// The rule's value before any override (NaN if no crossing was found).
+    /// The rule's value before any override (NaN if no point gave one).
     pub rule_value: f64,
-    /// Crossings found (two per point tried, one per side).
+    /// Locus points the median was taken over.
     pub crossings: usize,
-    /// Smallest and largest crossing value.
+    /// Smallest and largest value over those points.
     pub range: (f64, f64),
     /// Whether the value was given by the user.
     pub overridden: bool,
@@ -753,24 +755,23 @@ fn identify(
     };
     factor_report.description = describe_measure(&measure);
     let probe_decl = SingularityDecl { measure, ..probe_decl };
-    // Threshold: where σ_min reaches f σ̄ walking off the locus along ±∇s.
+    // Threshold: where this locus' singular value reaches f σ̄, to first order in the distance
+    // from the locus: σ ≈ rate · d and |s| ≈ |∇s| · d, so s0 = f σ̄ |∇s| / rate at each point
+    // (points away from other loci), median.
     let target = opts.threshold_fraction * typical_sigma;
-    let mut cross = Vec::new();
-    let tried = spread(pts, 24);
-    for p in &tried {
-        for sense in [1.0, -1.0] {
-            if let Some((s, _)) = assess::level_crossing(model, &probe_decl, &p.q, sense, target) {
-                cross.push(s);
-            }
-        }
-    }
+    let all_clean: Vec<&LocusPoint> = pts.iter().filter(|p| p.sigma_next >= 0.5 * typical_sigma).collect();
+    let mut cross: Vec<f64> = all_clean
+        .iter()
+        .map(|p| target * measure_gradient(model, &forward_kinematics(model, &p.q), &probe_decl).norm() / p.rate)
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .collect();
     let range = cross.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), x| (lo.min(*x), hi.max(*x)));
-    let rule_value = round3(assess::median(&mut cross.clone()));
+    let rule_value = round3(assess::median(&mut cross));
     let value = if rule_value.is_finite() && rule_value > 0.0 { rule_value } else { 0.1 };
     let threshold = ThresholdReport {
         value,
         rule: format!(
-            "the median |s| where σ_min rises to {} × the typical σ_min ({:.4}) walking off the locus along ±∇s, to 3 significant digits",
+            "s where this locus' singular value rises to {} × the typical σ_min ({:.4}), to first order off the locus (f σ̄ |∇s| / |∇σ|), median over locus points, 3 significant digits",
             opts.threshold_fraction, typical_sigma
         ),
         rule_value,
