@@ -234,7 +234,7 @@ fn found_json(f: &Found) -> Value {
             "both": f.boundary.both,
             "neither": f.boundary.neither,
             "outward_reached_by_another_branch": f.boundary.outward_elsewhere,
-            "rule": "boundary when, at most tested locus points, exactly one of x* ± 0.01 u is reachable within the configuration branch (IK seeded within 0.15 rad, solutions within 0.5 rad)",
+            "rule": "boundary when, at most tested locus points, exactly one of x* ± 0.01 u is reachable within the configuration branch (IK seeded within 0.05 rad; solutions whose joints the locus depends on within 0.5 rad)",
         },
     })
 }
@@ -310,11 +310,7 @@ fn report_markdown(d: &Discovery, seconds: f64, out: &str) -> String {
                 if f.threshold.overridden { " (given)" } else { "" },
                 frame_text(f.decl.frame),
                 describe_direction(&f.decl.direction, f.decl.frame),
-                if f.direction.exact {
-                    String::new()
-                } else {
-                    format!(" (best fixed frame: min cos {})", num(f.direction.best_in_frame.min_cos, 3))
-                },
+                if f.direction.exact { String::new() } else { " (no fixed-frame form is exact)".to_string() },
                 f.decl.associated_joint + 1,
                 type_name(f.decl.kind),
                 num(e.1, 3),
@@ -405,7 +401,7 @@ fn entry_comments(f: &Found) -> Vec<String> {
             if f.direction.exact {
                 " (exact on the locus)".to_string()
             } else {
-                format!(" (no fixed frame exact; best min cos {})", num(f.direction.best_in_frame.min_cos, 3))
+                " (no fixed-frame form is exact on the locus)".to_string()
             }
         ),
         format!(
