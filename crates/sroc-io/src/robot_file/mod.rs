@@ -52,6 +52,9 @@
 //! name = "qz"
 //! q = [0, 0, 0, 0, 0, 0]          # one entry per joint, rad (m for prismatic joints)
 //!
+//! include = "arm.catalog.toml"    # optional: catalog files whose [[singularities]] are
+//!                                 #   appended (a path or an array of paths, relative to this file)
+//!
 //! [[singularities]]               # optional singularity catalog (see below), at most 8
 //! name = "wrist"                  # required, unique
 //! type = "II"                     # required: "I" or "II" (the paper's §4)
@@ -89,6 +92,7 @@
 //! |---|---|---|
 //! | `"joint-sine"` | `joint` (1-based), `offset` (rad, default 0), `scale` (default 1) | `scale · sin(q_joint + offset)` |
 //! | `"point-coordinate"` | `frame`, `axis` (`"x"`, `"y"` or `"z"`), `scale` (default 1) | `scale ·` the control point's coordinate along `axis` of `frame` |
+//! | `"link-point-coordinate"` | `link` (a frame), `point` (m, default `[0, 0, 0]`), `frame`, `axis`, `offset` (m, default 0), `scale` (default 1) | `scale · (`the coordinate along `axis` of `frame` of the point `point` fixed in `link` `− offset)` |
 //! | `"task-determinant"` | none | `det J_t` (`m = n`) or `det(J_t J_tᵀ)` (`m < n`) |
 //! | `"sigma-min"` | none | the smallest singular value of `J_t` |
 //!
@@ -97,6 +101,7 @@
 //! | `kind` | keys | direction |
 //! |---|---|---|
 //! | `"in-frame"` | `vector`: 6 numbers `[vx, vy, vz, wx, wy, wz]`, unit to 1e-9 | fixed in the singularity's `frame` |
+//! | `"screw-in-frame"` | `vector`, as for `"in-frame"` | a twist fixed in the singularity's `frame` and referred to its origin `o` (`v` is the velocity at `o`): `[R v + R ω × (p − o); R ω]` at the control point `p`, normalised (a rotation about a wrist centre when the control point is a tool frame) |
 //! | `"toward-control-point"` | `from` (a frame) | translation along the line from the origin of `from` to the control point, its component along `from`'s z axis removed |
 //! | `"linear-block"` | `joints` (`1..=min(n, 6)`) | the translation the first `joints` joints reach least (the smallest left singular vector of the `3 × joints` linear block of the control-point Jacobian) |
 //! | `"svd"` | none | the last left singular vector of `J_t` |
@@ -105,6 +110,15 @@
 //! and wrist singularities exactly as the built-in model
 //! ([`sroc::model::robots::puma560_singularities`]); `robots/planar3.toml` declares its elbow
 //! (`det J = a1 a2 sin q2`).
+//!
+//! # Catalog files
+//!
+//! A catalog file ([`parse_catalog`], [`load_catalog`]; written by [`catalog_toml`], as `sroc
+//! discover` does) holds `[[singularities]]` tables and an optional `[catalog]` table (`robot`,
+//! `dof`, `control_point`, `source`; `dof` and `control_point` are checked against the robot
+//! that includes it). A robot file appends its singularities with `include = "file.toml"` (or
+//! an array); errors in it name it and its keys (`… (included by arm.toml):
+//! singularities[0].threshold: …`).
 //!
 //! # Errors
 //!
