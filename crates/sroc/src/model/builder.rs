@@ -1,7 +1,11 @@
 //! [`ModelBuilder`]: describes a chain and validates it once into a [`Model`].
 
+use super::bounds::{self, MAX_ANGLE, MAX_GEAR_RATIO, MAX_INERTIA, MAX_JOINT_POSITION, MAX_LENGTH};
 use super::catalog::{self, SingularityDecl};
-use super::error::{check_finite, check_iso, check_link_dynamics, invalid, ControlPointField, Field, JointField, ModelError};
+use super::error::{
+    check_bounded, check_gravity, check_iso, check_link_dynamics, check_triangle, invalid, num, ControlPointField, Field, JointField,
+    ModelError,
+};
 use super::{joint_vector, ControlPoint, DhConvention, FrameId, Joint, JointKind, JointSpec, Model, NamedPose, Placement, TaskAxes};
 use crate::spatial::{iso, rot_x, rot_z, rotation, Iso3, Mat3, Vec3, MAX_DOF};
 use nalgebra::Translation3;
@@ -35,6 +39,7 @@ pub struct ModelBuilder {
     task_axes: TaskAxes,
     poses: Vec<NamedPose>,
     singularities: Vec<SingularityDecl>,
+    inertia_triangle: bool,
 }
 
 impl ModelBuilder {
@@ -51,7 +56,16 @@ impl ModelBuilder {
             task_axes: TaskAxes::ALL,
             poses: Vec::new(),
             singularities: Vec::new(),
+            inertia_triangle: true,
         }
+    }
+    /// Accepts link inertias whose principal moments violate the triangle inequality (no rigid
+    /// body has them; checked by default). Only for reproducing published parameter sets that
+    /// contain such values, e.g. roboticstoolbox's standard-DH PUMA 560, whose link 3 has
+    /// `Iyy = 0.086 > Ixx + Izz = 0.0785`.
+    pub fn allow_non_physical_inertia(mut self) -> Self {
+        self.inertia_triangle = false;
+        self
     }
     /// Declares a named singularity (see [`catalog`]); at most [`catalog::MAX_SINGULARITIES`].
     pub fn singularity(mut self, s: SingularityDecl) -> Self {
@@ -96,9 +110,11 @@ impl ModelBuilder {
 
     /// Validates and builds the model.
     ///
-    /// Checks: `1 ≤ n ≤ MAX_DOF`; one DH convention; every number finite; `m ≥ 0`; inertia
-    /// symmetric and positive semi-definite; `J_m ≥ 0`; `B ≥ 0`; `lower ≤ upper`; velocity and
-    /// torque limits `> 0`; rigid transforms orthonormal; control-point frame in range; at least
+    /// Checks: `1 ≤ n ≤ MAX_DOF`; one DH convention; every number finite and within the
+    /// physically meaningful magnitudes of [`bounds`] (lengths ≤ 10³ m, masses ≤ 10⁶ kg, …);
+    /// `m ≥ 0`; inertia symmetric and positive semi-definite, and for a link with mass obeying
+    /// the triangle inequality (unless [`ModelBuilder::allow_non_physical_inertia`]); `J_m ≥ 0`; `B ≥ 0`; unique joint names; `lower ≤ upper`; velocity
+    /// and torque limits `> 0`; rigid transforms orthonormal; control-point frame in range; at least
     /// one task axis and no more than `n`… (a task of `m > n` rows is allowed, it is simply never
     /// full rank); poses of length `n` with finite entries; the singularity catalog (at most
     /// [`catalog::MAX_SINGULARITIES`] declarations, consistent with the chain). A rejected value
@@ -121,7 +137,7 @@ impl ModelBuilder {
             return Err(invalid(Field::Joints, format!("at most {MAX_DOF} joints, got {n}")));
         }
         let g = Vec3::from(self.gravity);
-        check_finite(Field::Gravity, g.as_slice())?;
+        check_gravity(g.as_slice())?;
         check_iso(Field::BaseTransform, &self.base)?;
         check_iso(Field::ToolTransform, &self.tool)?;
         let mut convention = None;
@@ -133,7 +149,8 @@ impl ModelBuilder {
             let f = |field: JointField| Field::Joint { index: i, field };
             let (pre, post, offset) = match s.placement {
                 Placement::Dh(conv, dh) => {
-                    check_finite(f(JointField::DhParameters), &[dh.a, dh.alpha, dh.d, dh.theta])?;
+                    check_bounded(f(JointField::DhParameters), &[dh.a, dh.d], MAX_LENGTH, "lengths a, d in m")?;
+                    check_bounded(f(JointField::DhParameters), &[dh.alpha, dh.theta], MAX_ANGLE, "angles alpha, theta in rad")?;
                     if i > 0 && convention.is_none() {
                         return Err(invalid(
                             f(JointField::Placement),
@@ -180,8 +197,11 @@ impl ModelBuilder {
             prev_post = post;
             let inl = &s.inertial;
             check_link_dynamics(i, inl, s.viscous)?;
-            check_finite(f(JointField::RotorInertia), &[s.drive.rotor_inertia])?;
-            check_finite(f(JointField::GearRatio), &[s.drive.gear_ratio])?;
+            if self.inertia_triangle {
+                check_triangle(i, inl)?;
+            }
+            check_bounded(f(JointField::RotorInertia), &[s.drive.rotor_inertia], MAX_INERTIA, "a rotor inertia in kg·m²")?;
+            check_bounded(f(JointField::GearRatio), &[s.drive.gear_ratio], MAX_GEAR_RATIO, "a gear ratio")?;
             if s.drive.rotor_inertia < 0.0 {
                 return Err(invalid(f(JointField::RotorInertia), format!("≥ 0, got {}", s.drive.rotor_inertia)));
             }
@@ -196,8 +216,12 @@ impl ModelBuilder {
                 return Err(invalid(f(JointField::TorqueLimit), format!("> 0, got {}", l.torque)));
             }
             let rp = rotation(&post);
+            let name = if s.name.is_empty() { format!("joint{}", i + 1) } else { s.name.clone() };
+            if let Some(k) = joints.iter().position(|j: &Joint| j.name == name) {
+                return Err(invalid(Field::Joints, format!("unique joint names, got joints {} and {} both named '{name}'", k + 1, i + 1)));
+            }
             joints.push(Joint {
-                name: if s.name.is_empty() { format!("joint{}", i + 1) } else { s.name.clone() },
+                name,
                 kind: s.kind,
                 offset,
                 x_rot: rotation(&x),
@@ -238,6 +262,10 @@ impl ModelBuilder {
         };
         for (k, p) in self.poses.iter().enumerate() {
             joint_vector(n, &p.q, || format!("pose '{}'", p.name), |entry| Field::Pose { index: k, name: p.name.clone(), entry })?;
+            if let Some((entry, x)) = bounds::first_beyond(&p.q, MAX_JOINT_POSITION) {
+                let field = Field::Pose { index: k, name: p.name.clone(), entry };
+                return Err(invalid(field, format!("a joint position within ±{MAX_JOINT_POSITION:e} rad or m, got {}", num(x))));
+            }
         }
         catalog::validate(&self.singularities, n)?;
         Ok(Model { poses: self.poses, singularities: self.singularities, ..model })
@@ -283,5 +311,53 @@ mod tests {
             b = b.joint(JointSpec::revolute(DhConvention::Standard, Dh::default()));
         }
         assert!(b.build().unwrap_err().to_string().contains("at most"));
+    }
+
+    #[test]
+    fn rejects_magnitudes_that_cannot_be_meant() {
+        let msg = |b: ModelBuilder| b.build().unwrap_err().to_string();
+        let dh = |a: f64, alpha: f64| JointSpec::revolute(DhConvention::Standard, Dh { a, alpha, ..Dh::default() });
+        let e = msg(arm().joint(dh(1e300, 0.0)));
+        assert_eq!(e, "invalid joint 2 DH parameters: lengths a, d in m within ±1e3, got 1e300");
+        let e = msg(arm().joint(dh(0.1, 90.0)));
+        assert!(e.contains("joint 2 DH parameters: angles alpha, theta in rad within ±1.2566"), "{e}");
+        let heavy = Inertial::from_components(1e308, [0.0; 3], [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(msg(arm().joint(dh(0.1, 0.0).with_inertial(heavy))), "invalid joint 2 mass: a mass ≤ 1e6 kg, got 1e308");
+        let far = Inertial::from_components(1.0, [0.0, 2e3, 0.0], [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]);
+        assert!(msg(arm().joint(dh(0.1, 0.0).with_inertial(far))).contains("joint 2 centre of mass: coordinates in m within ±1e3"));
+        let huge = Inertial::from_components(1.0, [0.0; 3], [1e13, 1e13, 1e13, 0.0, 0.0, 0.0]);
+        assert!(msg(arm().joint(dh(0.1, 0.0).with_inertial(huge))).contains("joint 2 inertia: components in kg·m² within ±1e12"));
+        assert!(msg(arm().gravity([0.0, 0.0, -1e300])).contains("gravity: components in m/s² within ±1e3"));
+        let b = arm().tool(iso(&Mat3::identity(), &Vec3::new(0.0, 0.0, 1e4)));
+        assert!(msg(b).contains("tool transform: a translation in m within ±1e3"));
+        let geared = dh(0.1, 0.0).with_drive(super::super::Drive { rotor_inertia: 1e-4, gear_ratio: 1e200 });
+        assert!(msg(arm().joint(geared)).contains("joint 2 rotor inertia: a gear ratio within ±1e4"));
+        assert!(msg(arm().joint(dh(0.1, 0.0).with_viscous(1e300))).contains("joint 2 viscous friction: ≤ 1e9"));
+        assert!(msg(arm().pose("far", &[5e3])).contains("pose 'far'[0] (joint 1): a joint position within ±1e3"));
+        // The bounds themselves are accepted.
+        let ok = Inertial::from_components(1e6, [1e3, 0.0, 0.0], [1e12, 1e12, 1e12, 0.0, 0.0, 0.0]);
+        arm().joint(dh(1e3, 4.0 * std::f64::consts::PI).with_inertial(ok)).gravity([0.0, 0.0, -1e3]).build().unwrap();
+    }
+
+    #[test]
+    fn rejects_duplicate_joint_names_and_impossible_inertias() {
+        let named = |n: &str| JointSpec::revolute(DhConvention::Standard, Dh { a: 0.1, ..Dh::default() }).named(n);
+        let e = ModelBuilder::new("t").joint(named("a")).joint(named("b")).joint(named("a")).build().unwrap_err();
+        assert!(matches!(e, ModelError::Invalid { field: Field::Joints, .. }), "{e:?}");
+        assert_eq!(e.to_string(), "invalid joints: unique joint names, got joints 1 and 3 both named 'a'");
+        // A default name colliding with a given one.
+        let e = ModelBuilder::new("t").joint(named("joint2")).joint(named("")).build().unwrap_err().to_string();
+        assert!(e.contains("joints 1 and 2 both named 'joint2'"), "{e}");
+        // Principal moments 1, 1, 3: positive definite, but no rigid body has them.
+        let bad = Inertial::from_components(1.0, [0.0; 3], [1.0, 1.0, 3.0, 0.0, 0.0, 0.0]);
+        let e = arm().joint(named("x").with_inertial(bad)).build().unwrap_err();
+        assert!(matches!(e, ModelError::Invalid { field: Field::Joint { index: 1, field: JointField::Inertia }, .. }), "{e:?}");
+        assert!(e.to_string().contains("triangle inequality"), "{e}");
+        // Equality (a thin disc, a slender rod) and its rounded print are fine; so is a massless
+        // link's axis-only tensor (the PUMA 560's link 1).
+        for (m, i) in [(1.0, [0.25, 0.25, 0.5]), (1.0, [0.0833333, 0.0833333, 0.166667]), (2.0, [0.0, 0.1, 0.1]), (0.0, [0.0, 0.0, 0.35])] {
+            let inl = Inertial::from_components(m, [0.0; 3], [i[0], i[1], i[2], 0.0, 0.0, 0.0]);
+            arm().joint(named("x").with_inertial(inl)).build().unwrap();
+        }
     }
 }

@@ -1,7 +1,7 @@
 //! [`ModelError`] and the typed location of an invalid value ([`Field`]), plus the small checks
 //! the builder, the catalog and [`super::Model`] share.
 
-use super::{FrameId, Inertial};
+use super::{bounds, FrameId, Inertial};
 use crate::spatial::Iso3;
 use std::fmt;
 use thiserror::Error;
@@ -250,6 +250,15 @@ impl fmt::Display for SingularityField {
 // ---------------------------------------------------------------------------------------------
 // Checks shared by the builder, the catalog and the model.
 
+/// A number as messages show it: plain (`0.35`, `-1`) unless very large or small (`1e300`).
+pub(super) fn num(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-4..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 pub(super) fn invalid(field: Field, reason: impl Into<String>) -> ModelError {
     ModelError::Invalid { field, reason: reason.into() }
 }
@@ -270,9 +279,20 @@ pub(super) fn check_frame(field: Field, f: FrameId, n: usize) -> Result<(), Mode
     }
 }
 
-/// A finite rigid transform with a unit quaternion.
+/// Every entry finite and within `±bound`; `what` describes the accepted values
+/// (`lengths in m`), the message states the range (`lengths in m within ±1e3, got 1e300`).
+pub(super) fn check_bounded(field: Field, v: &[f64], bound: f64, what: &str) -> Result<(), ModelError> {
+    check_finite(field.clone(), v)?;
+    match bounds::first_beyond(v, bound) {
+        Some((_, x)) => Err(invalid(field, format!("{what} within ±{bound:e}, got {}", num(x)))),
+        None => Ok(()),
+    }
+}
+
+/// A finite rigid transform with a unit quaternion and a translation within
+/// [`bounds::MAX_LENGTH`].
 pub(super) fn check_iso(field: Field, t: &Iso3) -> Result<(), ModelError> {
-    check_finite(field.clone(), t.translation.vector.as_slice())?;
+    check_bounded(field.clone(), t.translation.vector.as_slice(), bounds::MAX_LENGTH, "a translation in m")?;
     check_finite(field.clone(), t.rotation.coords.as_slice())?;
     if (t.rotation.coords.norm() - 1.0).abs() > 1e-9 {
         return Err(invalid(field, "a proper rotation"));
@@ -281,20 +301,57 @@ pub(super) fn check_iso(field: Field, t: &Iso3) -> Result<(), ModelError> {
 }
 
 /// Validates a link's inertial parameters and viscous friction (joint `i`, 0-based): finite,
-/// `m ≥ 0`, the tensor symmetric and positive semi-definite ([`crate::spatial::Inertia::check_tensor`]),
-/// `B ≥ 0`.
+/// `0 ≤ m ≤` [`bounds::MAX_MASS`], the centre of mass within [`bounds::MAX_LENGTH`], the tensor
+/// within [`bounds::MAX_INERTIA`], symmetric and positive semi-definite
+/// ([`crate::spatial::Inertia::check_tensor`]), `0 ≤ B ≤` [`bounds::MAX_VISCOUS`]. (The
+/// triangle inequality is the builder's: [`check_triangle`].)
 pub(super) fn check_link_dynamics(i: usize, inl: &Inertial, viscous: f64) -> Result<(), ModelError> {
     let f = |field: JointField| Field::Joint { index: i, field };
     check_finite(f(JointField::Mass), &[inl.mass])?;
     if inl.mass < 0.0 {
         return Err(invalid(f(JointField::Mass), format!("a mass ≥ 0 kg, got {}", inl.mass)));
     }
-    check_finite(f(JointField::CentreOfMass), inl.com.as_slice())?;
-    check_finite(f(JointField::Inertia), inl.inertia.as_slice())?;
+    if inl.mass > bounds::MAX_MASS {
+        return Err(invalid(f(JointField::Mass), format!("a mass ≤ {:e} kg, got {}", bounds::MAX_MASS, num(inl.mass))));
+    }
+    check_bounded(f(JointField::CentreOfMass), inl.com.as_slice(), bounds::MAX_LENGTH, "coordinates in m")?;
+    check_bounded(f(JointField::Inertia), inl.inertia.as_slice(), bounds::MAX_INERTIA, "components in kg·m²")?;
     inl.check_tensor().map_err(|defect| invalid(f(JointField::Inertia), defect.to_string()))?;
     check_finite(f(JointField::ViscousFriction), &[viscous])?;
     if viscous < 0.0 {
         return Err(invalid(f(JointField::ViscousFriction), format!("≥ 0, got {viscous}")));
     }
+    if viscous > bounds::MAX_VISCOUS {
+        return Err(invalid(f(JointField::ViscousFriction), format!("≤ {:e}, got {}", bounds::MAX_VISCOUS, num(viscous))));
+    }
     Ok(())
+}
+
+/// For a link with mass, principal moments obeying the triangle inequality (each at most the sum
+/// of the other two, as for every rigid body), with a 10⁻⁴ relative allowance for rounded
+/// values. A massless link may carry a tensor outside it: that is how published models give the
+/// effective inertia of a link about its only moving axis (the PUMA 560's link 1, `Izz = 0.35`
+/// alone).
+pub(super) fn check_triangle(i: usize, inl: &Inertial) -> Result<(), ModelError> {
+    if inl.mass > 0.0 {
+        let e = inl.inertia.symmetric_eigenvalues();
+        let mut m = [e[0], e[1], e[2]];
+        m.sort_by(f64::total_cmp);
+        if m[2] > (m[0] + m[1]) + 1e-4 * m[2] {
+            return Err(invalid(
+                Field::Joint { index: i, field: JointField::Inertia },
+                format!(
+                    "principal moments obeying the triangle inequality (each at most the sum of the other two, as for any rigid body), \
+                     got {:.4e}, {:.4e}, {:.4e}",
+                    m[0], m[1], m[2]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A gravity vector: finite, each component within [`bounds::MAX_GRAVITY`].
+pub(super) fn check_gravity(g: &[f64]) -> Result<(), ModelError> {
+    check_bounded(Field::Gravity, g, bounds::MAX_GRAVITY, "components in m/s²")
 }

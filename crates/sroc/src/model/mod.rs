@@ -29,6 +29,7 @@
 //! human text (`joint 2 mass`); file readers map the location to their own keys with a `match`.
 //! Inertial parameters are [`crate::spatial::Inertia`] values ([`Inertial`]).
 
+pub mod bounds;
 mod builder;
 pub mod catalog;
 mod error;
@@ -39,7 +40,7 @@ pub use catalog::{LostDirection, Measure, SingularityDecl, SingularityType, MAX_
 pub use error::{ControlPointField, Field, JointField, ModelError, SingularityField};
 
 use crate::spatial::{Inertia, Iso3, JVec, Mat3, Vec3};
-use error::{check_finite, check_link_dynamics, invalid};
+use error::{check_gravity, check_link_dynamics, invalid};
 
 /// Kind of a joint. Both act along/about the joint frame's z axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -435,7 +436,7 @@ impl Model {
     /// assert_eq!(p.gravity().norm(), 0.0);
     /// ```
     pub fn with_gravity(&self, g: [f64; 3]) -> Result<Model, ModelError> {
-        check_finite(Field::Gravity, &g)?;
+        check_gravity(&g)?;
         Ok(Model { gravity: Vec3::from(g), ..self.clone() })
     }
 

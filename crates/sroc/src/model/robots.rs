@@ -179,7 +179,9 @@ pub fn puma560_std() -> Model {
     let g = [-62.6111, 107.815, -53.7063, 76.0364, 71.923, 76.686];
     let bm = [1.48e-3, 0.817e-3, 1.38e-3, 71.2e-6, 82.6e-6, 36.7e-6];
     let qlim = [160.0, 110.0, 135.0, 266.0, 100.0, 266.0];
-    let mut b = ModelBuilder::new("puma560-std");
+    // Link 3's published tensor violates the triangle inequality (0.086 > 0.066 + 0.0125); kept
+    // as published, for the comparison with roboticstoolbox and Pinocchio.
+    let mut b = ModelBuilder::new("puma560-std").allow_non_physical_inertia();
     for i in 0..6 {
         let [xx, yy, zz] = inertia[i];
         b = b.joint(
