@@ -16,6 +16,7 @@ use crate::plots::{self, Band, Figure, Line, Markers, Panel, YScale, PALETTE, RE
 use crate::simulate::{opt, RunData};
 use crate::CliError;
 use clap::Args;
+use indicatif::MultiProgress;
 use plotters::prelude::RGBColor;
 use rayon::prelude::*;
 use serde_json::{json, Value};
@@ -62,8 +63,9 @@ fn load_scenario() -> Result<(Scenario, String), CliError> {
     }
 }
 
-/// Builds and runs one of [`runs`].
-fn run_one(scenario: &Scenario, run: &str) -> Result<RunData, CliError> {
+/// Builds and runs one of [`runs`], streaming its CSV into `dir` and writing its other outputs
+/// there.
+fn run_one(scenario: &Scenario, run: &str, dir: &Path, multi: &MultiProgress) -> Result<RunData, CliError> {
     let mut s = scenario.clone();
     let controller = match run {
         "sr-osc" => {
@@ -77,34 +79,27 @@ fn run_one(scenario: &Scenario, run: &str) -> Result<RunData, CliError> {
         other => other,
     };
     let sim = s.build(Some(controller))?;
-    let mut data = RunData::run(run, &s, sim)?;
+    let mut data = RunData::run(run, &s, sim, Some(dir), Some(multi.clone()))?;
     data.extra.insert("run".into(), json!(run));
+    data.write(dir)?;
     Ok(data)
 }
 
 /// `Σ_j (path length − |net displacement|)` over the joints `js` (0-based): the back-and-forth
 /// motion of those joints (rad). `None` if the robot has fewer joints.
 fn excess_travel(d: &RunData, js: &[usize]) -> Option<f64> {
-    if js.iter().any(|&j| j >= d.dof) || d.records.is_empty() {
+    if js.iter().any(|&j| j >= d.dof) || d.ticks == 0 {
         return None;
     }
-    let r = &d.records;
-    Some(
-        js.iter()
-            .map(|&j| {
-                let path: f64 = r.windows(2).map(|w| (w[1].q[j] - w[0].q[j]).abs()).sum();
-                path - (r[r.len() - 1].q[j] - r[0].q[j]).abs()
-            })
-            .sum(),
-    )
+    Some(js.iter().map(|&j| d.travel[j].path - (d.travel[j].last - d.travel[j].first).abs()).sum())
 }
 
 /// Largest `|q̇_j|` over the joints `js` (rad/s).
 fn peak_speed(d: &RunData, js: &[usize]) -> Option<f64> {
-    if js.iter().any(|&j| j >= d.dof) || d.records.is_empty() {
+    if js.iter().any(|&j| j >= d.dof) || d.ticks == 0 {
         return None;
     }
-    Some(d.records.iter().flat_map(|r| js.iter().map(move |&j| r.qd[j].abs())).fold(0.0, f64::max))
+    Some(js.iter().map(|&j| d.travel[j].peak_speed).fold(0.0, f64::max))
 }
 
 /// Wrist joints q4, q6 (0-based 3, 5).
@@ -464,14 +459,8 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
     let (scenario, source) = load_scenario()?;
     std::fs::create_dir_all(&a.out).map_err(|e| CliError::Input(format!("--out: cannot create directory '{}': {e}", a.out.display())))?;
     // Simulate and write each run's outputs, in parallel.
-    let runs: Vec<RunData> = runs()
-        .par_iter()
-        .map(|r| {
-            let d = run_one(&scenario, r)?;
-            d.write(&a.out.join(r))?;
-            Ok(d)
-        })
-        .collect::<Result<_, CliError>>()?;
+    let multi = MultiProgress::new();
+    let runs: Vec<RunData> = runs().par_iter().map(|r| run_one(&scenario, r, &a.out.join(r), &multi)).collect::<Result<_, CliError>>()?;
     let (w, n) = (&runs[0], &runs[1]);
     let figures = [
         ("fig11.png", fig11(&scenario.name, w, n)),

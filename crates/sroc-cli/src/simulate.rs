@@ -13,15 +13,17 @@ use crate::args;
 use crate::plots::{self, Band, Figure, Line, Markers, Panel, YScale, PALETTE, REGION};
 use crate::CliError;
 use clap::Args;
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use nalgebra::{Rotation3, UnitQuaternion};
 use plotters::prelude::RGBColor;
 use serde_json::{json, Value};
 use sroc::control::Health;
 use sroc::model::JointKind;
 use sroc::spatial::Mat3;
-use sroc_sim::{Record, Scenario, ScenarioError, SimError, Simulation, Summary};
+use sroc_sim::{Decimated, Record, RecordSink, Scenario, ScenarioError, SimError, Simulation, Summary};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 /// Column layout of `timeseries.csv` (documented in `--help`).
 pub const CSV_DOC: &str = "t [s]; q1..qn [rad]; qd1..qdn [rad/s]; tau1..taun [N m] (applied, after saturation); \
@@ -40,17 +42,45 @@ pub struct SimulateArgs {
     #[arg(long, long_help = crate::args::controller_help())]
     controller: Option<String>,
     /// Output directory (created if needed).
-    #[arg(long)]
-    out: PathBuf,
+    #[arg(long, required_unless_present = "check")]
+    out: Option<PathBuf>,
     /// Print the summary JSON instead of text.
     #[arg(long)]
     json: bool,
+    /// Only validate the scenario and say what the run would take (control ticks, plant steps,
+    /// timeseries.csv rows and size), without simulating or writing anything.
+    #[arg(long)]
+    check: bool,
 }
 
 impl From<ScenarioError> for CliError {
     fn from(e: ScenarioError) -> Self {
         CliError::Input(e.to_string())
     }
+}
+
+/// Most records kept for the plots: every tick of a run up to this many, evenly thinned beyond
+/// (the metrics and the CSV always see every tick).
+pub const PLOT_POINTS: usize = 20_000;
+/// Most rows `timeseries.csv` may have (about 1.6 GB for a 6-joint arm); a longer run must set
+/// `[outputs] decimate` or `timeseries = false`.
+pub const MAX_CSV_ROWS: usize = 2_000_000;
+/// Above this estimated size the CSV is announced on stderr before the run.
+const CSV_NOTE_BYTES: f64 = 100e6;
+/// Wall time after which a run shows a progress bar (on a terminal).
+const PROGRESS_AFTER: Duration = Duration::from_secs(2);
+
+/// Travel of one joint over the whole run (for the demo's wrist measures).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct JointTravel {
+    /// Position at the first tick.
+    pub first: f64,
+    /// Position at the last tick.
+    pub last: f64,
+    /// `Σ |q(k+1) − q(k)|` over the ticks.
+    pub path: f64,
+    /// Largest `|q̇|`.
+    pub peak_speed: f64,
 }
 
 /// A finished run with what is needed to write its outputs.
@@ -71,8 +101,19 @@ pub struct RunData {
     pub torque_limits: Vec<f64>,
     /// Control period (s).
     pub control_dt: f64,
-    /// Per-tick records.
+    /// The records for the plots: every tick up to [`PLOT_POINTS`], evenly thinned beyond, always
+    /// ending with the last tick.
     pub records: Vec<Record>,
+    /// Ticks between kept records (1: all kept).
+    pub stride: usize,
+    /// Ticks simulated.
+    pub ticks: usize,
+    /// Whether each catalog singularity was active at some tick.
+    pub visited: Vec<bool>,
+    /// Travel of each joint.
+    pub travel: Vec<JointTravel>,
+    /// Rows written to `timeseries.csv` (`None`: not written).
+    pub csv_rows: Option<usize>,
     /// Metrics.
     pub summary: Summary,
     /// Extra fields for `summary.json` (after `scenario` and `robot`).
@@ -82,25 +123,301 @@ pub struct RunData {
 }
 
 fn sim_error(origin: &str, e: SimError) -> CliError {
-    CliError::Input(format!("{origin}: {e}"))
+    match e {
+        SimError::Invalid { .. } => CliError::Input(format!("{origin}: {e}")),
+        SimError::Sink(e) => CliError::Other(e.to_string()),
+    }
+}
+
+/// A progress bar on stderr for a run that takes longer than [`PROGRESS_AFTER`] (hidden when
+/// stderr is not a terminal); several runs share one display through a [`MultiProgress`].
+pub struct Progress {
+    label: String,
+    multi: Option<MultiProgress>,
+    start: Instant,
+    total: u64,
+    seen: u64,
+    bar: Option<ProgressBar>,
+}
+
+impl Progress {
+    /// Progress of the run `label`, drawn with the other runs of `multi` if given.
+    pub fn new(label: &str, multi: Option<MultiProgress>) -> Progress {
+        Progress { label: label.to_string(), multi, start: Instant::now(), total: 0, seen: 0, bar: None }
+    }
+    fn tick(&mut self) {
+        self.seen += 1;
+        if self.seen % 1024 != 0 {
+            return;
+        }
+        match &self.bar {
+            Some(bar) => bar.set_position(self.seen),
+            None if self.start.elapsed() >= PROGRESS_AFTER => {
+                let bar = ProgressBar::new(self.total);
+                if let Ok(style) =
+                    ProgressStyle::with_template("{prefix} {bar:40.cyan/blue} {pos}/{len} ticks, {elapsed} elapsed, eta {eta}")
+                {
+                    bar.set_style(style.progress_chars("##-"));
+                }
+                bar.set_prefix(format!("simulate {}", self.label));
+                let bar = match &self.multi {
+                    Some(m) => m.add(bar),
+                    None => bar,
+                };
+                bar.set_position(self.seen);
+                self.bar = Some(bar);
+            }
+            None => {}
+        }
+    }
+    fn finish(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// Writes `timeseries.csv` row by row as the run proceeds (every `decimate`-th tick).
+struct CsvWriter {
+    path: PathBuf,
+    dof: usize,
+    region_names: Vec<String>,
+    decimate: usize,
+    w: Option<std::io::BufWriter<std::fs::File>>,
+    seen: usize,
+    rows: usize,
+    row: String,
+}
+
+impl CsvWriter {
+    fn context(&self) -> impl Fn(std::io::Error) -> std::io::Error + '_ {
+        move |e| std::io::Error::new(e.kind(), format!("cannot write '{}': {e}", self.path.display()))
+    }
+    fn header(&self) -> String {
+        let n = self.dof;
+        let mut head = vec!["t".to_string()];
+        for p in ["q", "qd", "tau"] {
+            head.extend((1..=n).map(|i| format!("{p}{i}")));
+        }
+        head.extend(["x", "y", "z", "xd", "yd", "zd"].map(String::from));
+        head.extend(["quat_w", "quat_x", "quat_y", "quat_z", "quat_d_w", "quat_d_x", "quat_d_y", "quat_d_z"].map(String::from));
+        head.extend(["position_error_m", "orientation_error_rad"].map(String::from));
+        head.extend(self.region_names.iter().map(|s| format!("region_{s}")));
+        head.extend(["in_region", "task_rank", "health", "linear_accel", "angular_accel"].map(String::from));
+        head.join(",")
+    }
+}
+
+impl RecordSink for CsvWriter {
+    fn begin(&mut self, _: &sroc_sim::Timing) -> std::io::Result<()> {
+        let f = std::fs::File::create(&self.path).map_err(self.context())?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+        writeln!(w, "{}", self.header()).map_err(self.context())?;
+        self.w = Some(w);
+        Ok(())
+    }
+    fn record(&mut self, r: &Record) -> std::io::Result<()> {
+        use std::fmt::Write as _;
+        let k = self.seen;
+        self.seen += 1;
+        if k % self.decimate != 0 {
+            return Ok(());
+        }
+        let n = self.dof;
+        let row = &mut self.row;
+        row.clear();
+        let _ = write!(row, "{}", r.t);
+        for v in [&r.q, &r.qd, &r.tau] {
+            for i in 0..n {
+                let _ = write!(row, ",{}", v[i]);
+            }
+        }
+        for v in [&r.position, &r.position_desired] {
+            let _ = write!(row, ",{},{},{}", v.x, v.y, v.z);
+        }
+        for m in [&r.rotation, &r.rotation_desired] {
+            let q = quaternion(m);
+            let _ = write!(row, ",{},{},{},{}", q[0], q[1], q[2], q[3]);
+        }
+        let _ = write!(row, ",{},{}", r.position_error, r.orientation_error);
+        for k in 0..self.region_names.len() {
+            let _ = write!(row, ",{}", r.active[k] as u8);
+        }
+        let health = match r.health {
+            Health::Ok => "ok",
+            Health::IllConditioned => "ill-conditioned",
+            Health::Singular => "singular",
+        };
+        let _ = write!(row, ",{},{},{},{},{}", r.in_region as u8, r.task_rank, health, r.linear_accel, r.angular_accel);
+        self.rows += 1;
+        let path = &self.path;
+        match &mut self.w {
+            Some(w) => {
+                writeln!(w, "{}", self.row).map_err(|e| std::io::Error::new(e.kind(), format!("cannot write '{}': {e}", path.display())))
+            }
+            None => Ok(()),
+        }
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        let path = self.path.clone();
+        match &mut self.w {
+            Some(w) => w.flush().map_err(|e| std::io::Error::new(e.kind(), format!("cannot write '{}': {e}", path.display()))),
+            None => Ok(()),
+        }
+    }
+}
+
+/// What `sroc simulate` and the demo do with each record: the CSV (optional), the plot series,
+/// the visited regions, the joints' travel and the progress bar.
+struct RunSink {
+    csv: Option<CsvWriter>,
+    plot: Decimated,
+    visited: Vec<bool>,
+    travel: Vec<JointTravel>,
+    started: bool,
+    progress: Progress,
+}
+
+impl RecordSink for RunSink {
+    fn begin(&mut self, timing: &sroc_sim::Timing) -> std::io::Result<()> {
+        self.progress.total = timing.ticks as u64 + 1;
+        match &mut self.csv {
+            Some(c) => c.begin(timing),
+            None => Ok(()),
+        }
+    }
+    fn record(&mut self, r: &Record) -> std::io::Result<()> {
+        if let Some(c) = &mut self.csv {
+            c.record(r)?;
+        }
+        self.plot.record(r)?;
+        for (k, v) in self.visited.iter_mut().enumerate() {
+            *v |= r.active[k];
+        }
+        for (j, t) in self.travel.iter_mut().enumerate() {
+            if self.started {
+                t.path += (r.q[j] - t.last).abs();
+            } else {
+                t.first = r.q[j];
+            }
+            t.last = r.q[j];
+            t.peak_speed = t.peak_speed.max(r.qd[j].abs());
+        }
+        self.started = true;
+        self.progress.tick();
+        Ok(())
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.progress.finish();
+        match &mut self.csv {
+            Some(c) => c.finish(),
+            None => Ok(()),
+        }
+    }
+}
+
+/// `12.3 MB`, `1.6 GB`.
+fn bytes(b: f64) -> String {
+    if b >= 1e9 {
+        format!("{:.1} GB", b / 1e9)
+    } else {
+        format!("{:.0} MB", (b / 1e6).max(1.0))
+    }
+}
+
+/// What a run would take: its step counts, the CSV rows and an estimate of the CSV size.
+pub struct Plan {
+    /// Step counts.
+    pub timing: sroc_sim::Timing,
+    /// CSV rows (`None`: no CSV).
+    pub csv_rows: Option<usize>,
+    /// Estimated CSV size (bytes).
+    pub csv_bytes: f64,
+}
+
+impl Plan {
+    /// Validates `sim` and `outputs`: the run's bounds, and at most [`MAX_CSV_ROWS`] CSV rows.
+    pub fn new(origin: &str, sim: &Simulation, outputs: &sroc_sim::scenario::Outputs) -> Result<Plan, CliError> {
+        let timing = sim.validate().map_err(|e| sim_error(origin, e))?;
+        let columns = (1 + 3 * sim.model.dof() + 21 + sim.model.singularities().len()) as f64;
+        let decimate = outputs.decimate.max(1);
+        let rows = timing.ticks / decimate + 1;
+        if outputs.timeseries && rows > MAX_CSV_ROWS {
+            let need = (timing.ticks + 1).div_ceil(MAX_CSV_ROWS);
+            return Err(CliError::Input(format!(
+                "{origin}: outputs.decimate: timeseries.csv would have {rows} rows (about {}) with decimate = {decimate}; \
+                 at most {MAX_CSV_ROWS} rows: set [outputs] decimate = {need} or more, or timeseries = false",
+                bytes(rows as f64 * columns * 16.0)
+            )));
+        }
+        Ok(Plan { timing, csv_rows: outputs.timeseries.then_some(rows), csv_bytes: rows as f64 * columns * 16.0 })
+    }
 }
 
 impl RunData {
-    /// Runs `sim` to completion (or divergence).
-    pub fn run(label: &str, scenario: &Scenario, mut sim: Simulation) -> Result<RunData, CliError> {
-        let (records, summary) = sroc_sim::simulate(&mut sim).map_err(|e| sim_error(&scenario.origin, e))?;
+    /// Runs `sim` to completion (or divergence), streaming `timeseries.csv` into `out` (created
+    /// if needed) when given and the scenario asks for it; `multi` shares the progress display
+    /// between parallel runs.
+    pub fn run(
+        label: &str,
+        scenario: &Scenario,
+        mut sim: Simulation,
+        out: Option<&Path>,
+        multi: Option<MultiProgress>,
+    ) -> Result<RunData, CliError> {
+        let plan = Plan::new(&scenario.origin, &sim, &scenario.outputs)?;
         let model = &sim.model;
+        let region_names: Vec<String> = model.singularities().iter().map(|d| d.name.clone()).collect();
+        let csv = match (out, plan.csv_rows) {
+            (Some(dir), Some(rows)) => {
+                create_dir(dir)?;
+                if plan.csv_bytes > CSV_NOTE_BYTES {
+                    eprintln!(
+                        "note: {label}: timeseries.csv will have {rows} rows (about {}); [outputs] decimate or timeseries = false make it smaller",
+                        bytes(plan.csv_bytes)
+                    );
+                }
+                Some(CsvWriter {
+                    path: dir.join("timeseries.csv"),
+                    dof: model.dof(),
+                    region_names: region_names.clone(),
+                    decimate: scenario.outputs.decimate.max(1),
+                    w: None,
+                    seen: 0,
+                    rows: 0,
+                    row: String::new(),
+                })
+            }
+            _ => None,
+        };
+        let mut sink = RunSink {
+            csv,
+            plot: Decimated::new(PLOT_POINTS),
+            visited: vec![false; region_names.len()],
+            travel: vec![JointTravel::default(); model.dof()],
+            started: false,
+            progress: Progress::new(label, multi),
+        };
+        let summary = sroc_sim::simulate_streamed(&mut sim, &mut sink).map_err(|e| sim_error(&scenario.origin, e))?;
+        let model = &sim.model;
+        let stride = sink.plot.stride();
+        let ticks = sink.plot.seen();
         Ok(RunData {
             label: label.to_string(),
             scenario: scenario.name.clone(),
             robot: model.name().to_string(),
             dof: model.dof(),
             prismatic: model.joints().iter().any(|j| j.kind == JointKind::Prismatic),
-            region_names: model.singularities().iter().map(|d| d.name.clone()).collect(),
+            region_names,
             torque_limits: model.joints().iter().map(|j| j.limits.torque).collect(),
             control_dt: sim.control_dt,
             outputs: scenario.outputs.clone(),
-            records,
+            csv_rows: sink.csv.as_ref().map(|c| c.rows),
+            records: sink.plot.into_records(),
+            stride,
+            ticks,
+            visited: sink.visited,
+            travel: sink.travel,
             summary,
             extra: serde_json::Map::new(),
         })
@@ -129,19 +446,19 @@ impl RunData {
         self.records.iter().map(|r| r.in_region).collect()
     }
 
-    /// Singular-region intervals `[t_in, t_out]`.
+    /// Singular-region intervals `[t_in, t_out]` (at the resolution of the plot records).
     pub fn region_intervals(&self) -> Vec<(f64, f64)> {
         plots::intervals(&self.times(), &self.in_region())
     }
 
-    /// Region exit times.
+    /// Region exit times (at the resolution of the plot records).
     pub fn exit_times(&self) -> Vec<f64> {
         plots::exits(&self.times(), &self.in_region())
     }
 
     /// Names of the catalog singularities active at some tick.
     pub fn regions_visited(&self) -> Vec<&str> {
-        self.region_names.iter().enumerate().filter(|(k, _)| self.records.iter().any(|r| r.active[*k])).map(|(_, n)| n.as_str()).collect()
+        self.region_names.iter().zip(&self.visited).filter(|(_, v)| **v).map(|(n, _)| n.as_str()).collect()
     }
 
     /// Legend text of the shaded region.
@@ -164,13 +481,14 @@ impl RunData {
         self.records.iter().map(|r| (r.t, f(r))).collect()
     }
 
-    /// Writes every output into `dir` (created if needed).
+    /// Writes `summary.json` and the plots into `dir` (created if needed; `timeseries.csv` was
+    /// written during the run). Refuses to write a summary with a non-finite number.
     pub fn write(&self, dir: &Path) -> Result<(), CliError> {
-        std::fs::create_dir_all(dir).map_err(|e| CliError::Input(format!("--out: cannot create directory '{}': {e}", dir.display())))?;
+        create_dir(dir)?;
         let file = |name: &str| dir.join(name);
         let io = |p: PathBuf| move |e: std::io::Error| CliError::Other(format!("cannot write '{}': {e}", p.display()));
-        if self.outputs.timeseries {
-            self.write_csv(&file("timeseries.csv")).map_err(io(file("timeseries.csv")))?;
+        if let Some(field) = self.summary.non_finite() {
+            return Err(CliError::Other(format!("internal error: the summary's {field} is not finite; summary.json not written")));
         }
         let text = serde_json::to_string_pretty(&self.summary_json()).map_err(|e| CliError::Other(e.to_string()))?;
         std::fs::write(file("summary.json"), text + "\n").map_err(io(file("summary.json")))?;
@@ -185,51 +503,6 @@ impl RunData {
         Ok(())
     }
 
-    fn write_csv(&self, path: &Path) -> std::io::Result<()> {
-        let n = self.dof;
-        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-        let mut head = vec!["t".to_string()];
-        for p in ["q", "qd", "tau"] {
-            head.extend((1..=n).map(|i| format!("{p}{i}")));
-        }
-        head.extend(["x", "y", "z", "xd", "yd", "zd"].map(String::from));
-        head.extend(["quat_w", "quat_x", "quat_y", "quat_z", "quat_d_w", "quat_d_x", "quat_d_y", "quat_d_z"].map(String::from));
-        head.extend(["position_error_m", "orientation_error_rad"].map(String::from));
-        head.extend(self.region_names.iter().map(|s| format!("region_{s}")));
-        head.extend(["in_region", "task_rank", "health", "linear_accel", "angular_accel"].map(String::from));
-        writeln!(w, "{}", head.join(","))?;
-        let mut row = String::new();
-        for r in self.records.iter().step_by(self.outputs.decimate.max(1)) {
-            use std::fmt::Write as _;
-            row.clear();
-            let _ = write!(row, "{}", r.t);
-            for v in [&r.q, &r.qd, &r.tau] {
-                for i in 0..n {
-                    let _ = write!(row, ",{}", v[i]);
-                }
-            }
-            for v in [&r.position, &r.position_desired] {
-                let _ = write!(row, ",{},{},{}", v.x, v.y, v.z);
-            }
-            for m in [&r.rotation, &r.rotation_desired] {
-                let q = quaternion(m);
-                let _ = write!(row, ",{},{},{},{}", q[0], q[1], q[2], q[3]);
-            }
-            let _ = write!(row, ",{},{}", r.position_error, r.orientation_error);
-            for k in 0..self.region_names.len() {
-                let _ = write!(row, ",{}", r.active[k] as u8);
-            }
-            let health = match r.health {
-                Health::Ok => "ok",
-                Health::IllConditioned => "ill-conditioned",
-                Health::Singular => "singular",
-            };
-            let _ = write!(row, ",{},{},{},{},{}", r.in_region as u8, r.task_rank, health, r.linear_accel, r.angular_accel);
-            writeln!(w, "{row}")?;
-        }
-        w.flush()
-    }
-
     fn title(&self, what: &str) -> String {
         let div = if self.summary.diverged { " — DIVERGED" } else { "" };
         format!("{}: {what}, {}{div}", self.scenario, self.label)
@@ -240,7 +513,8 @@ impl RunData {
             Some(d) => format!("; {d}"),
             None => String::new(),
         };
-        format!("robot {}; shaded: {}{extra}{d}", self.robot, self.region_label())
+        let thinned = if self.stride > 1 { format!("; every {}th tick plotted", self.stride) } else { String::new() };
+        format!("robot {}; shaded: {}{extra}{thinned}{d}", self.robot, self.region_label())
     }
 
     fn region_band(&self) -> Band {
@@ -353,11 +627,7 @@ impl RunData {
         let _ = writeln!(
             o,
             "scenario {} (robot {}), controller {}: {:.3} s simulated, {} ticks",
-            self.scenario,
-            self.robot,
-            self.label,
-            s.duration_s,
-            self.records.len()
+            self.scenario, self.robot, self.label, s.duration_s, self.ticks
         );
         let _ = writeln!(
             o,
@@ -398,10 +668,29 @@ impl RunData {
             s.max_abs_torque_nm.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", ")
         );
         let _ = writeln!(o, "  saturated ticks    {:.1}%", 100.0 * s.saturated_fraction);
-        let _ = writeln!(o, "  max joint speed    {:.3} rad/s", s.max_joint_speed_rad_s);
+        let _ = writeln!(
+            o,
+            "  max joint speed    {:.3} rad/s ({:.0}% of the velocity limit)",
+            s.max_joint_speed_rad_s,
+            100.0 * s.max_speed_ratio
+        );
+        if s.joint_limit_violations > 0 {
+            let _ = writeln!(
+                o,
+                "  position limits    exceeded at {} tick(s), by up to {:.4} rad",
+                s.joint_limit_violations, s.max_limit_excess_rad
+            );
+        } else {
+            let _ = writeln!(o, "  position limits    respected");
+        }
         let _ = write!(o, "  unhealthy ticks    {}", s.unhealthy_ticks);
         o
     }
+}
+
+/// Creates the output directory (an input error if it cannot be made: `--out` names it).
+fn create_dir(dir: &Path) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir).map_err(|e| CliError::Input(format!("--out: cannot create directory '{}': {e}", dir.display())))
 }
 
 /// `12.3456 mm`, or `n/a` for `None`.
@@ -426,21 +715,52 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
     let scenario = Scenario::load(&a.scenario)?;
     let sim = scenario.build(a.controller.as_deref())?;
     let label = sim.controller.name().to_string();
-    let data = RunData::run(&label, &scenario, sim)?;
-    data.write(&a.out)?;
+    if a.check {
+        let plan = Plan::new(&scenario.origin, &sim, &scenario.outputs)?;
+        let t = plan.timing;
+        let v = json!({
+            "scenario": scenario.name,
+            "controller": label,
+            "duration_s": sim.duration,
+            "control_ticks": t.ticks + 1,
+            "plant_steps": t.plant_steps(),
+            "substeps": t.substeps,
+            "timeseries_rows": plan.csv_rows,
+            "timeseries_bytes_estimate": plan.csv_rows.map(|_| plan.csv_bytes.round()),
+        });
+        if a.json {
+            return args::print_json(&v);
+        }
+        println!(
+            "{}: valid; {} control ticks ({} plant steps, {} per tick) over {} s with {label}",
+            scenario.origin,
+            t.ticks + 1,
+            t.plant_steps(),
+            t.substeps,
+            sim.duration
+        );
+        match plan.csv_rows {
+            Some(rows) => println!("timeseries.csv: {rows} rows, about {}", bytes(plan.csv_bytes)),
+            None => println!("timeseries.csv: not written ([outputs] timeseries = false)"),
+        }
+        return Ok(());
+    }
+    let out = a.out.as_deref().ok_or_else(|| CliError::Input("--out: required (the output directory), unless --check".into()))?;
+    let data = RunData::run(&label, &scenario, sim, Some(out), None)?;
+    data.write(out)?;
     if a.json {
         return args::print_json(&data.summary_json());
     }
     println!("{}", data.text());
     let o = &data.outputs;
-    let mut files = vec!["summary.json"];
-    if o.timeseries {
-        files.insert(0, "timeseries.csv");
+    let mut files = vec!["summary.json".to_string()];
+    if let Some(rows) = data.csv_rows {
+        files.insert(0, format!("timeseries.csv ({rows} rows)"));
     }
     if o.plots {
-        files.extend(["errors.png", "joints.png", "torques.png"]);
+        files.extend(["errors.png", "joints.png", "torques.png"].map(String::from));
     }
-    println!("wrote {}/{{{}}}", a.out.display(), files.join(", "));
+    println!("wrote {}/{{{}}}", out.display(), files.join(", "));
     Ok(())
 }
 

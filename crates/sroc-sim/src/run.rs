@@ -1,13 +1,24 @@
 //! The closed loop: controller at the control period with zero-order hold, plant sub-steps,
 //! torque saturation, measurement noise, an optional tick of delay, divergence detection, and the
-//! metrics of the run.
+//! metrics of the run, accumulated online ([`Metrics`]) while each tick's [`Record`] goes to a
+//! [`RecordSink`] ([`simulate_streamed`]), so that memory does not grow with the duration.
+//!
+//! # Bounds
+//!
+//! [`Simulation::validate`] refuses, naming the keys of a scenario file, any run whose cost is
+//! beyond a stated bound: a control period outside `[`[`MIN_CONTROL_DT`]`, `[`MAX_PERIOD`]`]` s,
+//! more than [`MAX_SUBSTEPS`] plant steps per control tick, more than [`MAX_TICKS`] control
+//! ticks or more than [`MAX_PLANT_STEPS`] plant steps in all. On one core of a 2020s machine a
+//! PUMA 560 tick with the default five RK4 sub-steps takes about 40 µs, so the largest accepted
+//! run takes about 15 minutes (the default rates then simulate 2·10⁴ s).
 
 use crate::plant::{Integrator, Plant};
+use crate::sink::RecordSink;
 use crate::trajectory::Trajectory;
 use sroc::control::{CommandKind, Controller, Health, JointState};
 use sroc::dynamics::{crba, nonlinear_effects};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
-use sroc::model::{Model, TaskAxes, MAX_SINGULARITIES};
+use sroc::model::{JointKind, Model, TaskAxes, MAX_SINGULARITIES};
 use sroc::singularity::region_state;
 use sroc::spatial::{rotation_angle, JVec, Mat3, Vec3};
 use thiserror::Error;
@@ -23,6 +34,9 @@ pub enum SimError {
         /// What was expected.
         message: String,
     },
+    /// The [`RecordSink`] failed (e.g. the disk is full); the run was stopped.
+    #[error("writing the records: {0}")]
+    Sink(std::io::Error),
 }
 
 /// Measurement noise on the controller's inputs (seeded, Gaussian).
@@ -53,6 +67,19 @@ pub enum Saturation {
 
 /// Largest delay between measurement and actuation, in control ticks.
 pub const MAX_DELAY_TICKS: usize = 10;
+
+/// Shortest control period (s): 100 kHz, beyond any robot controller.
+pub const MIN_CONTROL_DT: f64 = 1e-5;
+/// Longest control or plant period (s).
+pub const MAX_PERIOD: f64 = 0.1;
+/// Most plant steps per control tick (`control_dt / plant_dt`).
+pub const MAX_SUBSTEPS: usize = 1000;
+/// Most control ticks of a run (`duration / control_dt`): 2·10⁴ s at 1 kHz.
+pub const MAX_TICKS: usize = 20_000_000;
+/// Most plant steps of a run (`duration / plant_dt`): about 15 minutes of computing.
+pub const MAX_PLANT_STEPS: usize = 100_000_000;
+/// Most control ticks [`simulate`] keeps in memory (about 90 MB of records).
+pub const MAX_COLLECTED_TICKS: usize = 200_000;
 
 /// A closed-loop simulation set-up.
 pub struct Simulation {
@@ -118,6 +145,25 @@ pub struct Record {
     pub angular_accel: f64,
 }
 
+impl Record {
+    /// The name of the first non-finite quantity of the record, if any.
+    pub fn non_finite(&self) -> Option<&'static str> {
+        let all = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let named: [(&'static str, bool); 9] = [
+            ("time", self.t.is_finite()),
+            ("joint state", all(self.q.as_slice()) && all(self.qd.as_slice())),
+            ("torque", all(self.tau.as_slice())),
+            ("control-point pose", all(self.position.as_slice()) && all(self.rotation.as_slice())),
+            ("reference pose", all(self.position_desired.as_slice()) && all(self.rotation_desired.as_slice())),
+            ("position error", self.position_error.is_finite()),
+            ("orientation error", self.orientation_error.is_finite()),
+            ("linear acceleration", self.linear_accel.is_finite()),
+            ("angular acceleration", self.angular_accel.is_finite()),
+        ];
+        named.iter().find(|(_, ok)| !ok).map(|(what, _)| *what)
+    }
+}
+
 /// Summary of a run (the fields of `summary.json`; `None` is written as `null`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Summary {
@@ -163,6 +209,40 @@ pub struct Summary {
     pub final_orientation_error_rad: f64,
     /// Ticks whose health was not `Ok`.
     pub unhealthy_ticks: usize,
+    /// Ticks at which some joint was outside its position limits.
+    pub joint_limit_violations: usize,
+    /// Largest distance of a joint outside its position limits (rad, or m for a prismatic
+    /// joint); 0 if none was.
+    pub max_limit_excess_rad: f64,
+    /// Largest `|q̇ᵢ| / q̇_max,i` over the joints with a finite velocity limit (above 1: a limit
+    /// was exceeded); 0 if no joint has one.
+    pub max_speed_ratio: f64,
+}
+
+impl Summary {
+    /// The name of the first non-finite number of the summary, if any (none is expected: the
+    /// records it is computed from are finite; writers check it before writing).
+    pub fn non_finite(&self) -> Option<&'static str> {
+        let opt = |v: Option<f64>| v.map_or(true, f64::is_finite);
+        let named: [(&'static str, bool); 15] = [
+            ("duration_s", self.duration_s.is_finite()),
+            ("max_position_error_m", self.max_position_error_m.is_finite()),
+            ("rms_position_error_m", self.rms_position_error_m.is_finite()),
+            ("max_orientation_error_rad", self.max_orientation_error_rad.is_finite()),
+            ("rms_orientation_error_rad", self.rms_orientation_error_rad.is_finite()),
+            ("max_abs_torque_nm", self.max_abs_torque_nm.iter().all(|x| x.is_finite())),
+            ("saturated_fraction", self.saturated_fraction.is_finite()),
+            ("max_joint_speed_rad_s", self.max_joint_speed_rad_s.is_finite()),
+            ("time_in_region_s", self.time_in_region_s.is_finite()),
+            ("exit_error_m / exit_error_rad", opt(self.exit_error_m) && opt(self.exit_error_rad)),
+            ("exit_peak_accel", opt(self.exit_peak_accel_m_s2) && opt(self.exit_peak_angular_accel_rad_s2)),
+            ("hold_drift_rad", opt(self.hold_drift_rad)),
+            ("final errors", self.final_position_error_m.is_finite() && self.final_orientation_error_rad.is_finite()),
+            ("max_limit_excess_rad", self.max_limit_excess_rad.is_finite()),
+            ("max_speed_ratio", self.max_speed_ratio.is_finite()),
+        ];
+        named.iter().find(|(_, ok)| !ok).map(|(what, _)| *what)
+    }
 }
 
 struct Rng(u64);
@@ -181,7 +261,11 @@ impl Rng {
     }
 }
 
-/// Runs the simulation; returns the per-tick records and the summary.
+/// Runs the simulation and returns every record with the summary: the convenient form for short
+/// runs (tests, the demo, campaigns of short scenarios). It keeps all records in memory (about
+/// 450 bytes a tick), so it refuses runs of more than [`MAX_COLLECTED_TICKS`] control ticks;
+/// longer runs go through [`simulate_streamed`] with a [`RecordSink`] (a CSV writer, a
+/// [`Decimated`] collector for plots, or `()`), whose memory does not grow with the duration.
 ///
 /// ```
 /// use sroc::{control::SrOsc, model::robots, spatial::Vec3};
@@ -199,19 +283,60 @@ impl Rng {
 /// assert!(!summary.diverged && summary.max_position_error_m < 1e-3);
 /// ```
 pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError> {
-    let Timing { substeps, ticks } = sim.validate()?;
+    let timing = sim.validate()?;
+    if timing.ticks >= MAX_COLLECTED_TICKS {
+        return Err(SimError::Invalid {
+            key: "duration".into(),
+            message: format!(
+                "simulate() keeps every record in memory and takes at most {MAX_COLLECTED_TICKS} control ticks \
+                 (duration / rates.control_dt), got {} ({} s at {} s); use simulate_streamed with a RecordSink",
+                timing.ticks + 1,
+                sim.duration,
+                sim.control_dt
+            ),
+        });
+    }
+    let mut records = Vec::with_capacity(timing.ticks + 1);
+    let summary = simulate_streamed(sim, &mut records)?;
+    Ok((records, summary))
+}
+
+/// Runs the simulation, handing each control tick's [`Record`] to `sink` as it is computed
+/// (in order, once each), and returns the summary. The metrics are accumulated online
+/// ([`Metrics`]), so memory does not depend on the duration; the cost is bounded by
+/// [`Simulation::validate`] ([`MAX_TICKS`], [`MAX_PLANT_STEPS`], [`MAX_SUBSTEPS`]).
+///
+/// A record is only emitted when every number in it is finite: a tick whose torque or
+/// acceleration is not finite ends the run as diverged, like a non-finite state.
+///
+/// ```
+/// use sroc::{control::SrOsc, model::robots};
+/// use sroc_sim::{simulate_streamed, trajectory::{Segment, Trajectory}, Decimated, Simulation};
+/// let arm = robots::planar2();
+/// let q0 = arm.pose("bent").unwrap();
+/// let trajectory = Trajectory::new(&arm, &q0, &[Segment::Hold { duration: 3.0 }]);
+/// let mut sim = Simulation::new(arm, q0, Box::new(SrOsc::default()), trajectory);
+/// let mut plot = Decimated::new(1000); // at most 1000 records kept, whatever the duration
+/// let summary = simulate_streamed(&mut sim, &mut plot).unwrap();
+/// assert_eq!(summary.duration_s, 3.0);
+/// let kept = plot.into_records();
+/// assert!(kept.len() <= 1001 && kept.last().unwrap().t == 3.0);
+/// ```
+pub fn simulate_streamed(sim: &mut Simulation, sink: &mut dyn RecordSink) -> Result<Summary, SimError> {
+    let timing = sim.validate()?;
+    let Timing { substeps, ticks } = timing;
+    sink.begin(&timing).map_err(SimError::Sink)?;
     let preview = sim.controller.preview_horizon();
     let n = sim.model.dof();
     let cp = Point::control_point(&sim.model);
     let axes = sim.model.task_axes();
     let mut rng = Rng(sim.noise.seed.max(1).wrapping_mul(0x9E3779B97F4A7C15) | 1);
-    let mut records = Vec::with_capacity(ticks + 1);
+    let mut metrics = Metrics::new(sim);
     // Commands waiting to be applied (delay line; the plant starts with zero torque).
     let mut pending = [JVec::zeros(); MAX_DELAY_TICKS];
     let mut q_ref = sim.plant.q;
     let mut diagnosis = None;
     let tau_max: Vec<f64> = sim.model.joints().iter().map(|j| j.limits.torque).collect();
-    let mut saturated_ticks = 0usize;
     for k in 0..=ticks {
         let t = k as f64 * sim.control_dt;
         let mut meas = JointState { q: sim.plant.q, qd: sim.plant.qd };
@@ -244,7 +369,6 @@ pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError
                 tau[i] = c;
             }
         }
-        saturated_ticks += saturated as usize;
         // Record the plant state at this tick.
         let kin = forward_kinematics(&sim.plant.model, &sim.plant.q);
         let (r, p) = kin.point_frame(&sim.plant.model, &cp);
@@ -275,7 +399,7 @@ pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError
                 }
             }
         }
-        records.push(Record {
+        let record = Record {
             t,
             q: q_now,
             qd: qd_now,
@@ -292,7 +416,13 @@ pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError
             task_rank: out.diagnostics.task_rank,
             linear_accel: accel.0,
             angular_accel: accel.1,
-        });
+        };
+        if let Some(what) = record.non_finite() {
+            diagnosis = Some(format!("{what} became non-finite at t = {t:.4} s"));
+            break;
+        }
+        metrics.push(&record, saturated);
+        sink.record(&record).map_err(SimError::Sink)?;
         let speed = sim.plant.qd.amax();
         if failed.is_some() {
             diagnosis = failed;
@@ -305,8 +435,8 @@ pub fn simulate(sim: &mut Simulation) -> Result<(Vec<Record>, Summary), SimError
             break;
         }
     }
-    let summary = summarise(sim, &records, diagnosis, saturated_ticks);
-    Ok((records, summary))
+    sink.finish().map_err(SimError::Sink)?;
+    Ok(metrics.summary(sim.controller.name(), diagnosis))
 }
 
 /// Position error over the controlled linear axes only (m).
@@ -329,57 +459,169 @@ pub fn task_orientation_error(axes: &TaskAxes, r: &Mat3, r_d: &Mat3) -> f64 {
     }
 }
 
-fn summarise(sim: &Simulation, rec: &[Record], diagnosis: Option<String>, saturated_ticks: usize) -> Summary {
-    let n = sim.model.dof();
-    let count = rec.len().max(1) as f64;
-    let fold = |f: &dyn Fn(&Record) -> f64| rec.iter().map(f).fold(0.0, f64::max);
-    let rms = |f: &dyn Fn(&Record) -> f64| (rec.iter().map(|r| f(r).powi(2)).sum::<f64>() / count).sqrt();
-    let mut exit_err: Option<(f64, f64)> = None;
-    let mut exit_acc: Option<(f64, f64)> = None;
-    let mut exits = 0;
-    let window = (0.1 / sim.control_dt).round() as usize;
-    for i in 1..rec.len() {
-        if rec[i - 1].in_region && !rec[i].in_region {
-            exits += 1;
-            let e = exit_err.unwrap_or((0.0, 0.0));
-            exit_err = Some((e.0.max(rec[i].position_error), e.1.max(rec[i].orientation_error)));
-            let mut a = exit_acc.unwrap_or((0.0, 0.0));
-            for r in rec.iter().skip(i).take(window) {
-                a = (a.0.max(r.linear_accel), a.1.max(r.angular_accel));
-            }
-            exit_acc = Some(a);
+/// The run's metrics, accumulated online one [`Record`] at a time (what [`simulate_streamed`]
+/// turns into the [`Summary`]); memory is constant in the duration. Each metric is computed in
+/// the same order and with the same operations as a pass over all records would, so the
+/// summary does not depend on whether the records were kept.
+#[derive(Debug, Clone)]
+pub struct Metrics {
+    n: usize,
+    control_dt: f64,
+    /// Ticks in the 100 ms after a region exit.
+    window: usize,
+    /// Second half of the last hold, `[from, to]` (s), with its rounding allowance.
+    hold: Option<(f64, f64)>,
+    lower: JVec,
+    upper: JVec,
+    velocity: JVec,
+    count: usize,
+    max_position_error: f64,
+    sum_position_error2: f64,
+    max_orientation_error: f64,
+    sum_orientation_error2: f64,
+    max_abs_torque: JVec,
+    saturated: usize,
+    max_speed: f64,
+    in_region: usize,
+    exits: usize,
+    exit_error: Option<(f64, f64)>,
+    exit_accel: Option<(f64, f64)>,
+    window_left: usize,
+    previous_in_region: Option<bool>,
+    hold_start: Option<JVec>,
+    hold_drift: f64,
+    last: Option<(f64, f64, f64)>,
+    unhealthy: usize,
+    limit_violations: usize,
+    max_limit_excess: f64,
+    max_speed_ratio: f64,
+}
+
+impl Metrics {
+    /// An empty accumulator for `sim` (its joints, limits, control period and last hold).
+    pub fn new(sim: &Simulation) -> Metrics {
+        let n = sim.model.dof();
+        let (mut lower, mut upper, mut velocity) = (JVec::zeros(), JVec::zeros(), JVec::zeros());
+        for (i, j) in sim.model.joints().iter().enumerate() {
+            lower[i] = j.limits.lower;
+            upper[i] = j.limits.upper;
+            velocity[i] = j.limits.velocity;
+        }
+        Metrics {
+            n,
+            control_dt: sim.control_dt,
+            window: (0.1 / sim.control_dt).round() as usize,
+            hold: sim.trajectory.holds().last().map(|(t0, t1)| (*t0 + 0.5 * (t1 - t0) - 1e-12, *t1 + 1e-12)),
+            lower,
+            upper,
+            velocity,
+            count: 0,
+            max_position_error: 0.0,
+            sum_position_error2: 0.0,
+            max_orientation_error: 0.0,
+            sum_orientation_error2: 0.0,
+            max_abs_torque: JVec::zeros(),
+            saturated: 0,
+            max_speed: 0.0,
+            in_region: 0,
+            exits: 0,
+            exit_error: None,
+            exit_accel: None,
+            window_left: 0,
+            previous_in_region: None,
+            hold_start: None,
+            hold_drift: 0.0,
+            last: None,
+            unhealthy: 0,
+            limit_violations: 0,
+            max_limit_excess: 0.0,
+            max_speed_ratio: 0.0,
         }
     }
-    let hold_drift = sim.trajectory.holds().last().map(|(t0, t1)| {
-        let inside: Vec<&Record> = rec.iter().filter(|r| r.t >= *t0 + 0.5 * (t1 - t0) - 1e-12 && r.t <= *t1 + 1e-12).collect();
-        match inside.first() {
-            Some(first) => inside.iter().map(|r| (r.q - first.q).amax()).fold(0.0, f64::max),
-            None => 0.0,
+
+    /// Adds the next tick; `saturated` says whether a torque was clamped at it.
+    pub fn push(&mut self, r: &Record, saturated: bool) {
+        self.count += 1;
+        self.max_position_error = self.max_position_error.max(r.position_error);
+        self.sum_position_error2 += r.position_error.powi(2);
+        self.max_orientation_error = self.max_orientation_error.max(r.orientation_error);
+        self.sum_orientation_error2 += r.orientation_error.powi(2);
+        for i in 0..self.n {
+            self.max_abs_torque[i] = self.max_abs_torque[i].max(r.tau[i].abs());
         }
-    });
-    let last = rec.last();
-    Summary {
-        controller: sim.controller.name().to_string(),
-        diverged: diagnosis.is_some(),
-        diagnosis,
-        duration_s: last.map_or(0.0, |r| r.t),
-        max_position_error_m: fold(&|r| r.position_error),
-        rms_position_error_m: rms(&|r| r.position_error),
-        max_orientation_error_rad: fold(&|r| r.orientation_error),
-        rms_orientation_error_rad: rms(&|r| r.orientation_error),
-        max_abs_torque_nm: (0..n).map(|i| rec.iter().map(|r| r.tau[i].abs()).fold(0.0, f64::max)).collect(),
-        saturated_fraction: saturated_ticks as f64 / count,
-        max_joint_speed_rad_s: fold(&|r| r.qd.amax()),
-        time_in_region_s: rec.iter().filter(|r| r.in_region).count() as f64 * sim.control_dt,
-        region_exits: exits,
-        exit_error_m: exit_err.map(|e| e.0),
-        exit_error_rad: exit_err.map(|e| e.1),
-        exit_peak_accel_m_s2: exit_acc.map(|a| a.0),
-        exit_peak_angular_accel_rad_s2: exit_acc.map(|a| a.1),
-        hold_drift_rad: hold_drift,
-        final_position_error_m: last.map_or(0.0, |r| r.position_error),
-        final_orientation_error_rad: last.map_or(0.0, |r| r.orientation_error),
-        unhealthy_ticks: rec.iter().filter(|r| r.health != Health::Ok).count(),
+        self.saturated += saturated as usize;
+        self.max_speed = self.max_speed.max(r.qd.amax());
+        self.in_region += r.in_region as usize;
+        if self.previous_in_region == Some(true) && !r.in_region {
+            self.exits += 1;
+            let e = self.exit_error.unwrap_or((0.0, 0.0));
+            self.exit_error = Some((e.0.max(r.position_error), e.1.max(r.orientation_error)));
+            self.exit_accel = Some(self.exit_accel.unwrap_or((0.0, 0.0)));
+            self.window_left = self.window;
+        }
+        if self.window_left > 0 {
+            self.window_left -= 1;
+            if let Some(a) = &mut self.exit_accel {
+                *a = (a.0.max(r.linear_accel), a.1.max(r.angular_accel));
+            }
+        }
+        self.previous_in_region = Some(r.in_region);
+        if let Some((from, to)) = self.hold {
+            if r.t >= from && r.t <= to {
+                let first = *self.hold_start.get_or_insert(r.q);
+                self.hold_drift = self.hold_drift.max((r.q - first).amax());
+            }
+        }
+        self.last = Some((r.t, r.position_error, r.orientation_error));
+        self.unhealthy += (r.health != Health::Ok) as usize;
+        let mut violated = false;
+        for i in 0..self.n {
+            let excess = (self.lower[i] - r.q[i]).max(r.q[i] - self.upper[i]);
+            if excess > 0.0 {
+                violated = true;
+                self.max_limit_excess = self.max_limit_excess.max(excess);
+            }
+            if self.velocity[i].is_finite() {
+                self.max_speed_ratio = self.max_speed_ratio.max(r.qd[i].abs() / self.velocity[i]);
+            }
+        }
+        self.limit_violations += violated as usize;
+    }
+
+    /// Ticks added so far.
+    pub fn ticks(&self) -> usize {
+        self.count
+    }
+
+    /// The summary of the ticks added so far; `diagnosis` says why the run diverged, if it did.
+    pub fn summary(&self, controller: &str, diagnosis: Option<String>) -> Summary {
+        let count = self.count.max(1) as f64;
+        Summary {
+            controller: controller.to_string(),
+            diverged: diagnosis.is_some(),
+            diagnosis,
+            duration_s: self.last.map_or(0.0, |l| l.0),
+            max_position_error_m: self.max_position_error,
+            rms_position_error_m: (self.sum_position_error2 / count).sqrt(),
+            max_orientation_error_rad: self.max_orientation_error,
+            rms_orientation_error_rad: (self.sum_orientation_error2 / count).sqrt(),
+            max_abs_torque_nm: self.max_abs_torque.as_slice()[..self.n].to_vec(),
+            saturated_fraction: self.saturated as f64 / count,
+            max_joint_speed_rad_s: self.max_speed,
+            time_in_region_s: self.in_region as f64 * self.control_dt,
+            region_exits: self.exits,
+            exit_error_m: self.exit_error.map(|e| e.0),
+            exit_error_rad: self.exit_error.map(|e| e.1),
+            exit_peak_accel_m_s2: self.exit_accel.map(|a| a.0),
+            exit_peak_angular_accel_rad_s2: self.exit_accel.map(|a| a.1),
+            hold_drift_rad: self.hold.map(|_| self.hold_drift),
+            final_position_error_m: self.last.map_or(0.0, |l| l.1),
+            final_orientation_error_rad: self.last.map_or(0.0, |l| l.2),
+            unhealthy_ticks: self.unhealthy,
+            joint_limit_violations: self.limit_violations,
+            max_limit_excess_rad: self.max_limit_excess,
+            max_speed_ratio: self.max_speed_ratio,
+        }
     }
 }
 
@@ -392,10 +634,20 @@ pub struct Timing {
     pub ticks: usize,
 }
 
+impl Timing {
+    /// Plant steps of the whole run (`ticks × substeps`).
+    pub fn plant_steps(&self) -> usize {
+        self.ticks.saturating_mul(self.substeps)
+    }
+}
+
 impl Simulation {
-    /// Checks the settings (the one place they are validated; keys as in scenario files): both
-    /// periods in `(0, 0.1]` s with `plant_dt` dividing `control_dt`, a finite positive
-    /// duration, at most one tick of delay.
+    /// Checks the settings (the one place they are validated; keys as in scenario files): the
+    /// control period in `[`[`MIN_CONTROL_DT`]`, `[`MAX_PERIOD`]`]` s, the plant step in
+    /// `(0, `[`MAX_PERIOD`]`]` s dividing it into at most [`MAX_SUBSTEPS`] steps, a finite
+    /// positive duration of at most [`MAX_TICKS`] control ticks and [`MAX_PLANT_STEPS`] plant
+    /// steps, at most [`MAX_DELAY_TICKS`] ticks of delay, and the plant starting inside every
+    /// joint's position limits (key `initial`, naming the joint from 1).
     ///
     /// ```
     /// use sroc::{control::SrOsc, model::robots};
@@ -407,25 +659,73 @@ impl Simulation {
     /// assert_eq!(sim.validate().unwrap().substeps, 5); // 1 ms control, 0.2 ms plant
     /// sim.plant_dt = 3e-4;
     /// assert!(sim.validate().unwrap_err().to_string().starts_with("rates.plant_dt"));
+    /// sim.plant_dt = 2e-4;
+    /// sim.duration = 1e5; // 10⁸ ticks: refused, naming the keys and the bound
+    /// let e = sim.validate().unwrap_err().to_string();
+    /// assert!(e.starts_with("duration") && e.contains("rates.control_dt") && e.contains("20000000"), "{e}");
     /// ```
     pub fn validate(&self) -> Result<Timing, SimError> {
         let invalid = |key: &str, message: String| SimError::Invalid { key: key.into(), message };
-        for (k, v) in [("rates.control_dt", self.control_dt), ("rates.plant_dt", self.plant_dt)] {
-            if !(v.is_finite() && v > 0.0 && v <= 0.1) {
-                return Err(invalid(k, format!("a period in (0, 0.1] s, got {v}")));
-            }
+        let (c, p) = (self.control_dt, self.plant_dt);
+        if !(c.is_finite() && (MIN_CONTROL_DT..=MAX_PERIOD).contains(&c)) {
+            return Err(invalid("rates.control_dt", format!("a period in [{MIN_CONTROL_DT:e}, {MAX_PERIOD}] s, got {c}")));
         }
-        let sub = self.control_dt / self.plant_dt;
+        if !(p.is_finite() && p > 0.0 && p <= MAX_PERIOD) {
+            return Err(invalid("rates.plant_dt", format!("a period in (0, {MAX_PERIOD}] s, got {p}")));
+        }
+        let sub = c / p;
+        if sub > MAX_SUBSTEPS as f64 + 0.5 {
+            return Err(invalid(
+                "rates.plant_dt",
+                format!(
+                    "at most {MAX_SUBSTEPS} plant steps per control tick (rates.control_dt / rates.plant_dt), got {sub:.4e} \
+                     (control_dt = {c} s, plant_dt = {p} s)"
+                ),
+            ));
+        }
         if (sub - sub.round()).abs() > 1e-9 * sub || sub.round() < 1.0 {
-            return Err(invalid("rates.plant_dt", format!("must divide control_dt = {} s", self.control_dt)));
+            return Err(invalid("rates.plant_dt", format!("must divide control_dt = {c} s")));
         }
-        if !(self.duration > 0.0 && self.duration.is_finite()) {
-            return Err(invalid("duration", format!("a positive number of seconds, got {}", self.duration)));
+        let d = self.duration;
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(invalid("duration", format!("a positive number of seconds, got {d}")));
+        }
+        let substeps = sub.round() as usize;
+        let ticks = (d / c).round();
+        let steps = ticks * substeps as f64;
+        if ticks > MAX_TICKS as f64 || steps > MAX_PLANT_STEPS as f64 {
+            return Err(invalid(
+                "duration",
+                format!(
+                    "the run would take {ticks:.3e} control ticks (duration / rates.control_dt = {d} s / {c} s) and {steps:.3e} plant \
+                     steps (rates.plant_dt = {p} s); the bounds are {MAX_TICKS} ticks and {MAX_PLANT_STEPS} plant steps \
+                     (about 15 minutes of computing): shorten duration or lengthen rates.control_dt / rates.plant_dt"
+                ),
+            ));
         }
         if self.delay_ticks > MAX_DELAY_TICKS {
             return Err(invalid("plant.delay_ticks", format!("0 to {MAX_DELAY_TICKS} ticks, got {}", self.delay_ticks)));
         }
-        Ok(Timing { substeps: sub.round() as usize, ticks: (self.duration / self.control_dt).round() as usize })
+        for (i, j) in self.model.joints().iter().enumerate() {
+            let q = self.plant.q[i];
+            if q < j.limits.lower || q > j.limits.upper {
+                let unit = match j.kind {
+                    JointKind::Revolute => "rad",
+                    JointKind::Prismatic => "m",
+                };
+                return Err(invalid(
+                    "initial",
+                    format!(
+                        "joint {} ('{}') starts at {q} {unit}, outside its position limits [{}, {}] {unit}",
+                        i + 1,
+                        j.name,
+                        j.limits.lower,
+                        j.limits.upper
+                    ),
+                ));
+            }
+        }
+        Ok(Timing { substeps, ticks: ticks as usize })
     }
 
     /// A simulation with common defaults: RK4 plant identical to the model, 1 kHz control,

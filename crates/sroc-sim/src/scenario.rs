@@ -1,6 +1,6 @@
 //! Scenario files (TOML): robot, initial configuration, trajectory, controller and its options,
 //! plant perturbations, rates and duration. Unknown keys, missing fields and out-of-range values
-//! are errors naming the key (`segments[1].duration: expected > 0 s, got -1`).
+//! are errors naming the key (`segments[1].duration: expected a duration in (0, 1e7] s, got -1`).
 //!
 //! ```toml
 //! name = "wrist-escape"
@@ -69,10 +69,33 @@ use crate::run::{Noise, Saturation, SimError, Simulation};
 use crate::trajectory::{MoveFrame, Segment, Trajectory};
 use serde::Deserialize;
 use sroc::control::{self, BoxedController, ControllerSpec, OptionsError};
+use sroc::model::bounds::{self, MAX_JOINT_POSITION, MAX_LENGTH, MAX_VISCOUS};
 use sroc::model::{FrameId, Model};
 use sroc::spatial::Vec3;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
+
+/// Longest segment (s): 10⁷ s, beyond what [`Simulation::validate`] lets a run simulate.
+pub const MAX_SEGMENT_DURATION: f64 = 1e7;
+/// Largest rotation of a Cartesian segment (degrees): ten turns.
+pub const MAX_ANGLE_DEG: f64 = 3600.0;
+/// Plant mass and inertia factors lie in `[1 / MAX_SCALE, MAX_SCALE]`.
+pub const MAX_SCALE: f64 = 1e3;
+/// Largest standard deviation of the noise on `q` (rad).
+pub const MAX_NOISE_Q: f64 = 1.0;
+/// Largest standard deviation of the noise on `q̇` (rad/s).
+pub const MAX_NOISE_QD: f64 = 100.0;
+/// Largest Coulomb friction torque (N·m).
+pub const MAX_COULOMB: f64 = 1e9;
+
+/// A number as messages show it: plain unless very large or small (`1e300`, not 301 digits).
+pub(crate) fn num(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-4..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
 
 /// Errors reading or validating a scenario; each names the file and key.
 #[derive(Debug, Error)]
@@ -333,9 +356,14 @@ impl Scenario {
         let n = model.dof();
         let q0 = match (&self.initial.pose, &self.initial.q) {
             (Some(p), None) => model.pose(p).map_err(|e| self.invalid("initial.pose", e.to_string()))?,
-            (None, Some(q)) => model.joint_vector("initial.q", q).map_err(|e| self.invalid("initial.q", e.to_string()))?,
+            (None, Some(q)) => {
+                let v = model.joint_vector("initial.q", q).map_err(|e| self.invalid("initial.q", e.to_string()))?;
+                self.check_positions("initial.q", q)?;
+                v
+            }
             _ => return Err(self.invalid("initial", "exactly one of `pose` or `q`")),
         };
+        let initial_key = if self.initial.pose.is_some() { "initial.pose" } else { "initial.q" };
         let mut segments = Vec::new();
         let mut seen_cartesian = false;
         for (i, s) in self.segments.iter().enumerate() {
@@ -343,8 +371,10 @@ impl Scenario {
             let dur = match s {
                 SegmentSpec::Cartesian { duration, .. } | SegmentSpec::Joint { duration, .. } | SegmentSpec::Hold { duration } => *duration,
             };
-            if !(dur.is_finite() && dur > 0.0) {
-                return Err(self.invalid(key("duration"), format!("expected > 0 s, got {dur}")));
+            if !(dur.is_finite() && dur > 0.0 && dur <= MAX_SEGMENT_DURATION) {
+                return Err(
+                    self.invalid(key("duration"), format!("expected a duration in (0, {MAX_SEGMENT_DURATION:e}] s, got {}", num(dur)))
+                );
             }
             segments.push(match s {
                 SegmentSpec::Cartesian { translate, axis, angle_deg, frame, .. } => {
@@ -352,7 +382,17 @@ impl Scenario {
                     if translate.iter().chain(axis.iter()).chain(std::iter::once(angle_deg)).any(|x| !x.is_finite()) {
                         return Err(self.invalid(key("translate/axis/angle_deg"), "finite numbers"));
                     }
+                    if let Some((_, x)) = bounds::first_beyond(translate, MAX_LENGTH) {
+                        return Err(self.invalid(key("translate"), format!("components in m within ±{MAX_LENGTH:e}, got {}", num(x))));
+                    }
+                    if !(angle_deg.abs() <= MAX_ANGLE_DEG) {
+                        return Err(
+                            self.invalid(key("angle_deg"), format!("an angle within ±{MAX_ANGLE_DEG} degrees, got {}", num(*angle_deg)))
+                        );
+                    }
+                    // Scaled first, so that no finite axis overflows when normalised.
                     let ax = Vec3::from(*axis);
+                    let ax = if ax.amax() > 0.0 { ax / ax.amax() } else { ax };
                     if *angle_deg != 0.0 && ax.norm() < 1e-9 {
                         return Err(self.invalid(key("axis"), "a non-zero rotation axis"));
                     }
@@ -378,7 +418,11 @@ impl Scenario {
                     }
                     let target = match (pose, q) {
                         (Some(p), None) => model.pose(p).map_err(|e| self.invalid(key("pose"), e.to_string()))?,
-                        (None, Some(q)) => model.joint_vector("q", q).map_err(|e| self.invalid(key("q"), e.to_string()))?,
+                        (None, Some(q)) => {
+                            let v = model.joint_vector("q", q).map_err(|e| self.invalid(key("q"), e.to_string()))?;
+                            self.check_positions(&key("q"), q)?;
+                            v
+                        }
                         _ => return Err(self.invalid(key("q"), "exactly one of `q` or `pose`")),
                     };
                     Segment::Joint { duration: dur, q: target }
@@ -401,21 +445,24 @@ impl Scenario {
         };
         let p = &self.plant;
         for (k, v) in [("plant.mass_scale", p.mass_scale), ("plant.inertia_scale", p.inertia_scale)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(self.invalid(k, format!("a factor > 0, got {v}")));
+            if !(v.is_finite() && (1.0 / MAX_SCALE..=MAX_SCALE).contains(&v)) {
+                return Err(self.invalid(k, format!("a factor in [{:e}, {MAX_SCALE:e}], got {}", 1.0 / MAX_SCALE, num(v))));
             }
         }
-        for (k, v) in [("plant.noise_q", p.noise_q), ("plant.noise_qd", p.noise_qd)] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(self.invalid(k, format!("a standard deviation ≥ 0, got {v}")));
+        if let Some((_, x)) = bounds::first_beyond(&p.com_offset, MAX_LENGTH) {
+            return Err(self.invalid("plant.com_offset", format!("components in m within ±{MAX_LENGTH:e}, got {}", num(x))));
+        }
+        for (k, v, max, unit) in [("plant.noise_q", p.noise_q, MAX_NOISE_Q, "rad"), ("plant.noise_qd", p.noise_qd, MAX_NOISE_QD, "rad/s")] {
+            if !(v.is_finite() && v >= 0.0 && v <= max) {
+                return Err(self.invalid(k, format!("a standard deviation in [0, {max}] {unit}, got {}", num(v))));
             }
         }
-        for (key, v) in [("plant.extra_viscous", &p.extra_viscous), ("plant.coulomb", &p.coulomb)] {
+        for (key, v, max) in [("plant.extra_viscous", &p.extra_viscous, MAX_VISCOUS), ("plant.coulomb", &p.coulomb, MAX_COULOMB)] {
             if !v.is_empty() && v.len() != n {
                 return Err(self.invalid(key, format!("{n} values (one per joint), got {}", v.len())));
             }
-            if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
-                return Err(self.invalid(key, format!("finite values ≥ 0, got {x}")));
+            if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x >= 0.0 && **x <= max)) {
+                return Err(self.invalid(key, format!("values in [0, {max:e}], got {}", num(*x))));
             }
         }
         let saturation = match p.saturation.as_str() {
@@ -446,8 +493,21 @@ impl Scenario {
         sim.noise = Noise { q_std: p.noise_q, qd_std: p.noise_qd, seed: p.seed };
         sim.delay_ticks = p.delay_ticks;
         sim.validate().map_err(|e| match e {
+            SimError::Invalid { key, message } if key == "initial" => self.invalid(initial_key, message),
             SimError::Invalid { key, message } => self.invalid(key, message),
+            SimError::Sink(e) => self.invalid("outputs", e.to_string()),
         })?;
         Ok(sim)
+    }
+
+    /// Joint positions within ±[`MAX_JOINT_POSITION`] (rad or m).
+    fn check_positions(&self, key: &str, q: &[f64]) -> Result<(), ScenarioError> {
+        match bounds::first_beyond(q, MAX_JOINT_POSITION) {
+            Some((i, x)) => Err(self.invalid(
+                format!("{key}[{i}]"),
+                format!("joint {}: a joint position within ±{MAX_JOINT_POSITION:e} rad or m, got {}", i + 1, num(x)),
+            )),
+            None => Ok(()),
+        }
     }
 }

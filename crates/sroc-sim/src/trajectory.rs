@@ -157,17 +157,15 @@ impl Trajectory {
 
     /// The reference at time `t` (clamped to the trajectory's span), without a preview.
     pub fn reference(&self, model: &Model, t: f64) -> TaskReference {
-        let seg = self
-            .segments
-            .iter()
-            .rev()
-            .find(|s| {
-                let t0 = match s {
-                    Resolved::Cartesian { t0, .. } | Resolved::Joint { t0, .. } | Resolved::Hold { t0, .. } => *t0,
-                };
-                t >= t0
-            })
-            .or(self.segments.first());
+        // The last segment starting at or before `t` (the first one before the start): a binary
+        // search, the start times being increasing, so long trajectories cost O(log n) a tick.
+        let started = self.segments.partition_point(|s| {
+            let t0 = match s {
+                Resolved::Cartesian { t0, .. } | Resolved::Joint { t0, .. } | Resolved::Hold { t0, .. } => *t0,
+            };
+            t >= t0
+        });
+        let seg = self.segments.get(started.saturating_sub(1));
         let Some(seg) = seg else {
             return TaskReference::at(Vec3::zeros(), Mat3::identity());
         };
