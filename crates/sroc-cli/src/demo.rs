@@ -52,6 +52,23 @@ pub fn runs() -> Vec<&'static str> {
     v
 }
 
+/// The command's help (`long`: naming the runs and the outputs): the runs, counted from the
+/// registry.
+pub fn about(long: bool) -> String {
+    let r = runs();
+    let (paper, others) = r.split_at(PAPER_RUNS.len());
+    if !long {
+        return format!("The paper's experiment (Fig. 11): {} runs of wrist-escape, the paper's 4 then every other controller", r.len());
+    }
+    format!(
+        "The paper's experiment (Fig. 11): {} runs of wrist-escape, the paper's 4 ({}) then every other controller ({}); \
+         per-run outputs, fig11.png, comparison.png, joints.png, comparison.md, summary.json",
+        r.len(),
+        paper.join(", "),
+        others.join(", ")
+    )
+}
+
 /// Loads the scenario; returns it and a description of where it came from.
 fn load_scenario() -> Result<(Scenario, String), CliError> {
     let p = Path::new(SCENARIO_PATH);

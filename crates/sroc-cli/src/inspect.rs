@@ -31,7 +31,7 @@ pub fn run(a: &InspectArgs) -> Result<(), CliError> {
     let n = model.dof();
     let q = args::joint_vector(&model, "--q", &a.q)?;
     let qd = match &a.qd {
-        Some(t) => args::joint_vector(&model, "--qd", t)?,
+        Some(t) => args::joint_velocities(&model, "--qd", t)?,
         None => sroc::JVec::zeros(),
     };
     let kin = forward_kinematics(&model, &q);
@@ -48,6 +48,12 @@ pub fn run(a: &InspectArgs) -> Result<(), CliError> {
     let g = gravity_torque(&model, &q);
     let b = coriolis_torque(&model, &q, &qd);
     let head = |v: &sroc::JVec| v.as_slice()[..n].to_vec();
+    args::finite("pose", &[p.as_slice(), r.as_slice()].concat())?;
+    args::finite("Jacobian", j.as_slice())?;
+    args::finite("singularity measure", &[sv, &[manip, ms.s]].concat())?;
+    args::finite("mass matrix", a_mat.as_slice())?;
+    args::finite("gravity torque", g.as_slice())?;
+    args::finite("Coriolis torque", b.as_slice())?;
     if a.json {
         let mut o = json!({
             "robot": model.name(),

@@ -39,6 +39,7 @@ enum Command {
     /// The paper's experiment (Fig. 11): wrist-escape with sr-osc with and without null motion,
     /// osc-dls and osc, then every other controller; per-run outputs, fig11.png, comparison.png,
     /// joints.png, comparison.md, summary.json.
+    #[command(about = demo::about(false), long_about = demo::about(true))]
     Demo(demo::DemoArgs),
     /// Times the kernels (fk, jacobian, rnea, crba, forward_dynamics) and one tick of each
     /// controller inside and outside a singular region; median ns per call.

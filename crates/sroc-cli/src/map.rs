@@ -14,6 +14,7 @@ use plotters::prelude::*;
 use rayon::prelude::*;
 use serde_json::json;
 use sroc::kinematics::forward_kinematics;
+use sroc::model::bounds::MAX_JOINT_POSITION;
 use sroc::model::{JointKind, SingularityType};
 use sroc::singularity::{measure_value, measures};
 use sroc::Model;
@@ -28,13 +29,13 @@ pub struct MapArgs {
     #[arg(long)]
     robot: String,
     /// Joint on the horizontal axis (1-based).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     x_joint: usize,
     /// Joint on the vertical axis (1-based).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     y_joint: usize,
     /// Grid size NXxNY (cells along x and y, each 2..=4000).
-    #[arg(long, default_value = "400x400")]
+    #[arg(long, default_value = "400x400", allow_hyphen_values = true)]
     grid: String,
     /// Positions of the other joints: comma-separated radians or a pose name (default zeros).
     #[arg(long, allow_hyphen_values = true)]
@@ -88,19 +89,32 @@ fn parse_grid(text: &str) -> Result<(usize, usize), CliError> {
     Ok((nx, ny))
 }
 
-/// Parses `LO:HI` with finite `LO < HI`.
+/// Smallest map range (rad or m).
+const MIN_SPAN: f64 = 1e-9;
+
+/// Parses `LO:HI` with finite `LO < HI`, both within ±[`MAX_JOINT_POSITION`], at least
+/// [`MIN_SPAN`] apart.
 fn parse_range(what: &str, text: Option<&str>) -> Result<(f64, f64), CliError> {
     let Some(text) = text else { return Ok((-PI, PI)) };
-    let bad =
-        |why: &str| CliError::Input(format!("{what}: expected LO:HI with finite numbers LO < HI (e.g. -3.14:3.14), got '{text}'{why}"));
-    let (a, b) = text.trim().split_once(':').ok_or_else(|| bad(""))?;
-    let lo: f64 = a.trim().parse().map_err(|_| bad(""))?;
-    let hi: f64 = b.trim().parse().map_err(|_| bad(""))?;
+    let bad = |why: String| {
+        CliError::Input(format!(
+            "{what}: expected LO:HI with numbers LO < HI within ±{MAX_JOINT_POSITION:e} rad or m (e.g. -3.14:3.14), got '{text}'{why}"
+        ))
+    };
+    let (a, b) = text.trim().split_once(':').ok_or_else(|| bad(String::new()))?;
+    let lo: f64 = a.trim().parse().map_err(|_| bad(String::new()))?;
+    let hi: f64 = b.trim().parse().map_err(|_| bad(String::new()))?;
     if !lo.is_finite() || !hi.is_finite() {
-        return Err(bad(" (not finite)"));
+        return Err(bad(" (not finite)".into()));
+    }
+    if lo.abs() > MAX_JOINT_POSITION || hi.abs() > MAX_JOINT_POSITION {
+        return Err(bad(" (out of range)".into()));
     }
     if lo >= hi {
-        return Err(bad(" (LO must be below HI)"));
+        return Err(bad(" (LO must be below HI)".into()));
+    }
+    if hi - lo < MIN_SPAN {
+        return Err(bad(format!(" (the range must span at least {MIN_SPAN:e})")));
     }
     Ok((lo, hi))
 }
@@ -455,6 +469,10 @@ pub fn run(a: &MapArgs) -> Result<(), CliError> {
         (-1.0, 0.0) // s = 0 everywhere
     };
 
+    args::finite("generic singularity measure", &smp.s)?;
+    for (k, v) in smp.sk.iter().enumerate() {
+        args::finite(&format!("measure of '{}'", model.singularities()[k].name), v)?;
+    }
     let decls = model.singularities();
     let overlays: Vec<Overlay> = decls
         .iter()

@@ -65,6 +65,8 @@ pub const PLOT_POINTS: usize = 20_000;
 /// Most rows `timeseries.csv` may have (about 1.6 GB for a 6-joint arm); a longer run must set
 /// `[outputs] decimate` or `timeseries = false`.
 pub const MAX_CSV_ROWS: usize = 2_000_000;
+/// Average size of a CSV value with its comma (measured on the shipped scenarios).
+const BYTES_PER_VALUE: f64 = 20.5;
 /// Above this estimated size the CSV is announced on stderr before the run.
 const CSV_NOTE_BYTES: f64 = 100e6;
 /// Wall time after which a run shows a progress bar (on a terminal).
@@ -99,6 +101,8 @@ pub struct RunData {
     pub region_names: Vec<String>,
     /// Torque limits per joint (may be infinite).
     pub torque_limits: Vec<f64>,
+    /// Whether some joint has a finite velocity limit.
+    pub velocity_limited: bool,
     /// Control period (s).
     pub control_dt: f64,
     /// The records for the plots: every tick up to [`PLOT_POINTS`], evenly thinned beyond, always
@@ -347,10 +351,10 @@ impl Plan {
             return Err(CliError::Input(format!(
                 "{origin}: outputs.decimate: timeseries.csv would have {rows} rows (about {}) with decimate = {decimate}; \
                  at most {MAX_CSV_ROWS} rows: set [outputs] decimate = {need} or more, or timeseries = false",
-                bytes(rows as f64 * columns * 16.0)
+                bytes(rows as f64 * columns * BYTES_PER_VALUE)
             )));
         }
-        Ok(Plan { timing, csv_rows: outputs.timeseries.then_some(rows), csv_bytes: rows as f64 * columns * 16.0 })
+        Ok(Plan { timing, csv_rows: outputs.timeseries.then_some(rows), csv_bytes: rows as f64 * columns * BYTES_PER_VALUE })
     }
 }
 
@@ -410,6 +414,7 @@ impl RunData {
             prismatic: model.joints().iter().any(|j| j.kind == JointKind::Prismatic),
             region_names,
             torque_limits: model.joints().iter().map(|j| j.limits.torque).collect(),
+            velocity_limited: model.joints().iter().any(|j| j.limits.velocity.is_finite()),
             control_dt: sim.control_dt,
             outputs: scenario.outputs.clone(),
             csv_rows: sink.csv.as_ref().map(|c| c.rows),
@@ -668,12 +673,16 @@ impl RunData {
             s.max_abs_torque_nm.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", ")
         );
         let _ = writeln!(o, "  saturated ticks    {:.1}%", 100.0 * s.saturated_fraction);
-        let _ = writeln!(
-            o,
-            "  max joint speed    {:.3} rad/s ({:.0}% of the velocity limit)",
-            s.max_joint_speed_rad_s,
-            100.0 * s.max_speed_ratio
-        );
+        if self.velocity_limited {
+            let _ = writeln!(
+                o,
+                "  max joint speed    {:.3} rad/s (up to {:.0}% of a joint's velocity limit)",
+                s.max_joint_speed_rad_s,
+                100.0 * s.max_speed_ratio
+            );
+        } else {
+            let _ = writeln!(o, "  max joint speed    {:.3} rad/s (no velocity limits)", s.max_joint_speed_rad_s);
+        }
         if s.joint_limit_violations > 0 {
             let _ = writeln!(
                 o,

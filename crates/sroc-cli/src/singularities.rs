@@ -109,6 +109,16 @@ pub fn run(a: &SingularitiesArgs) -> Result<(), CliError> {
         })
         .collect();
 
+    args::finite("singularity measure", &[m.s, m.manipulability, m.sigma_min])?;
+    args::finite("singular values", &sigma)?;
+    args::finite("lost directions", &dirs.concat())?;
+    args::finite("null motions", &nulls.concat())?;
+    for r in &rows {
+        args::finite(&format!("catalog entry '{}'", r.name), &[&r.direction[..], &[r.value, r.threshold]].concat())?;
+        if let Some(c) = r.classified {
+            args::finite(&format!("type test of '{}'", r.name), &[c.escape_rate, c.turn_rate])?;
+        }
+    }
     if a.json {
         let sings: Vec<Value> = rows
             .iter()
@@ -157,7 +167,7 @@ pub fn run(a: &SingularitiesArgs) -> Result<(), CliError> {
     if m.condition.is_finite() {
         println!("condition        {:.6e}", m.condition);
     } else {
-        println!("condition        inf");
+        println!("condition        unbounded (sigma_min = 0)");
     }
     println!("singular values  {}", fmt_row(&sigma));
     println!("rank loss        {rank_loss} (tol {:e})", a.tol);

@@ -13,6 +13,7 @@
 //! run takes about 15 minutes (the default rates then simulate 2·10⁴ s).
 
 use crate::plant::{Integrator, Plant};
+use crate::scenario::num;
 use crate::sink::RecordSink;
 use crate::trajectory::Trajectory;
 use sroc::control::{CommandKind, Controller, Health, JointState};
@@ -667,11 +668,12 @@ impl Simulation {
     pub fn validate(&self) -> Result<Timing, SimError> {
         let invalid = |key: &str, message: String| SimError::Invalid { key: key.into(), message };
         let (c, p) = (self.control_dt, self.plant_dt);
+        let (cs, ps, ds) = (num(c), num(p), num(self.duration));
         if !(c.is_finite() && (MIN_CONTROL_DT..=MAX_PERIOD).contains(&c)) {
-            return Err(invalid("rates.control_dt", format!("a period in [{MIN_CONTROL_DT:e}, {MAX_PERIOD}] s, got {c}")));
+            return Err(invalid("rates.control_dt", format!("a period in [{MIN_CONTROL_DT:e}, {MAX_PERIOD}] s, got {cs}")));
         }
         if !(p.is_finite() && p > 0.0 && p <= MAX_PERIOD) {
-            return Err(invalid("rates.plant_dt", format!("a period in (0, {MAX_PERIOD}] s, got {p}")));
+            return Err(invalid("rates.plant_dt", format!("a period in (0, {MAX_PERIOD}] s, got {ps}")));
         }
         let sub = c / p;
         if sub > MAX_SUBSTEPS as f64 + 0.5 {
@@ -679,16 +681,16 @@ impl Simulation {
                 "rates.plant_dt",
                 format!(
                     "at most {MAX_SUBSTEPS} plant steps per control tick (rates.control_dt / rates.plant_dt), got {sub:.4e} \
-                     (control_dt = {c} s, plant_dt = {p} s)"
+                     (control_dt = {cs} s, plant_dt = {ps} s)"
                 ),
             ));
         }
         if (sub - sub.round()).abs() > 1e-9 * sub || sub.round() < 1.0 {
-            return Err(invalid("rates.plant_dt", format!("must divide control_dt = {c} s")));
+            return Err(invalid("rates.plant_dt", format!("must divide control_dt = {cs} s")));
         }
         let d = self.duration;
         if !(d > 0.0 && d.is_finite()) {
-            return Err(invalid("duration", format!("a positive number of seconds, got {d}")));
+            return Err(invalid("duration", format!("a positive number of seconds, got {ds}")));
         }
         let substeps = sub.round() as usize;
         let ticks = (d / c).round();
@@ -697,8 +699,8 @@ impl Simulation {
             return Err(invalid(
                 "duration",
                 format!(
-                    "the run would take {ticks:.3e} control ticks (duration / rates.control_dt = {d} s / {c} s) and {steps:.3e} plant \
-                     steps (rates.plant_dt = {p} s); the bounds are {MAX_TICKS} ticks and {MAX_PLANT_STEPS} plant steps \
+                    "the run would take {ticks:.3e} control ticks (duration / rates.control_dt = {ds} s / {cs} s) and {steps:.3e} plant \
+                     steps (rates.plant_dt = {ps} s); the bounds are {MAX_TICKS} ticks and {MAX_PLANT_STEPS} plant steps \
                      (about 15 minutes of computing): shorten duration or lengthen rates.control_dt / rates.plant_dt"
                 ),
             ));
