@@ -16,6 +16,7 @@
 //! | gravity | `|gᵢ| ≤` [`MAX_GRAVITY`] = 10³ m/s² | the gravity vector |
 //! | joint position | `|qᵢ| ≤` [`MAX_JOINT_POSITION`] = 10³ rad or m | named poses; inputs `q` |
 //! | joint speed | `|q̇ᵢ| ≤` [`MAX_JOINT_SPEED`] = 10³ rad/s or m/s | inputs `q̇` |
+//! | velocity limit | `≥` [`MIN_VELOCITY_LIMIT`] = 10⁻⁶ rad/s or m/s (or none) | joint limits |
 //!
 //! Within these bounds the kinematic and dynamic quantities of an 8-joint chain stay far from
 //! `f64` overflow (the largest, a Coriolis torque, is below `m l² q̇² ≈ 10²⁰`).
@@ -38,6 +39,9 @@ pub const MAX_GRAVITY: f64 = 1e3;
 pub const MAX_JOINT_POSITION: f64 = 1e3;
 /// Largest joint speed magnitude (rad/s or m/s).
 pub const MAX_JOINT_SPEED: f64 = 1e3;
+
+/// Smallest velocity limit (rad/s or m/s): `|q̇| / q̇_max` stays finite.
+pub const MIN_VELOCITY_LIMIT: f64 = 1e-6;
 
 /// Checks `|x| ≤ bound` for every entry (all finite), returning the first offending entry's
 /// index and value.

@@ -212,6 +212,13 @@ impl ModelBuilder {
             if !(l.velocity > 0.0) {
                 return Err(invalid(f(JointField::VelocityLimit), format!("> 0, got {}", l.velocity)));
             }
+            if l.velocity < bounds::MIN_VELOCITY_LIMIT {
+                let min = bounds::MIN_VELOCITY_LIMIT;
+                return Err(invalid(
+                    f(JointField::VelocityLimit),
+                    format!("≥ {min:e} rad/s or m/s (or no limit), got {}", num(l.velocity)),
+                ));
+            }
             if !(l.torque > 0.0) {
                 return Err(invalid(f(JointField::TorqueLimit), format!("> 0, got {}", l.torque)));
             }
