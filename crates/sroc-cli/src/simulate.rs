@@ -518,7 +518,7 @@ impl RunData {
             Some(d) => format!("; {d}"),
             None => String::new(),
         };
-        let thinned = if self.stride > 1 { format!("; every {}th tick plotted", self.stride) } else { String::new() };
+        let thinned = if self.stride > 1 { format!("; 1 tick in {} plotted", self.stride) } else { String::new() };
         format!("robot {}; shaded: {}{extra}{thinned}{d}", self.robot, self.region_label())
     }
 

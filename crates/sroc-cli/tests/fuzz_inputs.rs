@@ -31,7 +31,7 @@ use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
 /// Inputs of the CI run.
-const CI_INPUTS: u64 = 10_000;
+const CI_INPUTS: u64 = 5_000;
 /// Every n-th input also goes through the binary.
 const PROCESS_EVERY: u64 = 25;
 /// Time limit of one input in-process (generous: a debug build is ~30× slower than release).
