@@ -291,7 +291,7 @@ fn mutate_once(rng: &mut Rng, t: &[u8], other: &[u8]) -> (Vec<u8>, String) {
             let (x, y) = (tok[rng.below(tok.len())], tok[rng.below(tok.len())]);
             if rng.below(3) == 0 {
                 let what = format!("token {:?} -> {:?}", String::from_utf8_lossy(&t[x.0..x.1]), String::from_utf8_lossy(&t[y.0..y.1]));
-                (replace(t, x, &t[y.0..y.1].to_vec()), what)
+                (replace(t, x, &t[y.0..y.1]), what)
             } else {
                 (swap(t, x, y), "token swap".into())
             }
@@ -332,7 +332,6 @@ fn mutate_once(rng: &mut Rng, t: &[u8], other: &[u8]) -> (Vec<u8>, String) {
 }
 
 struct Input {
-    index: u64,
     kind: Kind,
     seed_name: String,
     text: Vec<u8>,
@@ -351,7 +350,7 @@ fn input(seeds: &[Seed], base: u64, index: u64) -> Input {
         text = t;
         mutations.push(what);
     }
-    Input { index, kind: s.kind, seed_name: s.name.clone(), text, mutations }
+    Input { kind: s.kind, seed_name: s.name.clone(), text, mutations }
 }
 
 /// What happened to one input.

@@ -266,7 +266,7 @@ impl Rng {
 /// runs (tests, the demo, campaigns of short scenarios). It keeps all records in memory (about
 /// 450 bytes a tick), so it refuses runs of more than [`MAX_COLLECTED_TICKS`] control ticks;
 /// longer runs go through [`simulate_streamed`] with a [`RecordSink`] (a CSV writer, a
-/// [`Decimated`] collector for plots, or `()`), whose memory does not grow with the duration.
+/// [`Decimated`](crate::Decimated) collector for plots, or `()`), whose memory does not grow with the duration.
 ///
 /// ```
 /// use sroc::{control::SrOsc, model::robots, spatial::Vec3};
