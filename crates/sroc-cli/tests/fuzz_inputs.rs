@@ -743,7 +743,10 @@ fn fuzz(name: &str, inputs: u64, base: u64, process_every: u64) -> Counts {
                     std::fs::write(&path, &inp.text).unwrap();
                     let lib = catch_unwind(AssertUnwindSafe(|| library(inp.kind, &path)))
                         .unwrap_or_else(|p| Outcome::Failure(Failure::Panic, panic_text(p.as_ref())));
-                    let proc = (process_every > 0 && i % process_every == 0).then(|| process(inp.kind, &path, &dir.join("run")));
+                    let proc = (process_every > 0 && i % process_every == 0).then(|| {
+                        catch_unwind(AssertUnwindSafe(|| process(inp.kind, &path, &dir.join("run"))))
+                            .unwrap_or_else(|p| Outcome::Failure(Failure::BadExit, format!("fuzz harness: {}", panic_text(p.as_ref()))))
+                    });
                     if tx.send((i, lib, proc)).is_err() {
                         return;
                     }
@@ -783,6 +786,9 @@ fn fuzz(name: &str, inputs: u64, base: u64, process_every: u64) -> Counts {
                 if counts.inputs == inputs {
                     break;
                 }
+                if counts.inputs % 20_000 == 0 {
+                    println!("  {} inputs, {:.0} s, {} failures", counts.inputs, start.elapsed().as_secs_f64(), counts.failures());
+                }
             }
             Err(mpsc::RecvTimeoutError::Timeout) => {
                 let i = current.load(Ordering::SeqCst);
@@ -805,7 +811,14 @@ fn fuzz(name: &str, inputs: u64, base: u64, process_every: u64) -> Counts {
         }
     }
     if counts.hangs == 0 {
-        let _ = worker.join();
+        if let Err(p) = worker.join() {
+            eprintln!("FUZZ FAILURE: the fuzz worker died: {}", panic_text(p.as_ref()));
+            counts.bad_exits += 1;
+        }
+        if counts.inputs < inputs {
+            eprintln!("FUZZ FAILURE: only {} of {inputs} inputs were run", counts.inputs);
+            counts.bad_exits += 1;
+        }
     }
     println!(
         "fuzz {name}: {} inputs (seed {base}) in {:.1} s: {} valid, {} refused with a message; {} runs of the binary; \

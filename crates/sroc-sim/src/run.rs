@@ -17,7 +17,7 @@ use crate::scenario::num;
 use crate::sink::RecordSink;
 use crate::trajectory::Trajectory;
 use sroc::control::{CommandKind, Controller, Health, JointState};
-use sroc::dynamics::{crba, nonlinear_effects};
+use sroc::dynamics::{crba, forward_dynamics, nonlinear_effects};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
 use sroc::model::{JointKind, Model, TaskAxes, MAX_SINGULARITIES};
 use sroc::singularity::region_state;
@@ -647,8 +647,10 @@ impl Simulation {
     /// control period in `[`[`MIN_CONTROL_DT`]`, `[`MAX_PERIOD`]`]` s, the plant step in
     /// `(0, `[`MAX_PERIOD`]`]` s dividing it into at most [`MAX_SUBSTEPS`] steps, a finite
     /// positive duration of at most [`MAX_TICKS`] control ticks and [`MAX_PLANT_STEPS`] plant
-    /// steps, at most [`MAX_DELAY_TICKS`] ticks of delay, and the plant starting inside every
-    /// joint's position limits (key `initial`, naming the joint from 1).
+    /// steps, at most [`MAX_DELAY_TICKS`] ticks of delay, the plant starting inside every
+    /// joint's position limits (key `initial`, naming the joint from 1), and a plant whose
+    /// joint-space inertia is positive definite there (key `robot`: a chain without inertial
+    /// parameters cannot be simulated).
     ///
     /// ```
     /// use sroc::{control::SrOsc, model::robots};
@@ -726,6 +728,26 @@ impl Simulation {
                     ),
                 ));
             }
+        }
+        // A plant without mass or inertia on some joint cannot be simulated (its forward dynamics
+        // has no solution): refused here rather than diverging at the first tick.
+        let a = crba(&self.plant.model, &self.plant.q);
+        for (i, j) in self.plant.model.joints().iter().enumerate() {
+            if !(a[(i, i)] > 0.0) {
+                return Err(invalid(
+                    "robot",
+                    format!(
+                        "joint {} ('{}') moves no mass, inertia or rotor at the initial configuration (joint-space inertia {}): \
+                         the robot cannot be simulated without inertial parameters",
+                        i + 1,
+                        j.name,
+                        a[(i, i)]
+                    ),
+                ));
+            }
+        }
+        if let Err(e) = forward_dynamics(&self.plant.model, &self.plant.q, &JVec::zeros(), &JVec::zeros()) {
+            return Err(invalid("robot", format!("the robot cannot be simulated at the initial configuration: {e}")));
         }
         Ok(Timing { substeps, ticks: ticks as usize })
     }

@@ -6,14 +6,14 @@
 //! name = "wrist-escape"
 //! description = "The paper's §8 experiment"
 //! robot = "puma560"             # built-in name, or a robot file relative to this file
-//! duration = 4.5                # optional; default: the trajectory's length
+//! duration = 4.5                # optional; default: the trajectory's length (run bounds below)
 //!
 //! [initial]
-//! pose = "qz"                   # or: q = [0, 0, 0, 0, 0, 0]
+//! pose = "qz"                   # or: q = [0, 0, 0, 0, 0, 0] (|q| ≤ 1e3); inside the joint limits
 //!
 //! [rates]                       # optional
-//! control_dt = 0.001            # s
-//! plant_dt = 0.0002             # s, divides control_dt
+//! control_dt = 0.001            # s, in [1e-5, 0.1]
+//! plant_dt = 0.0002             # s, divides control_dt into at most 1000 steps
 //! integrator = "rk4"            # or "semi-implicit-euler"
 //!
 //! [controller]
@@ -33,36 +33,41 @@
 //! workspace_margin = 4.0        # slowing band above s0, as a multiple of s0
 //!
 //! [plant]                       # optional: how the simulated robot differs from the model
-//! mass_scale = 1.0
-//! inertia_scale = 1.0
-//! com_offset = [0.0, 0.0, 0.0]  # m, link frame, every link with mass
-//! extra_viscous = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # N m s/rad
+//! mass_scale = 1.0              # in [1e-3, 1e3]
+//! inertia_scale = 1.0           # in [1e-3, 1e3]
+//! com_offset = [0.0, 0.0, 0.0]  # m, link frame, every link with mass; |x| ≤ 1e3
+//! extra_viscous = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # N m s/rad, in [0, 1e9]
 //! saturation = "limits"         # or "none"
-//! noise_q = 0.0                 # rad (std. dev.)
-//! noise_qd = 0.0                # rad/s
+//! noise_q = 0.0                 # rad (std. dev.), in [0, 1]
+//! noise_qd = 0.0                # rad/s, in [0, 100]
 //! seed = 1
 //! delay_ticks = 0               # 0 to 10 control ticks
-//! coulomb = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # N m, Coulomb friction the controller does not model
+//! coulomb = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # N m, Coulomb friction the controller does not model, in [0, 1e9]
 //!
 //! [outputs]                     # optional: what `sroc simulate` writes besides summary.json
 //! timeseries = true             # timeseries.csv
-//! decimate = 1                  # every n-th control tick in the CSV
+//! decimate = 1                  # every n-th control tick in the CSV (at most 2e6 rows)
 //! plots = true                  # errors.png, joints.png, torques.png
 //!
 //! [[segments]]
 //! type = "cartesian"            # relative move with quintic timing
-//! duration = 3.0
-//! translate = [-0.15, 0.0, 0.0] # m, in `frame`
-//! axis = [1.0, 0.0, 0.0]        # rotation axis, in `frame`
-//! angle_deg = 15.0
+//! duration = 3.0                # s, in (0, 1e7]
+//! translate = [-0.15, 0.0, 0.0] # m, in `frame`; |x| ≤ 1e3
+//! axis = [1.0, 0.0, 0.0]        # rotation axis, in `frame` (any non-zero finite vector)
+//! angle_deg = 15.0              # |angle| ≤ 3600
 //! frame = "start:4"             # "base", or "start:K": DH frame K at the segment's start
 //!
 //! [[segments]]
 //! type = "hold"                 # every scenario ends with a hold of at least 1 s
 //! duration = 1.5
 //! ```
-//! A `type = "joint"` segment takes `duration` and `q = [...]` or `pose = "..."`; joint segments
-//! must come before Cartesian ones.
+//! A `type = "joint"` segment takes `duration` and `q = [...]` (|q| ≤ 1e3) or `pose = "..."`;
+//! joint segments must come before Cartesian ones.
+//!
+//! The ranges are physically meaningful magnitudes (`sroc::model::bounds` for lengths and joint
+//! positions, the constants of this module for the rest); a run is further bounded by
+//! [`Simulation::validate`]: at most 2·10⁷ control ticks and 10⁸ plant steps, so that no file can
+//! ask for more than about a quarter of an hour of computing.
 
 use crate::plant::{Integrator, Perturbation, Plant};
 use crate::run::{Noise, Saturation, SimError, Simulation};

@@ -136,3 +136,17 @@ fn scenario_magnitudes_are_bounded() {
     }
     assert!(simulate_streamed(&mut sim, &mut Finite).unwrap().non_finite().is_none());
 }
+
+#[test]
+fn a_massless_plant_is_refused_naming_the_joint() {
+    use sroc::model::{Dh, DhConvention, JointSpec, ModelBuilder};
+    let arm = ModelBuilder::new("kinematic")
+        .joint(JointSpec::revolute(DhConvention::Standard, Dh { a: 0.5, ..Dh::default() }).named("shoulder"))
+        .build()
+        .unwrap();
+    let q0 = arm.joint_vector("q", &[0.1]).unwrap();
+    let trajectory = Trajectory::new(&arm, &q0, &[Segment::Hold { duration: 1.0 }]);
+    let sim = Simulation::new(arm, q0, Box::new(SrOsc::default()), trajectory);
+    let e = sim.validate().unwrap_err().to_string();
+    assert!(e.starts_with("robot: joint 1 ('shoulder') moves no mass, inertia or rotor"), "{e}");
+}
