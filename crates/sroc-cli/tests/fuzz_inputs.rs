@@ -443,8 +443,11 @@ fn check_model(m: Model) -> Outcome {
         let traj = Trajectory::new(&m, &q0, &[Segment::Hold { duration: 1.0 }]);
         let mut sim = Simulation::new(m, q0, Box::new(SrOsc::default()), traj);
         sim.duration = 0.01;
-        if let Err(e) = run_checked(&mut sim) {
-            return Outcome::Failure(Failure::NonFinite, e);
+        // A model the simulator refuses (a joint moving no mass) is still a valid model.
+        if sim.validate().is_ok() {
+            if let Err(e) = run_checked(&mut sim) {
+                return Outcome::Failure(Failure::NonFinite, e);
+            }
         }
     }
     Outcome::Valid
