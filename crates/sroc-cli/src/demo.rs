@@ -196,7 +196,7 @@ fn ratio_text(r: Option<f64>) -> String {
         Some(r) if r.is_finite() && r >= 100.0 => format!("{r:.0}"),
         Some(r) if r.is_finite() && r >= 10.0 => format!("{r:.1}"),
         Some(r) if r.is_finite() => format!("{r:.2}"),
-        Some(_) => "∞".into(),
+        Some(_) => "unbounded (a ratio to zero)".into(),
         None => "n/a".into(),
     }
 }
