@@ -4,7 +4,9 @@
 
 mod args;
 mod bench;
+mod campaign;
 mod demo;
+mod export;
 mod inspect;
 mod map;
 mod plots;
@@ -41,9 +43,15 @@ enum Command {
     /// joints.png, comparison.md, summary.json.
     #[command(about = demo::about(false), long_about = demo::about(true))]
     Demo(demo::DemoArgs),
+    /// Monte-Carlo robustness campaign of a scenario: seeded perturbations of the plant and the
+    /// sensors (noise, delay, masses, inertias, COM, friction), every controller under the same
+    /// draws; writes campaign.json, campaign.md and campaign.png.
+    Campaign(campaign::CampaignArgs),
     /// Times the kernels (fk, jacobian, rnea, crba, forward_dynamics) and one tick of each
     /// controller inside and outside a singular region; median ns per call.
     Bench(bench::BenchArgs),
+    /// Writes a robot in another tool's format: `sroc export mjcf` (MuJoCo).
+    Export(export::ExportArgs),
 }
 
 /// A failure, classified by who must fix it.
@@ -91,7 +99,9 @@ fn main() -> ExitCode {
         Command::Map(a) => map::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Demo(a) => demo::run(&a),
+        Command::Campaign(a) => campaign::run(&a),
         Command::Bench(a) => bench::run(&a),
+        Command::Export(a) => export::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -72,7 +72,8 @@ fn joint_limit_metrics() {
     let target = arm.joint_vector("q", &[0.3, 3.0, -0.8]).unwrap();
     let path = [Segment::Joint { duration: 1.0, q: target }, Segment::Hold { duration: 1.0 }];
     let trajectory = Trajectory::new(&arm, &q0, &path);
-    let mut sim = Simulation::new(arm, q0, Box::new(SrOsc::default()), trajectory);
+    // Plain osc: it does not keep the joints within their limits (sr-osc does).
+    let mut sim = Simulation::new(arm, q0, Box::new(sroc::control::Osc::default()), trajectory);
     let (records, s) = simulate(&mut sim).unwrap();
     let outside = records.iter().filter(|r| r.q[1] > 2.8).count();
     assert!(outside > 100 && s.joint_limit_violations == outside, "{outside} {}", s.joint_limit_violations);

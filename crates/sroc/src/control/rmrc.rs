@@ -7,7 +7,8 @@
 //!   directions like `sr-osc`;
 //! * `dls-rmrc`: damped least squares, `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ*` (Nakamura–Hanafusa, Wampler).
 
-use super::branch::BranchTracker;
+use super::bound::{bound, Limit};
+use super::branch::{BranchTracker, Goal};
 use super::potential::potential_gradient;
 use super::region::{lost_directions, CatalogEval, RegionTracker};
 use super::task::{base_diagnostics, finite_or, health_of, retained_basis, smallest_sigma, tick_data, velocity_output, TickData};
@@ -74,6 +75,9 @@ impl DlsRmrc {
 
 /// Largest change (rad/s) of the branch escape's null velocity in one tick (50 rad/s² at 1 kHz).
 const NULL_VELOCITY_STEP: f64 = 0.05;
+/// The joint acceleration (rad/s²) the branch escape assumes the joint servos of a
+/// velocity-commanded arm can follow (its feasibility test, see `control::branch`).
+const SERVO_ACCELERATION: f64 = 100.0;
 
 /// One resolved-rate solve in the retained basis `s` (`r` columns).
 struct RateSolve {
@@ -130,7 +134,7 @@ impl Controller for SrRmrc {
         let mut td = tick_data(model, state, reference, &o.gains);
         let mut cat = CatalogEval::new(model, &td.kin);
         self.region.update_sides(model, &cat, o.workspace_limit);
-        self.region.apply_workspace_limit(model, &mut td, &o.gains, o.workspace_limit, &mut cat);
+        self.region.apply_workspace_limit(model, &mut td, &state.qd, &o.gains, o.workspace_limit, &mut cat);
         let mut d = base_diagnostics(&td);
         // Robots without a catalog: lost directions from the SVD.
         let sv = if model.singularities().is_empty() { Some(svd(&td.task.j, td.task.m, model.dof())) } else { None };
@@ -166,11 +170,20 @@ impl Controller for SrRmrc {
             }
             match (branch_part, o.escape) {
                 (Some((w, null_dir)), Escape::Branch { gain: kb, .. }) => {
-                    let (p_ahead, r_ahead) = reference.pose_ahead();
-                    if let Some(q_star) = self.branch.target(model, &state.q, &p_ahead, &r_ahead, &null_dir) {
+                    let goal = Goal {
+                        position: &reference.position,
+                        rotation: &reference.rotation,
+                        twist: &reference.twist,
+                        accel: &reference.accel,
+                        ahead: reference.pose_ahead(),
+                    };
+                    // A velocity-commanded arm: no torque bound to respect, but its joint servos
+                    // follow at most SERVO_ACCELERATION.
+                    let available = JVec::repeat(SERVO_ACCELERATION);
+                    if let Some(t) = self.branch.update(model, &state.q, &goal, &null_dir, &available) {
                         // Ramp from the last commanded escape velocity, so that the joint
                         // servo behind the command is never asked for a step.
-                        let mut step = (q_star - state.q) * (kb * w) - self.escape_velocity;
+                        let mut step = (t.qd + (t.q - state.q) * kb) * w - self.escape_velocity;
                         let big = step.amax();
                         if big > NULL_VELOCITY_STEP {
                             step *= NULL_VELOCITY_STEP / big;
@@ -205,12 +218,17 @@ impl Controller for SrRmrc {
                 d.removed = td.task.m - r;
                 d.task_rank = r;
             }
-            cmd += (sol.qd + sol.null) * w;
+            cmd += sol.qd * w;
             nullv += sol.null * w;
         }
         d.condition = worst;
         d.health = health_of(ok_all, worst);
-        d.null_command = nullv;
+        let b = bound(model, Limit::Velocity, &JVec::zeros(), &cmd, &nullv, 1.0);
+        d.task_scale = b.task_scale;
+        d.null_scale = b.null_scale;
+        d.clamped = b.clamped;
+        d.null_command = nullv * b.null_scale;
+        let cmd = b.command;
         d.blend = lost.blend();
         let cmd = finite_or(cmd, JVec::zeros(), &mut d);
         velocity_output(cmd, d)
@@ -231,7 +249,10 @@ impl Controller for DlsRmrc {
         let sol = rmrc_solve(&td, &s, r, self.options.damping.lambda_sq(sig), &x, &JVec::zeros());
         d.condition = sol.condition;
         d.health = health_of(sol.ok, sol.condition);
-        let cmd = finite_or(sol.qd, JVec::zeros(), &mut d);
+        let b = bound(model, Limit::Velocity, &JVec::zeros(), &sol.qd, &JVec::zeros(), 1.0);
+        d.task_scale = b.task_scale;
+        d.clamped = b.clamped;
+        let cmd = finite_or(b.command, JVec::zeros(), &mut d);
         velocity_output(cmd, d)
     }
 }
