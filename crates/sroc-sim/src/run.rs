@@ -9,8 +9,8 @@
 //! beyond a stated bound: a control period outside `[`[`MIN_CONTROL_DT`]`, `[`MAX_PERIOD`]`]` s,
 //! more than [`MAX_SUBSTEPS`] plant steps per control tick, more than [`MAX_TICKS`] control
 //! ticks or more than [`MAX_PLANT_STEPS`] plant steps in all. On one core of a 2020s machine a
-//! PUMA 560 tick with the default five RK4 sub-steps takes about 23 µs, so the largest accepted
-//! run takes about 8 minutes (the default rates then simulate 2·10⁴ s).
+//! PUMA 560 tick with the default five RK4 sub-steps takes 25 to 35 µs, so the largest accepted
+//! run takes about 10 minutes (the default rates then simulate 2·10⁴ s).
 
 use crate::plant::{Integrator, Plant};
 use crate::scenario::num;
@@ -77,7 +77,7 @@ pub const MAX_PERIOD: f64 = 0.1;
 pub const MAX_SUBSTEPS: usize = 1000;
 /// Most control ticks of a run (`duration / control_dt`): 2·10⁴ s at 1 kHz.
 pub const MAX_TICKS: usize = 20_000_000;
-/// Most plant steps of a run (`duration / plant_dt`): about 8 minutes of computing.
+/// Most plant steps of a run (`duration / plant_dt`): about 10 minutes of computing.
 pub const MAX_PLANT_STEPS: usize = 100_000_000;
 /// Most control ticks [`simulate`] keeps in memory (about 90 MB of records).
 pub const MAX_COLLECTED_TICKS: usize = 200_000;
@@ -703,7 +703,7 @@ impl Simulation {
                 format!(
                     "the run would take {ticks:.3e} control ticks (duration / rates.control_dt = {ds} s / {cs} s) and {steps:.3e} plant \
                      steps (rates.plant_dt = {ps} s); the bounds are {MAX_TICKS} ticks and {MAX_PLANT_STEPS} plant steps \
-                     (about 8 minutes of computing): shorten duration or lengthen rates.control_dt / rates.plant_dt"
+                     (about 10 minutes of computing): shorten duration or lengthen rates.control_dt / rates.plant_dt"
                 ),
             ));
         }

@@ -77,7 +77,7 @@
 //! The ranges are physically meaningful magnitudes (`sroc::model::bounds` for lengths and joint
 //! positions, the constants of this module for the rest); a run is further bounded by
 //! [`Simulation::validate`]: at most 2·10⁷ control ticks and 10⁸ plant steps, so that no file can
-//! ask for more than about 8 minutes of computing.
+//! ask for more than about 10 minutes of computing.
 
 use crate::plant::{Integrator, Perturbation, Plant};
 use crate::run::{Noise, Saturation, SimError, Simulation};
