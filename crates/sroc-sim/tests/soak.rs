@@ -247,10 +247,11 @@ fn check(sink: &SoakSink, s: &sroc_sim::Summary, blocks_each: usize) {
     for (n, e) in sink.regions.iter().zip(&sink.entries) {
         assert!(*e >= blocks_each, "region {n} entered only {e} times");
     }
-    // Bounded: well within the arm's reach (0.9 m) and half a turn. The largest errors are the
-    // planned reach past the workspace boundary (elbow, up to 0.15 m) and the transient when the
-    // arm meets the software workspace limit at speed (measured up to 0.36 m and 26°, see
-    // docs/reliability.md); the arm always comes back: the final error is that of a hold.
+    // Bounded: well within the arm's reach (0.9 m) and half a turn. The largest error is the
+    // planned reach past the workspace boundary (elbow, up to 0.15 m, held at the software
+    // workspace limit); an earlier controller also had a transient of 0.36 m and 26° when the
+    // arm met that limit at speed (docs/reliability.md). The arm always comes back: the final
+    // error is that of a hold.
     assert!(s.max_position_error_m < 0.5, "max position error {} m", s.max_position_error_m);
     assert!(s.max_orientation_error_rad < 45f64.to_radians(), "max orientation error {} rad", s.max_orientation_error_rad);
     assert!(s.final_position_error_m < 1e-3, "final position error {} m", s.final_position_error_m);
