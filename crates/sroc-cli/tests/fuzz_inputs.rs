@@ -855,10 +855,11 @@ fn mutators_are_deterministic_and_find_numbers() {
     assert_eq!(non_finite_word("information, infinite 1e-3"), None);
 }
 
-/// The CI budget ([`CI_INPUTS`], or `SROC_FUZZ_CI_INPUTS`).
+/// The CI budget ([`CI_INPUTS`] in release, a tenth in debug, or `SROC_FUZZ_CI_INPUTS`).
 #[test]
 fn fuzz_inputs_short() {
-    let n = env_u64("SROC_FUZZ_CI_INPUTS", CI_INPUTS);
+    // A debug build is some 30 times slower: a tenth of the budget there.
+    let n = env_u64("SROC_FUZZ_CI_INPUTS", if cfg!(debug_assertions) { CI_INPUTS / 10 } else { CI_INPUTS });
     let c = fuzz("short", n, env_u64("SROC_FUZZ_SEED", 1), env_u64("SROC_FUZZ_PROCESS_EVERY", PROCESS_EVERY));
     assert_eq!(c.failures(), 0, "{c:?}: see target/tmp/fuzz_inputs/short/failures/");
     assert!(c.valid > 0 && c.refused > 0, "the mutations should give both valid and refused inputs: {c:?}");
