@@ -41,6 +41,7 @@ enum Command {
     /// The paper's experiment (Fig. 11): wrist-escape with sr-osc with and without null motion,
     /// osc-dls and osc, then every other controller; per-run outputs, fig11.png, comparison.png,
     /// joints.png, comparison.md, summary.json.
+    #[command(about = demo::about(false), long_about = demo::about(true))]
     Demo(demo::DemoArgs),
     /// Monte-Carlo robustness campaign of a scenario: seeded perturbations of the plant and the
     /// sensors (noise, delay, masses, inertias, COM, friction), every controller under the same
