@@ -16,11 +16,12 @@ use crate::plant::{Integrator, Plant};
 use crate::scenario::num;
 use crate::sink::RecordSink;
 use crate::trajectory::Trajectory;
+use sroc::control::DEFAULT_SIGMA0;
 use sroc::control::{CommandKind, Controller, Health, JointState};
 use sroc::dynamics::{crba, forward_dynamics, nonlinear_effects};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
 use sroc::model::{JointKind, Model, TaskAxes, MAX_SINGULARITIES};
-use sroc::singularity::region_state;
+use sroc::singularity::{region_state, svd_region_active};
 use sroc::spatial::{rotation_angle, JVec, Mat3, Vec3};
 use thiserror::Error;
 
@@ -134,7 +135,8 @@ pub struct Record {
     pub orientation_error: f64,
     /// Active declared singularities (plant configuration).
     pub active: [bool; MAX_SINGULARITIES],
-    /// Any singularity active.
+    /// Any singularity active (for a robot without a catalog: the SVD region of the
+    /// singularity-robust controllers, `σ_min ≤ σ0` with σ0 = [`DEFAULT_SIGMA0`]).
     pub in_region: bool,
     /// Controller health.
     pub health: Health,
@@ -412,7 +414,11 @@ pub fn simulate_streamed(sim: &mut Simulation, sink: &mut dyn RecordSink) -> Res
             position_error: task_position_error(&axes, &(reference.position - p)),
             orientation_error: task_orientation_error(&axes, &r, &reference.rotation),
             active,
-            in_region: st.any_active(),
+            in_region: if sim.model.singularities().is_empty() {
+                svd_region_active(&sim.model, &kin, DEFAULT_SIGMA0)
+            } else {
+                st.any_active()
+            },
             health: out.diagnostics.health,
             task_rank: out.diagnostics.task_rank,
             linear_accel: accel.0,

@@ -370,6 +370,19 @@ pub fn region_state(model: &Model, kin: &Kinematics) -> RegionState {
     st
 }
 
+/// Whether the task Jacobian's smallest singular value is within `sigma0`: the singular region of
+/// a robot without a catalog, as the singularity-robust controllers see it
+/// ([`crate::control::DirectionSource::Svd`]).
+///
+/// ```
+/// use sroc::{kinematics::forward_kinematics, model::robots, singularity::svd_region_active};
+/// let puma = robots::puma560();
+/// assert!(svd_region_active(&puma, &forward_kinematics(&puma, &puma.pose("qz").unwrap()), 0.02));
+/// ```
+pub fn svd_region_active(model: &Model, kin: &Kinematics, sigma0: f64) -> bool {
+    measures(model, kin).sigma_min <= sigma0
+}
+
 /// Outcome of the numerical type test at a singular configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Classification {
