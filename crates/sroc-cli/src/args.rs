@@ -9,7 +9,7 @@ use sroc_io::ChainSelection;
 #[derive(clap::Args, Debug, Clone)]
 pub struct RobotArgs {
     /// Robot: a built-in name (puma560, puma560-std, planar2), a shipped robot file by name
-    /// (ur5, panda, jaco2), or a file: a robot file (.toml) or a URDF (.urdf).
+    /// (ur5, panda, jaco2, puma560-flange), or a file: a robot file (.toml) or a URDF (.urdf).
     #[arg(long)]
     pub robot: String,
     #[command(flatten)]

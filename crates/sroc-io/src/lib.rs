@@ -30,7 +30,7 @@ use sroc::Model;
 use std::path::Path;
 
 /// A robot given by built-in name ([`sroc::model::robots::NAMES`]), by the name of a robot
-/// file shipped in `robots/` ([`robot_file::shipped_names`]: `ur5`, `panda`, `jaco2`) or by
+/// file shipped in `robots/` ([`robot_file::shipped_names`]: `ur5`, `panda`, `jaco2`, `puma560-flange`) or by
 /// file: a path ending in `.toml` is read with [`load_robot`], one ending in `.urdf` with
 /// [`load_urdf`] and [`UrdfOptions::default`] (gravity `[0, 0, −9.81]`, the chain from the
 /// root link to the end of the serial chain, control point at its tip).

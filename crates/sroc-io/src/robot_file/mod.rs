@@ -7,7 +7,9 @@
 //! `robots/planar3.toml` (a planar three-link arm), `robots/planar2-urdf.toml` (the built-in
 //! `planar2`, wrapping `robots/planar2.urdf`) and the real arms `robots/ur5.toml`,
 //! `robots/panda.toml`, `robots/jaco2.toml` (wrapping public URDFs; also built into the crate
-//! and loadable by name, [`shipped`]); `robots/README.md` repeats this reference.
+//! and loadable by name, [`shipped`]), and `robots/puma560-flange.toml` (the AKB PUMA with the
+//! control point at the tool flange, built in by name too); `robots/README.md` repeats this
+//! reference.
 //!
 //! # Format
 //!
@@ -285,11 +287,17 @@ pub fn parse_robot_toml(text: &str, origin: &str) -> Result<Model, IoError> {
 /// ```
 /// let ur5 = sroc_io::robot_file::shipped("ur5", &Default::default()).unwrap().unwrap();
 /// assert_eq!((ur5.dof(), ur5.control_point().name.as_str()), (6, "tool0"));
+/// let puma = sroc_io::robot_file::shipped("puma560-flange", &Default::default()).unwrap().unwrap();
+/// assert_eq!((puma.dof(), puma.control_point().name.as_str()), (6, "flange"));
 /// assert!(sroc_io::robot_file::shipped("ur10", &Default::default()).is_none());
 /// ```
 pub fn shipped(name: &str, chain: &ChainSelection) -> Option<Result<Model, IoError>> {
     let s = shipped::SHIPPED.iter().find(|s| s.name == name)?;
-    Some(parse_in(s.text, &format!("robots/{} (built in)", s.file), &UrdfSource::Shipped(s.urdf), chain))
+    let source = match s.urdf {
+        Some(u) => UrdfSource::Shipped(u),
+        None => UrdfSource::Dir(Path::new("")),
+    };
+    Some(parse_in(s.text, &format!("robots/{} (built in)", s.file), &source, chain))
 }
 
 /// Names of the robot files [`shipped`] knows, in `robots/` order.
