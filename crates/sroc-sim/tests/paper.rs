@@ -31,13 +31,17 @@ fn wrist_escape_reproduces_the_papers_claims() {
         assert!(s.time_in_region_s > 0.1 && s.region_exits >= 1, "{s:?}");
     }
     // Null motion reduces the peak orientation error, the error at exit and the acceleration
-    // spike after exit substantially: by at least 2× each (measured: ≈ 4×, 7×, 4×).
+    // spike after exit substantially. With the type II branch escape (the null motion tracks the
+    // inverse-kinematics solution of the reference on the branch decided from the preview)
+    // measured: 971× (2.59° against 0.0027°), 3850× (0.92° against 2.4e-4°) and 20× (2.42
+    // against 0.121 rad/s²); asserted ≥ 100×, ≥ 100× and ≥ 5×. (The angle potential alone, the
+    // earlier escape, gave ≈ 4×, 7× and 4×.)
     let ratio = |a: f64, b: f64| a / b.max(1e-12);
     let r_peak = ratio(without.max_orientation_error_rad, with.max_orientation_error_rad);
     let r_exit = ratio(without.exit_error_rad.unwrap(), with.exit_error_rad.unwrap());
     let r_jerk = ratio(without.exit_peak_angular_accel_rad_s2.unwrap(), with.exit_peak_angular_accel_rad_s2.unwrap());
     println!("no-null / null: peak orientation error {r_peak:.2}, exit error {r_exit:.2}, exit angular acceleration {r_jerk:.2}");
-    assert!(r_peak >= 2.0 && r_exit >= 2.0 && r_jerk >= 2.0, "{r_peak} {r_exit} {r_jerk}");
+    assert!(r_peak >= 100.0 && r_exit >= 100.0 && r_jerk >= 5.0, "{r_peak} {r_exit} {r_jerk}");
     // No controller but osc diverges; torques stay within the limits (no saturation needed);
     // nothing drifts during the final hold.
     for s in [&with, &without, &dls] {
@@ -54,7 +58,7 @@ fn wrist_escape_reproduces_the_papers_claims() {
 
 #[test]
 fn shipped_scenarios_run_with_sr_osc_without_diverging() {
-    for name in ["wrist-escape", "wrist-crossing", "head-crossing", "elbow-reach", "planar-elbow"] {
+    for name in ["wrist-escape", "wrist-crossing", "head-crossing", "elbow-reach", "planar-elbow", "wrist-escape-flange"] {
         let sc = scenario(name);
         let s = run(&sc, "sr-osc", false);
         assert!(!s.diverged, "{name}: {:?}", s.diagnosis);
