@@ -15,7 +15,7 @@ use plotters::prelude::*;
 use rayon::prelude::*;
 use serde_json::{json, Value};
 use sroc::control::Entry;
-use sroc_sim::campaign::{draw, perturbed, report, run_variant, Draw, RunMetrics, Variant, VariantReport};
+use sroc_sim::campaign::{draw, perturbed, report, run_variant, Draw, Ranges, RunMetrics, Variant, VariantReport};
 use sroc_sim::Scenario;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -47,7 +47,7 @@ pub struct CampaignArgs {
 }
 
 /// The variants run for `controllers`: each, and each `sr-*` with null motion off.
-fn variants(controllers: &[String]) -> Result<Vec<Variant>, CliError> {
+pub(crate) fn variants(controllers: &[String]) -> Result<Vec<Variant>, CliError> {
     let mut v = Vec::new();
     for c in controllers {
         Entry::find(c).map_err(|e| CliError::Input(format!("--controllers: {e}")))?;
@@ -63,22 +63,27 @@ fn variants(controllers: &[String]) -> Result<Vec<Variant>, CliError> {
 }
 
 /// Everything the campaign measured.
-struct Outcome {
-    variants: Vec<Variant>,
-    nominal: Vec<RunMetrics>,
+pub(crate) struct Outcome {
+    /// What was run.
+    pub(crate) variants: Vec<Variant>,
+    /// The unperturbed run of each variant.
+    pub(crate) nominal: Vec<RunMetrics>,
     /// `runs[v][k]`: variant `v`, draw `k`.
-    runs: Vec<Vec<RunMetrics>>,
-    draws: Vec<Draw>,
+    pub(crate) runs: Vec<Vec<RunMetrics>>,
+    /// The draws.
+    pub(crate) draws: Vec<Draw>,
 }
 
-fn run_all(scenario: &Scenario, variants: Vec<Variant>, n: usize, seed: u64) -> Result<Outcome, CliError> {
+/// Runs the nominal and `n` perturbed runs (seeded `seed`) of every variant, in parallel, with a
+/// progress bar if `progress`.
+pub(crate) fn run_all(scenario: &Scenario, variants: Vec<Variant>, n: usize, seed: u64, progress: bool) -> Result<Outcome, CliError> {
     let model = scenario.robot()?;
     let draws: Vec<Draw> = (0..n).map(|k| draw(&scenario.campaign, &model, seed, k)).collect();
     // Check the set-up once, nominally, before spending the campaign's time.
     let nominal =
         variants.iter().map(|v| run_variant(scenario, v)).collect::<Result<Vec<_>, _>>().map_err(|e| CliError::Input(e.to_string()))?;
     let total = (n * variants.len()) as u64;
-    let bar = ProgressBar::new(total);
+    let bar = if progress { ProgressBar::new(total) } else { ProgressBar::hidden() };
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} (eta {eta})").unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
@@ -101,7 +106,7 @@ fn run_all(scenario: &Scenario, variants: Vec<Variant>, n: usize, seed: u64) -> 
 }
 
 /// The report of each variant, paired with its null-off twin where there is one.
-fn reports(o: &Outcome) -> Vec<VariantReport> {
+pub(crate) fn reports(o: &Outcome) -> Vec<VariantReport> {
     o.variants
         .iter()
         .enumerate()
@@ -120,7 +125,8 @@ fn finite(x: f64) -> f64 {
     }
 }
 
-fn nominal_json(m: &RunMetrics) -> Value {
+/// A nominal run's metrics in the units of the report (deg, mm).
+pub(crate) fn nominal_json(m: &RunMetrics) -> Value {
     let deg = 180.0 / std::f64::consts::PI;
     json!({
         "diverged": m.diverged,
@@ -132,7 +138,8 @@ fn nominal_json(m: &RunMetrics) -> Value {
     })
 }
 
-fn to_json(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], seed: u64) -> Result<Value, CliError> {
+/// `campaign.json`'s object.
+pub(crate) fn to_json(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], seed: u64) -> Result<Value, CliError> {
     let mut per = serde_json::Map::new();
     for (i, v) in o.variants.iter().enumerate() {
         per.insert(
@@ -157,15 +164,7 @@ fn to_json(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], seed: u64) 
 fn markdown(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], seed: u64) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Campaign: {} ({} perturbed runs, seed {seed})\n", scenario.name, o.draws.len());
-    let r = &scenario.campaign;
-    let _ = writeln!(
-        s,
-        "Perturbations drawn uniformly per run: encoder noise σ_q ≤ {} rad, σ_q̇ ≤ {} rad/s; delay 0–{} ticks; masses × [{}, {}], inertias × [{}, {}]; \
-         COM offsets ≤ {} m; extra viscous friction ≤ {} × torque limit per rad/s; Coulomb friction ≤ {} × torque limit. \
-         Every controller runs under the same draws.\n",
-        r.noise_q, r.noise_qd, r.delay_ticks, r.mass_scale[0], r.mass_scale[1], r.inertia_scale[0], r.inertia_scale[1], r.com_offset,
-        r.viscous_fraction, r.coulomb_fraction
-    );
+    let _ = writeln!(s, "{}\n", class_text(&scenario.campaign));
     let _ = writeln!(
         s,
         "| controller | nominal peak orient. [deg] | perturbed peak orient. median / p95 / max [deg] | nominal peak pos. [mm] | perturbed peak pos. median / p95 / max [mm] | exit error median / max [deg] | exit spike median / max [rad/s²] | divergences | saturated runs | null off better |"
@@ -196,6 +195,17 @@ fn markdown(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], seed: u64)
         );
     }
     s
+}
+
+/// The perturbation class of `r`, in one sentence.
+pub(crate) fn class_text(r: &Ranges) -> String {
+    format!(
+        "Perturbations drawn uniformly per run: encoder noise σ_q ≤ {} rad, σ_q̇ ≤ {} rad/s; delay 0–{} ticks; masses × [{}, {}], inertias × [{}, {}]; \
+         COM offsets ≤ {} m; extra viscous friction ≤ {} × torque limit per rad/s; Coulomb friction ≤ {} × torque limit. \
+         Every controller runs under the same draws.",
+        r.noise_q, r.noise_qd, r.delay_ticks, r.mass_scale[0], r.mass_scale[1], r.inertia_scale[0], r.inertia_scale[1], r.com_offset,
+        r.viscous_fraction, r.coulomb_fraction
+    )
 }
 
 /// Strip plot: one column per variant, one dot per perturbed run (peak orientation error, log
@@ -274,7 +284,7 @@ pub fn run(a: &CampaignArgs) -> Result<(), CliError> {
     }
     let variants = variants(&controllers)?;
     std::fs::create_dir_all(&a.out).map_err(|e| CliError::Input(format!("--out: cannot create directory '{}': {e}", a.out.display())))?;
-    let o = run_all(&scenario, variants, a.runs, a.seed)?;
+    let o = run_all(&scenario, variants, a.runs, a.seed, true)?;
     let reps = reports(&o);
     let j = to_json(&scenario, &o, &reps, a.seed)?;
     let io = |p: PathBuf| move |e: std::io::Error| CliError::Other(format!("cannot write '{}': {e}", p.display()));

@@ -6,6 +6,12 @@
 //! `joints.png` (the wrist joints q4, q5, q6), `comparison.md` (table and findings, generated
 //! from the numbers) and `summary.json` (every run's summary, keyed by run).
 //!
+//! Two sections follow (issue 9): the paper's experiment as the paper ran it, with the control
+//! point at the flange and x4 along base z (`crate::paper_variant`: `fig11-paper.png`, base-y
+//! position error and δΦ_z, and a table beside the wrist-centre runs; `paper_variant` in
+//! `summary.json`), and a robustness table, nominal against perturbed per controller, from small
+//! seeded campaigns (`crate::robustness`; `robustness` in `summary.json`).
+//!
 //! The scenario is read from `scenarios/wrist-escape.toml` in the current directory when it
 //! exists, else from a copy embedded in the binary. All runs use the scenario's options
 //! (gains, rates, plant); only the controller name and, for the two `sr-osc` runs, the
@@ -14,7 +20,7 @@
 use crate::args;
 use crate::plots::{self, Band, Figure, Line, Markers, Panel, YScale, PALETTE, REGION};
 use crate::simulate::{opt, RunData};
-use crate::CliError;
+use crate::{paper_variant, robustness, CliError};
 use clap::Args;
 use plotters::prelude::RGBColor;
 use rayon::prelude::*;
@@ -473,36 +479,51 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
         })
         .collect::<Result<_, CliError>>()?;
     let (w, n) = (&runs[0], &runs[1]);
-    let figures = [
+    // Issue 9: the paper's experiment at the flange, and the robustness campaigns.
+    let (variant, robust) = rayon::join(|| paper_variant::run(&scenario), || robustness::run(&scenario));
+    let (variant, robust) = (variant?, robust?);
+    let mut figures = vec![
         ("fig11.png", fig11(&scenario.name, w, n)),
         ("comparison.png", comparison(&scenario.name, &runs)),
         ("joints.png", joints(&scenario.name, w, n)),
     ];
+    if let Some(f) = paper_variant::figure(&variant) {
+        figures.push(("fig11-paper.png", f));
+    }
     figures.par_iter().try_for_each(|(name, fig)| {
         let p = a.out.join(name);
         plots::draw(&p, fig).map_err(|e| CliError::Other(format!("cannot draw '{}': {e}", p.display())))
     })?;
     let io = |p: PathBuf| move |e: std::io::Error| CliError::Other(format!("cannot write '{}': {e}", p.display()));
-    let md = markdown(&scenario, &source, &runs);
+    let extra = format!("\n{}\n{}", paper_variant::markdown(&variant), robustness::markdown(&robust));
+    let md = markdown(&scenario, &source, &runs) + &extra;
     std::fs::write(a.out.join("comparison.md"), &md).map_err(io(a.out.join("comparison.md")))?;
     let mut all = serde_json::Map::new();
     for d in &runs {
         all.insert(d.label.clone(), d.summary_json());
     }
+    all.insert("paper_variant".into(), paper_variant::json(&variant));
+    all.insert("robustness".into(), robustness::json(&robust)?);
     let all = Value::Object(all);
     let text = serde_json::to_string_pretty(&all).map_err(|e| CliError::Other(e.to_string()))?;
     std::fs::write(a.out.join("summary.json"), text + "\n").map_err(io(a.out.join("summary.json")))?;
     if a.json {
         return args::print_json(&all);
     }
-    println!("scenario {} ({source}), {} runs in {:.2} s\n", scenario.name, runs.len(), start.elapsed().as_secs_f64());
+    println!(
+        "scenario {} ({source}), {} runs, the flange variant and the robustness campaigns in {:.2} s\n",
+        scenario.name,
+        runs.len(),
+        start.elapsed().as_secs_f64()
+    );
     for d in runs.iter().filter(|d| d.summary.diverged) {
         println!("DIVERGED: {}: {}", d.label, d.summary.diagnosis.as_deref().unwrap_or("unknown cause"));
     }
     print!("{}", table(&runs));
     println!("\n{}\n", findings(&runs));
+    println!("{extra}");
     println!(
-        "wrote {}/{{fig11.png, comparison.png, joints.png, comparison.md, summary.json}} and {}",
+        "wrote {}/{{fig11.png, fig11-paper.png, comparison.png, joints.png, comparison.md, summary.json}} and {}",
         a.out.display(),
         runs.iter().map(|r| format!("{}/", r.label)).collect::<Vec<_>>().join(", ")
     );

@@ -9,7 +9,9 @@ mod demo;
 mod export;
 mod inspect;
 mod map;
+mod paper_variant;
 mod plots;
+mod robustness;
 mod simulate;
 mod singularities;
 

@@ -3,7 +3,7 @@
 //! Debug builds simulate slowly, so the runs use a shortened copy of `wrist-escape` (0.5 s
 //! motion, 1 s hold, 2 plant sub-steps per tick) written to a temporary directory.
 
-use serde_json::Value;
+use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -231,7 +231,7 @@ fn demo_writes_four_runs_figures_and_comparison() {
     let file: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(printed, file);
     let keys: Vec<&String> = file.as_object().unwrap().keys().collect();
-    assert_eq!(keys.len(), 7, "{keys:?}");
+    assert_eq!(keys.len(), 9, "{keys:?}"); // 7 runs, paper_variant, robustness
     for (run, controller) in [
         ("sr-osc", "sr-osc"),
         ("sr-osc-no-null", "sr-osc"),
@@ -254,13 +254,49 @@ fn demo_writes_four_runs_figures_and_comparison() {
     }
     // Null motion off really changes the run.
     assert_ne!(file["sr-osc"]["max_orientation_error_rad"], file["sr-osc-no-null"]["max_orientation_error_rad"]);
-    for png in ["fig11.png", "comparison.png", "joints.png"] {
+    for png in ["fig11.png", "fig11-paper.png", "comparison.png", "joints.png"] {
         assert_png(&out.join(png));
     }
     let md = std::fs::read_to_string(out.join("comparison.md")).unwrap();
-    for needle in ["| run |", "| sr-osc |", "| sr-osc-no-null |", "| osc-dls |", "| osc |", "ratio sr-osc-no-null / sr-osc", "paper"] {
+    for needle in [
+        "| run |",
+        "| sr-osc |",
+        "| sr-osc-no-null |",
+        "| osc-dls |",
+        "| osc |",
+        "ratio sr-osc-no-null / sr-osc",
+        "paper",
+        "## The paper's experiment as the paper ran it",
+        "| flange (`wrist-escape-flange`) | sr-osc-no-null |",
+        "## Robustness: nominal against perturbed",
+        "| wrist-lost-direction | 6 | sr-osc (null off) |",
+    ] {
         assert!(md.contains(needle), "comparison.md lacks '{needle}':\n{md}");
     }
+    // The flange variant (embedded scenario, built-in robot) and the campaigns, with the short
+    // wrist-escape of this directory as the paper's escape.
+    let pv = &file["paper_variant"];
+    assert_eq!(pv["scenario"], "wrist-escape-flange");
+    for run in ["sr-osc", "sr-osc-no-null", "osc-dls"] {
+        let v = &pv["runs"][run];
+        for f in FIELDS {
+            assert!(v.get(f).is_some(), "paper_variant.runs.{run} lacks '{f}': {v}");
+        }
+        assert_eq!((&v["robot"], &v["scenario"], &v["run"]), (&json!("puma560-flange"), &json!("wrist-escape-flange"), &json!(run)));
+        assert_eq!(v["diverged"], false, "{run}");
+        assert!(pv["runs"][run]["peak_dphi_z_rad"].as_f64().unwrap() >= 0.0);
+        assert!(pv["wrist_centre"]["runs"][run]["peak_error_base_m"].as_array().unwrap().len() == 3);
+    }
+    let rob = &file["robustness"]["scenarios"];
+    assert_eq!(rob.as_object().unwrap().len(), 4, "{rob}");
+    let paper = &rob["wrist-escape"];
+    assert_eq!(paper["runs"], 12);
+    for v in ["sr-osc", "sr-osc (null off)", "osc-dls"] {
+        let p = &paper["variants"][v]["perturbed"];
+        assert_eq!(p["runs"], 12);
+        assert_eq!(p["divergences"], 0, "{v}");
+    }
+    assert_eq!(paper["variants"]["sr-osc"]["perturbed"]["null_off_better_share"], 0.0);
 
     // Text mode prints the table.
     let o = sroc_in(Some(&dir), &["demo", "--out", "out2"]);
