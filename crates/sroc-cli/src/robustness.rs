@@ -176,24 +176,25 @@ fn targets(entries: &[Entry]) -> String {
     s.push_str(&parts.join("; "));
     s.push_str(". ");
     if let Some(f) = floor.first() {
-        if let (Some(i), Some(paper)) = (find(f, "sr-osc"), singular.first()) {
+        if let (Some(i), Some(paper), Some(j)) = (find(f, "sr-osc"), singular.first(), singular.first().and_then(|e| find(e, "sr-osc"))) {
             let p = &f.reports[i];
+            let (nominal, median) = (paper.outcome.nominal[j].peak_orientation_rad * DEG, paper.reports[j].peak_orientation_deg.median);
             let _ = write!(
                 s,
                 "The floor: the same motion as {} started at q5 = {FLOOR_Q5} rad, outside the wrist region, where sr-osc is plain osc, under the same draws \
                  reaches a peak orientation error of {:.3}° median and {:.3}° worst (nominal {:.4}°) and a peak position error of {:.3} mm median: \
                  unmodelled friction and model errors acting against the fixed PD gains, with no singularity involved. \
-                 The 1.5× target is measured against a noise-free nominal run far below that floor, so no escape can meet it under the full class; \
-                 against the floor, sr-osc's median on {} is {:.2}× it.",
+                 The 1.5× target is measured against the noise-free nominal run; where that lies far below the floor (here {:.4}°, {:.0}× below its median), \
+                 no escape can meet it under the full class. Against the floor, sr-osc's median on {} is {:.2}× it.",
                 paper.label,
                 p.peak_orientation_deg.median,
                 p.peak_orientation_deg.max,
                 f.outcome.nominal[i].peak_orientation_rad * DEG,
                 p.peak_position_mm.median,
+                nominal,
+                p.peak_orientation_deg.median / nominal.max(1e-300),
                 paper.label,
-                find(paper, "sr-osc")
-                    .map(|j| paper.reports[j].peak_orientation_deg.median / p.peak_orientation_deg.median.max(1e-300))
-                    .unwrap_or(f64::NAN),
+                median / p.peak_orientation_deg.median.max(1e-300),
             );
         }
     }

@@ -196,7 +196,7 @@ fn wrist_escape_slow_against_osc_dls_and_perturbed() {
     campaign(&sc, N);
 }
 
-/// Near wrist lock (q5 = 0.03). **Shortfall** in orientation: sr-osc / osc-dls = 0.75 (0.099°
+/// Near wrist lock (q5 = 0.03). **Shortfall** in orientation: sr-osc / osc-dls = 0.80 (0.105°
 /// against 0.132°, target ≤ 1/3); the peak comes in the blend band (|sin q5| ≈ 0.054) on the
 /// way out, where the lost direction is partly controlled again. Position is met: 3.2e-3
 /// (0.0053 mm against 1.67 mm). Asserted: orientation ≤ 0.9, position ≤ 1/100.
@@ -223,7 +223,7 @@ fn wrist_lost_direction_against_osc_dls_and_perturbed() {
     campaign(&sc, N);
 }
 
-/// Three crossings: 0.084 orientation (1.83° against 21.8°), 3.3e-5 position.
+/// Three crossings: 0.084 orientation (1.83° against 21.8°), 3.1e-5 position.
 #[test]
 fn wrist_repeated_against_osc_dls_and_perturbed() {
     let sc = scenario("wrist-repeated");
@@ -232,9 +232,17 @@ fn wrist_repeated_against_osc_dls_and_perturbed() {
     campaign(&sc, N);
 }
 
-/// Wrist with elbow lock. Orientation met (0.059). **Shortfall** in position: 0.017 (0.27 mm
+/// Wrist with elbow lock. Orientation met (0.060). **Shortfall** in position: 0.0175 (0.28 mm
 /// against 15.8 mm, target ≤ 1/100): the elbow is a type I boundary whose lost translation is
 /// uncontrolled until the arm is out, and the position error is taken there. Asserted ≤ 1/30.
+///
+/// **Shortfall** in the campaign too, which these 4 draws do not show: over 200 draws (seed 1)
+/// the same draw with the null motion off has the smaller peak orientation error in 22 % of them
+/// (all with the plant's masses scaled by ≥ 1.11). Those peaks come after both regions are left,
+/// in the final rotation about x4: with null motion the escape ends on the q5 < 0 branch (q5 ≈
+/// −0.45 rad), without it on q5 > 0 (≈ +0.53 rad), and on the first branch the unmodelled
+/// friction costs more orientation error (0.38–0.56° against 0.12–0.29° with null motion off,
+/// at 1.7–3.3 mm against 3.5–29 mm of position error).
 #[test]
 fn wrist_elbow_against_osc_dls_and_perturbed() {
     let sc = scenario("wrist-elbow");
@@ -244,7 +252,7 @@ fn wrist_elbow_against_osc_dls_and_perturbed() {
     campaign(&sc, N);
 }
 
-/// Wrist with head lock. **Shortfall** in orientation: sr-osc's peak is 1.66× osc-dls's (0.026°
+/// Wrist with head lock. **Shortfall** in orientation: sr-osc's peak is 1.65× osc-dls's (0.026°
 /// against 0.016°; target ≤ 1/3), reached at t = 0.125 s while both regions are active and q5
 /// has not yet left 0 (the wrist leaves the region only at 0.84 s). Position met: 8.5e-3
 /// (0.031 mm against 3.6 mm). Asserted: sr-osc's peak ≤ 0.05° and ≤ 2× osc-dls's, position
@@ -279,7 +287,7 @@ fn wrist_unreachable_against_osc_dls_and_perturbed() {
 ///   same tick, outside the region; position 3.5e-4 mm and 3.6e-4 mm): the crossing commands
 ///   nothing along the lost direction while the arm is singular, so there is nothing to beat.
 ///   Asserted: both errors of sr-osc ≤ 0.001° / 0.001 mm.
-/// - `ur5-wrist-crossing`: 0.51 orientation (0.112° against 0.218°), 0.53 position (3.5 mm against
+/// - `ur5-wrist-crossing`: 0.52 orientation (0.113° against 0.218°), 0.53 position (3.5 mm against
 ///   6.6 mm): the crossing passes the singular pose off-centre, the branch target jumps to the
 ///   branch ahead (the current pose's solution swings faster than the UR5's joint velocity
 ///   limits allow) and the error along the lost direction is taken instead of a flip.
@@ -339,7 +347,7 @@ fn fig11_components(rec: &[Record]) -> (f64, f64) {
 }
 
 /// The escape at the flange meets the paper's-escape targets too (measured: peak 0.0029°, exit
-/// 1.2e-4°, position 3e-4 mm); null motion cuts the peak dΦ_z ≥ 100× (measured 2.59° against
+/// 1.3e-4°, position 3.4e-4 mm); null motion cuts the peak dΦ_z ≥ 100× (measured 2.59° against
 /// 0.0029°, 890×). Without null motion sr-osc still keeps the base-y error small (1.7e-3 mm: the
 /// operational space decouples the controlled position from the uncontrolled rotation in a
 /// perfect model), while for osc-dls base y is the position component most affected, as the
