@@ -41,8 +41,9 @@ enum Command {
     /// plots (errors.png, joints.png, torques.png) to a directory.
     Simulate(simulate::SimulateArgs),
     /// The paper's experiment (Fig. 11): wrist-escape with sr-osc with and without null motion,
-    /// osc-dls and osc, then every other controller; per-run outputs, fig11.png, comparison.png,
-    /// joints.png, comparison.md, summary.json.
+    /// osc-dls and osc, then every other controller; the same at the flange with x4 along base z
+    /// (fig11-paper.png); a robustness table (small seeded campaigns); per-run outputs, fig11.png,
+    /// comparison.png, joints.png, comparison.md, summary.json.
     Demo(demo::DemoArgs),
     /// Monte-Carlo robustness campaign of a scenario: seeded perturbations of the plant and the
     /// sensors (noise, delay, masses, inertias, COM, friction), every controller under the same

@@ -376,4 +376,5 @@ fn flange_escape_meets_the_targets_and_y_is_most_affected() {
     assert!(ey >= 2.0 * ex.max(ez), "{ex} {ey} {ez}");
     let a = against_dls(&sc);
     assert!(a.orientation <= 1.0 / 3.0 && a.position <= 1.0 / 100.0);
+    campaign(&sc, N);
 }
