@@ -44,6 +44,7 @@ enum Command {
     /// osc-dls and osc, then every other controller; the same at the flange with x4 along base z
     /// (fig11-paper.png); a robustness table (small seeded campaigns); per-run outputs, fig11.png,
     /// comparison.png, joints.png, comparison.md, summary.json.
+    #[command(about = demo::about(false), long_about = demo::about(true))]
     Demo(demo::DemoArgs),
     /// Monte-Carlo robustness campaign of a scenario: seeded perturbations of the plant and the
     /// sensors (noise, delay, masses, inertias, COM, friction), every controller under the same
