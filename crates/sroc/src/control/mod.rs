@@ -42,7 +42,11 @@
 //!   `s = s_t`, with `∇v₀ = k_N (s − s_t) ∇s/|∇s|²`), `s_t = ±s₀` on the side the arm came from:
 //!   drives `s` back to the region boundary (with [`WorkspaceLimit`] this realises the software
 //!   workspace limit `|s| ≥ s₀` of boundary singularities, eq. 16);
-//! * type II: `v₀ = ½ k_N (φ − π/2)²`, `φ ∈ [0, π/2]` the angle between the lost direction
+//! * type II, by default ([`Escape::Branch`]): the branch escape — the arm is driven within the
+//!   null space toward `q*`, the inverse-kinematics solution of the current pose on the branch
+//!   the pose previewed ahead decides, `τ₀ = A (q̈* + k_B (q* − q) + D_B (q̇* − q̇))` (module
+//!   `branch`; `docs/algorithm.md` §3.2);
+//! * type II, the paper's form ([`Escape::Angle`]): `v₀ = ½ k_N (φ − π/2)²`, `φ ∈ [0, π/2]` the angle between the lost direction
 //!   `d_S` and the commanded motion `f = ẋ_d + (K_p/K_v) e` (its angular part for a rotational
 //!   lost direction, linear otherwise), gradient through the associated joint `q_S` only:
 //!   `∂φ/∂q_S = −(f̂ · ∂d_S/∂q_S)/sin φ`. At `φ = 0` (the paper's experiment, where the gradient of

@@ -191,10 +191,13 @@ pub enum Escape {
     /// The angle potential `v₀ = ½ k_N (φ − π/2)²` with [`NullMotion`]'s gains, its turning sense
     /// chosen from the measured state (the helpful-sense rule; see the module docs).
     Angle,
-    /// Toward the configuration branch of the pose previewed `horizon` seconds ahead
-    /// ([`crate::control::TaskReference::preview`]): `τ₀ = A (k_B (q* − q) − D_B q̇)` with `q*` the
-    /// inverse-kinematics solution of that pose on the branch chosen at region entry (see the
-    /// `sr-osc` docs for the decision rule), scaled into the torque headroom.
+    /// The branch escape: the wrist (or other type II) branch is decided from the pose previewed
+    /// `horizon` seconds ahead ([`crate::control::TaskReference::preview`]) and committed; the
+    /// null motion tracks `q*`, the inverse-kinematics solution of the current pose on that
+    /// branch, with its differential-kinematics feed-forward,
+    /// `τ₀ = A (q̈* + k_B (q* − q) + D_B (q̇* − q̇))`, scaled into the torque headroom (the
+    /// decision, commitment and jump rules are in the docs of `control/branch.rs`, restated in
+    /// `docs/algorithm.md` §3.2).
     Branch {
         /// Stiffness `k_B` toward `q*` (1/s²; 1/s at velocity level).
         gain: f64,

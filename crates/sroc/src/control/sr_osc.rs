@@ -6,11 +6,17 @@
 //!
 //! `τ = J_Cᵀ Λ_C Sᵀ(ẍ* − J̇ q̇) + b + g + N_Cᵀ τ₀`,  `J_C = Sᵀ J`,  `Λ_C = (J_C A⁻¹ J_Cᵀ)⁻¹`,
 //!
-//! `τ₀ = −A (Σ_k (1 − β_k) ∇v₀_k + D q̇ max_k(1 − β_k))`,
+//! `τ₀ = A (−Σ_k (1 − β_k) ∇v₀_k − D q̇ max_k(1 − β_k) + w_B (q̈* + k_B (q* − q) + D_B (q̇* − q̇))
+//!        + q̈_L + (1 − max_k(1 − β_k)) q̈_P)`,
 //!
 //! blended over the subsets of blending directions (`τ = Σ_R w_R τ(R removed)`, see the module
-//! docs of [`crate::control`]). The potentials `v₀` are those of the module docs; the software
-//! workspace limit clips the reference at boundary singularities first.
+//! docs of [`crate::control`]). The potentials `v₀` (type I, and type II under
+//! [`Escape::Angle`]) are those of the module docs; the branch term (type II under
+//! [`Escape::Branch`], weight `w_B` the largest `1 − β_k` of the type II directions) is that of
+//! `control/branch.rs`; `q̈_L` (joint-limit potential) and `q̈_P` (posture of a redundant arm)
+//! those of `control/joint_space.rs`. The software workspace limit clips the reference at
+//! boundary singularities first; the command bound (`control/bound.rs`) and the joint-limit
+//! acceleration bounds scale the result last.
 
 use super::bound::{bound, Limit};
 use super::branch::{solve_ahead, BranchTracker, Goal};
@@ -29,9 +35,11 @@ use crate::spatial::JVec;
 
 /// `sr-osc` / `sr-osc-svd`: the paper's singularity-robust operational space controller.
 ///
-/// Its only memory is the region state of a `RegionTracker` (the turning sense chosen for
-/// each type II singularity while it takes part, so that the choice made near alignment is kept;
-/// the side of each boundary singularity), plus its workspaces, filled in place each tick.
+/// Its memory is what the algorithm must keep between ticks: the region state of a
+/// `RegionTracker` (the turning sense of each type II singularity under the angle potential,
+/// the side of each boundary singularity), the committed escape branch (`BranchTracker`) and
+/// the posture of a redundant arm (`PostureTracker`); plus its workspaces, filled in place each
+/// tick.
 ///
 /// ```
 /// use sroc::control::{Controller, JointState, SrOsc, TaskReference};
