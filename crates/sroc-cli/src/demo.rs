@@ -6,6 +6,12 @@
 //! `joints.png` (the wrist joints q4, q5, q6), `comparison.md` (table and findings, generated
 //! from the numbers) and `summary.json` (every run's summary, keyed by run).
 //!
+//! Two sections follow (issue 9): the paper's experiment as the paper ran it, with the control
+//! point at the flange and x4 along base z (`crate::paper_variant`: `fig11-paper.png`, base-y
+//! position error and δΦ_z, and a table beside the wrist-centre runs; `paper_variant` in
+//! `summary.json`), and a robustness table, nominal against perturbed per controller, from small
+//! seeded campaigns (`crate::robustness`; `robustness` in `summary.json`).
+//!
 //! The scenario is read from `scenarios/wrist-escape.toml` in the current directory when it
 //! exists, else from a copy embedded in the binary. All runs use the scenario's options
 //! (gains, rates, plant); only the controller name and, for the two `sr-osc` runs, the
@@ -14,8 +20,9 @@
 use crate::args;
 use crate::plots::{self, Band, Figure, Line, Markers, Panel, YScale, PALETTE, REGION};
 use crate::simulate::{opt, RunData};
-use crate::CliError;
+use crate::{paper_variant, robustness, CliError};
 use clap::Args;
+use indicatif::MultiProgress;
 use plotters::prelude::RGBColor;
 use rayon::prelude::*;
 use serde_json::{json, Value};
@@ -51,6 +58,27 @@ pub fn runs() -> Vec<&'static str> {
     v
 }
 
+/// The command's help (`long`: naming the runs and the outputs): the runs, counted from the
+/// registry.
+pub fn about(long: bool) -> String {
+    let r = runs();
+    let (paper, others) = r.split_at(PAPER_RUNS.len());
+    if !long {
+        return format!(
+            "The paper's experiment (Fig. 11): {} runs of wrist-escape, the paper's 4 then every other controller; the same at the flange; a robustness table",
+            r.len()
+        );
+    }
+    format!(
+        "The paper's experiment (Fig. 11): {} runs of wrist-escape, the paper's 4 ({}) then every other controller ({}); \
+         the paper's experiment as it ran, at the flange with x4 along base z (fig11-paper.png); a robustness table from small seeded campaigns, \
+         nominal against perturbed; per-run outputs, fig11.png, comparison.png, joints.png, comparison.md, summary.json",
+        r.len(),
+        paper.join(", "),
+        others.join(", ")
+    )
+}
+
 /// Loads the scenario; returns it and a description of where it came from.
 fn load_scenario() -> Result<(Scenario, String), CliError> {
     let p = Path::new(SCENARIO_PATH);
@@ -62,8 +90,9 @@ fn load_scenario() -> Result<(Scenario, String), CliError> {
     }
 }
 
-/// Builds and runs one of [`runs`].
-fn run_one(scenario: &Scenario, run: &str) -> Result<RunData, CliError> {
+/// Builds and runs one of [`runs`], streaming its CSV into `dir` and writing its other outputs
+/// there.
+fn run_one(scenario: &Scenario, run: &str, dir: &Path, multi: &MultiProgress) -> Result<RunData, CliError> {
     let mut s = scenario.clone();
     let controller = match run {
         "sr-osc" => {
@@ -77,34 +106,27 @@ fn run_one(scenario: &Scenario, run: &str) -> Result<RunData, CliError> {
         other => other,
     };
     let sim = s.build(Some(controller))?;
-    let mut data = RunData::run(run, &s, sim)?;
+    let mut data = RunData::run(run, &s, sim, Some(dir), Some(multi.clone()))?;
     data.extra.insert("run".into(), json!(run));
+    data.write(dir)?;
     Ok(data)
 }
 
 /// `Σ_j (path length − |net displacement|)` over the joints `js` (0-based): the back-and-forth
 /// motion of those joints (rad). `None` if the robot has fewer joints.
 fn excess_travel(d: &RunData, js: &[usize]) -> Option<f64> {
-    if js.iter().any(|&j| j >= d.dof) || d.records.is_empty() {
+    if js.iter().any(|&j| j >= d.dof) || d.ticks == 0 {
         return None;
     }
-    let r = &d.records;
-    Some(
-        js.iter()
-            .map(|&j| {
-                let path: f64 = r.windows(2).map(|w| (w[1].q[j] - w[0].q[j]).abs()).sum();
-                path - (r[r.len() - 1].q[j] - r[0].q[j]).abs()
-            })
-            .sum(),
-    )
+    Some(js.iter().map(|&j| d.travel[j].path - (d.travel[j].last - d.travel[j].first).abs()).sum())
 }
 
 /// Largest `|q̇_j|` over the joints `js` (rad/s).
 fn peak_speed(d: &RunData, js: &[usize]) -> Option<f64> {
-    if js.iter().any(|&j| j >= d.dof) || d.records.is_empty() {
+    if js.iter().any(|&j| j >= d.dof) || d.ticks == 0 {
         return None;
     }
-    Some(d.records.iter().flat_map(|r| js.iter().map(move |&j| r.qd[j].abs())).fold(0.0, f64::max))
+    Some(js.iter().map(|&j| d.travel[j].peak_speed).fold(0.0, f64::max))
 }
 
 /// Wrist joints q4, q6 (0-based 3, 5).
@@ -184,7 +206,7 @@ fn ratio_text(r: Option<f64>) -> String {
         Some(r) if r.is_finite() && r >= 100.0 => format!("{r:.0}"),
         Some(r) if r.is_finite() && r >= 10.0 => format!("{r:.1}"),
         Some(r) if r.is_finite() => format!("{r:.2}"),
-        Some(_) => "∞".into(),
+        Some(_) => "unbounded (a ratio to zero)".into(),
         None => "n/a".into(),
     }
 }
@@ -464,45 +486,54 @@ pub fn run(a: &DemoArgs) -> Result<(), CliError> {
     let (scenario, source) = load_scenario()?;
     std::fs::create_dir_all(&a.out).map_err(|e| CliError::Input(format!("--out: cannot create directory '{}': {e}", a.out.display())))?;
     // Simulate and write each run's outputs, in parallel.
-    let runs: Vec<RunData> = runs()
-        .par_iter()
-        .map(|r| {
-            let d = run_one(&scenario, r)?;
-            d.write(&a.out.join(r))?;
-            Ok(d)
-        })
-        .collect::<Result<_, CliError>>()?;
+    let multi = MultiProgress::new();
+    let runs: Vec<RunData> = runs().par_iter().map(|r| run_one(&scenario, r, &a.out.join(r), &multi)).collect::<Result<_, CliError>>()?;
     let (w, n) = (&runs[0], &runs[1]);
-    let figures = [
+    // Issue 9: the paper's experiment at the flange, and the robustness campaigns.
+    let (variant, robust) = rayon::join(|| paper_variant::run(&scenario), || robustness::run(&scenario));
+    let (variant, robust) = (variant?, robust?);
+    let mut figures = vec![
         ("fig11.png", fig11(&scenario.name, w, n)),
         ("comparison.png", comparison(&scenario.name, &runs)),
         ("joints.png", joints(&scenario.name, w, n)),
     ];
+    if let Some(f) = paper_variant::figure(&variant) {
+        figures.push(("fig11-paper.png", f));
+    }
     figures.par_iter().try_for_each(|(name, fig)| {
         let p = a.out.join(name);
         plots::draw(&p, fig).map_err(|e| CliError::Other(format!("cannot draw '{}': {e}", p.display())))
     })?;
     let io = |p: PathBuf| move |e: std::io::Error| CliError::Other(format!("cannot write '{}': {e}", p.display()));
-    let md = markdown(&scenario, &source, &runs);
+    let extra = format!("\n{}\n{}", paper_variant::markdown(&variant), robustness::markdown(&robust));
+    let md = markdown(&scenario, &source, &runs) + &extra;
     std::fs::write(a.out.join("comparison.md"), &md).map_err(io(a.out.join("comparison.md")))?;
     let mut all = serde_json::Map::new();
     for d in &runs {
         all.insert(d.label.clone(), d.summary_json());
     }
+    all.insert("paper_variant".into(), paper_variant::json(&variant));
+    all.insert("robustness".into(), robustness::json(&robust)?);
     let all = Value::Object(all);
     let text = serde_json::to_string_pretty(&all).map_err(|e| CliError::Other(e.to_string()))?;
     std::fs::write(a.out.join("summary.json"), text + "\n").map_err(io(a.out.join("summary.json")))?;
     if a.json {
         return args::print_json(&all);
     }
-    println!("scenario {} ({source}), {} runs in {:.2} s\n", scenario.name, runs.len(), start.elapsed().as_secs_f64());
+    println!(
+        "scenario {} ({source}), {} runs, the flange variant and the robustness campaigns in {:.2} s\n",
+        scenario.name,
+        runs.len(),
+        start.elapsed().as_secs_f64()
+    );
     for d in runs.iter().filter(|d| d.summary.diverged) {
         println!("DIVERGED: {}: {}", d.label, d.summary.diagnosis.as_deref().unwrap_or("unknown cause"));
     }
     print!("{}", table(&runs));
     println!("\n{}\n", findings(&runs));
+    println!("{extra}");
     println!(
-        "wrote {}/{{fig11.png, comparison.png, joints.png, comparison.md, summary.json}} and {}",
+        "wrote {}/{{fig11.png, fig11-paper.png, comparison.png, joints.png, comparison.md, summary.json}} and {}",
         a.out.display(),
         runs.iter().map(|r| format!("{}/", r.label)).collect::<Vec<_>>().join(", ")
     );
