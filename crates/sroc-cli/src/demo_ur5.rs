@@ -18,6 +18,7 @@ use crate::plots::{self, Band, Figure, Line, Markers, Panel, YScale, PALETTE, RE
 use crate::simulate::RunData;
 use crate::CliError;
 use clap::Args;
+use indicatif::MultiProgress;
 use rayon::prelude::*;
 use serde_json::{json, Value};
 use sroc::discover::{describe_direction, discover, frame_text, DiscoverOptions};
@@ -97,7 +98,7 @@ fn table(runs: &[RunData]) -> String {
     let mut o = String::new();
     let _ = writeln!(
         o,
-        "| run | diverged | max / rms pos. err. [mm] | max / rms orient. err. [mrad] | final pos. / orient. err. [mm / mrad] | time in catalog regions [s] | max joint speed [rad/s] | saturated ticks |"
+        "| run | diverged | max / rms pos. err. [mm] | max / rms orient. err. [mrad] | final pos. / orient. err. [mm / mrad] | time in singular regions [s] | max joint speed [rad/s] | saturated ticks |"
     );
     let _ = writeln!(o, "|---|---|---:|---:|---:|---:|---:|---:|");
     for d in runs {
@@ -226,6 +227,7 @@ pub fn run(a: &DemoUr5Args) -> Result<(), CliError> {
         scenarios.push(load_scenario(name, embedded)?);
     }
     let jobs: Vec<(usize, usize)> = (0..scenarios.len()).flat_map(|s| (0..RUNS.len()).map(move |r| (s, r))).collect();
+    let multi = MultiProgress::new();
     let results: Vec<RunData> = jobs
         .par_iter()
         .map(|&(si, ri)| {
@@ -233,9 +235,10 @@ pub fn run(a: &DemoUr5Args) -> Result<(), CliError> {
             let mut s = scenarios[si].0.clone();
             s.robot = if discovered { robot_file.clone() } else { "ur5".into() };
             let sim = s.build(Some(controller))?;
-            let mut data = RunData::run(label, &s, sim)?;
+            let dir = a.out.join(&s.name).join(folder);
+            let mut data = RunData::run(label, &s, sim, Some(&dir), Some(multi.clone()))?;
             data.extra.insert("run".into(), json!(folder));
-            data.write(&a.out.join(&s.name).join(folder))?;
+            data.write(&dir)?;
             Ok(data)
         })
         .collect::<Result<_, CliError>>()?;
@@ -277,7 +280,7 @@ pub fn run(a: &DemoUr5Args) -> Result<(), CliError> {
     let _ = writeln!(
         md,
         "\nErrors are those of the simulated robot against the reference (position of tool0, orientation as the rotation angle). \
-         \"Time in catalog regions\" counts the discovered catalog's regions (|s_k| ≤ s0_k); the SVD-regions run has no catalog."
+         \"Time in singular regions\" counts the discovered catalog's regions (|s_k| ≤ s0_k) for the first run, the SVD region (σ_min ≤ σ0) for the others, as the controllers see them."
     );
     let p = a.out.join("comparison.md");
     std::fs::write(&p, &md).map_err(io_err(&p))?;
