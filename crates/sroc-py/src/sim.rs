@@ -12,7 +12,6 @@ use pyo3::types::{PyDict, PyModule};
 use sroc::control::Health;
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
 use sroc::model::MAX_SINGULARITIES;
-use sroc::singularity::region_state;
 use sroc::JVec;
 use sroc_sim::plant::Integrator;
 use sroc_sim::run::{task_orientation_error, task_position_error, Saturation};
@@ -345,11 +344,7 @@ impl Recorder {
         let cp = Point::control_point(model);
         let kin = forward_kinematics(plant, &q);
         let (r, p) = kin.point_frame(plant, &cp);
-        let rs = region_state(model, &kin);
-        let mut active = [false; MAX_SINGULARITIES];
-        for e in rs.entries() {
-            active[e.index] = e.active;
-        }
+        let (active, in_region) = sroc_sim::run::regions(model, &kin);
         let (linear_accel, angular_accel) = match qdd {
             Some(a) => {
                 let a = jvec(plant, "qdd", &a)?;
@@ -372,7 +367,7 @@ impl Recorder {
             position_error: task_position_error(&axes, &(refr.position - p)),
             orientation_error: task_orientation_error(&axes, &r, &refr.rotation),
             active,
-            in_region: rs.any_active(),
+            in_region,
             health: diagnostics.d.health,
             task_rank: diagnostics.d.task_rank,
             linear_accel,

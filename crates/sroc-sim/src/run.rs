@@ -375,11 +375,7 @@ pub fn simulate_streamed(sim: &mut Simulation, sink: &mut dyn RecordSink) -> Res
         // Record the plant state at this tick.
         let kin = forward_kinematics(&sim.plant.model, &sim.plant.q);
         let (r, p) = kin.point_frame(&sim.plant.model, &cp);
-        let st = region_state(&sim.model, &kin);
-        let mut active = [false; MAX_SINGULARITIES];
-        for e in st.entries() {
-            active[e.index] = e.active;
-        }
+        let (active, in_region) = regions(&sim.model, &kin);
         let qd_now = sim.plant.qd;
         let q_now = sim.plant.q;
         // Plant sub-steps with the torque held (zero-order hold).
@@ -414,11 +410,7 @@ pub fn simulate_streamed(sim: &mut Simulation, sink: &mut dyn RecordSink) -> Res
             position_error: task_position_error(&axes, &(reference.position - p)),
             orientation_error: task_orientation_error(&axes, &r, &reference.rotation),
             active,
-            in_region: if sim.model.singularities().is_empty() {
-                svd_region_active(&sim.model, &kin, DEFAULT_SIGMA0)
-            } else {
-                st.any_active()
-            },
+            in_region,
             health: out.diagnostics.health,
             task_rank: out.diagnostics.task_rank,
             linear_accel: accel.0,
@@ -444,6 +436,19 @@ pub fn simulate_streamed(sim: &mut Simulation, sink: &mut dyn RecordSink) -> Res
     }
     sink.finish().map_err(SimError::Sink)?;
     Ok(metrics.summary(sim.controller.name(), diagnosis))
+}
+
+/// The singular regions a record reports at the plant's configuration `kin`: which catalog
+/// entries of `model` are active, and whether any region is (for a robot without a catalog:
+/// the SVD region `σ_min ≤ σ0` of the singularity-robust controllers, σ0 = [`DEFAULT_SIGMA0`]).
+pub fn regions(model: &Model, kin: &sroc::kinematics::Kinematics) -> ([bool; MAX_SINGULARITIES], bool) {
+    let st = region_state(model, kin);
+    let mut active = [false; MAX_SINGULARITIES];
+    for e in st.entries() {
+        active[e.index] = e.active;
+    }
+    let in_region = if model.singularities().is_empty() { svd_region_active(model, kin, DEFAULT_SIGMA0) } else { st.any_active() };
+    (active, in_region)
 }
 
 /// Position error over the controlled linear axes only (m).
