@@ -6,10 +6,14 @@ mod args;
 mod bench;
 mod campaign;
 mod demo;
+mod demo_ur5;
+mod discover;
 mod export;
 mod inspect;
 mod map;
+mod paper_variant;
 mod plots;
+mod robustness;
 mod simulate;
 mod singularities;
 
@@ -39,8 +43,9 @@ enum Command {
     /// plots (errors.png, joints.png, torques.png) to a directory.
     Simulate(simulate::SimulateArgs),
     /// The paper's experiment (Fig. 11): wrist-escape with sr-osc with and without null motion,
-    /// osc-dls and osc, then every other controller; per-run outputs, fig11.png, comparison.png,
-    /// joints.png, comparison.md, summary.json.
+    /// osc-dls and osc, then every other controller; the same at the flange with x4 along base z
+    /// (fig11-paper.png); a robustness table (small seeded campaigns); per-run outputs, fig11.png,
+    /// comparison.png, joints.png, comparison.md, summary.json.
     #[command(about = demo::about(false), long_about = demo::about(true))]
     Demo(demo::DemoArgs),
     /// Monte-Carlo robustness campaign of a scenario: seeded perturbations of the plant and the
@@ -52,6 +57,15 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Writes a robot in another tool's format: `sroc export mjcf` (MuJoCo).
     Export(export::ExportArgs),
+    /// Finds a robot's singularity catalog automatically (closed-form factors, thresholds,
+    /// singular frames, lost directions, associated joints, types, boundary flags) and writes it
+    /// as a catalog file a robot file can include; Markdown or JSON report of the evidence.
+    Discover(discover::DiscoverArgs),
+    /// The discovered catalog in the closed loop: discovers the UR5's catalog, then runs the UR5
+    /// scenarios (wrist crossing, elbow reach, shoulder crossing) with sr-osc on it, sr-osc on
+    /// SVD regions and osc-dls; comparison.md, figures, summary.json.
+    #[command(name = "demo-ur5")]
+    DemoUr5(demo_ur5::DemoUr5Args),
 }
 
 /// A failure, classified by who must fix it.
@@ -102,6 +116,8 @@ fn main() -> ExitCode {
         Command::Campaign(a) => campaign::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::Export(a) => export::run(&a),
+        Command::Discover(a) => discover::run(&a),
+        Command::DemoUr5(a) => demo_ur5::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

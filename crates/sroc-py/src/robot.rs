@@ -493,11 +493,19 @@ impl From<&sroc::model::SingularityDecl> for SingularityDecl {
             Measure::PointCoordinate { frame, axis, scale } => {
                 format!("{scale} * {} of the control point in frame {}", ["x", "y", "z"][axis], frame_name(frame))
             }
+            Measure::LinkPointCoordinate { link, point, frame, axis, offset, scale } => format!(
+                "{scale} * ({} of the point {:?} of frame {} in frame {} - {offset})",
+                ["x", "y", "z"][axis],
+                point.as_slice(),
+                frame_name(link),
+                frame_name(frame)
+            ),
             Measure::TaskDeterminant => "det J_t".into(),
             Measure::SigmaMin => "sigma_min".into(),
         };
         let direction = match d.direction {
             LostDirection::InFrame(v) => format!("{:?} in frame {}", v.as_slice(), frame_name(d.frame)),
+            LostDirection::ScrewInFrame(v) => format!("{:?} in frame {} about its origin", v.as_slice(), frame_name(d.frame)),
             LostDirection::TowardControlPoint { from } => format!("toward the control point from frame {}", frame_name(from)),
             LostDirection::LinearBlock { joints } => format!("the translation joints 1..{joints} reach least"),
             LostDirection::Svd => "the last left singular vector".into(),

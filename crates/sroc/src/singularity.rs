@@ -228,8 +228,22 @@ pub fn measure_value(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> f6
             let (_, p) = kin.point_frame(model, &Point::control_point(model));
             scale * (rf.transpose() * (p - of))[axis]
         }
+        Measure::LinkPointCoordinate { link, point, frame, axis, offset, scale } => {
+            let (rf, of) = kin.frame(model, frame);
+            let (rl, ol) = kin.frame(model, link);
+            scale * ((rf.transpose() * (ol + rl * point - of))[axis] - offset)
+        }
         Measure::TaskDeterminant => measures(model, kin).s,
         Measure::SigmaMin => measures(model, kin).sigma_min,
+    }
+}
+
+/// Index (0-based) of the last joint that moves frame `f` (`None` for the base).
+fn last_joint(model: &Model, f: FrameId) -> Option<usize> {
+    match f {
+        FrameId::Base => None,
+        FrameId::Link(k) => Some(k.clamp(1, model.dof()) - 1),
+        FrameId::Flange => Some(model.dof() - 1),
     }
 }
 
@@ -239,6 +253,32 @@ pub fn measure_value(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> f6
 /// For `PointCoordinate` in frame `f`: joints up to `f`'s move the point and the frame rigidly
 /// together, so `∂s/∂qᵢ = scale · e_axisᵀ ᶠRᵀ (zᵢ × (p − oᵢ))` for revolute joints after `f`
 /// (`e_axisᵀ ᶠRᵀ zᵢ` if prismatic) and zero before.
+///
+/// For `LinkPointCoordinate` (point `p` fixed in link frame `l`, coordinate in frame `f`): a
+/// joint that moves both, or neither, leaves the coordinate unchanged; one that moves only `p`
+/// gives `scale · e_axisᵀ ᶠRᵀ (zᵢ × (p − oᵢ))`, one that moves only `f` the negative of that.
+///
+/// ```
+/// use sroc::{kinematics::forward_kinematics, model::*, singularity::*, spatial::Vec3};
+/// let p = robots::puma560();
+/// // The wrist centre (origin of frame 4) as a coordinate in frame 2: −(d4 c3 − a3 s3), the elbow.
+/// let d = SingularityDecl {
+///     measure: Measure::LinkPointCoordinate { link: FrameId::Link(4), point: Vec3::zeros(), frame: FrameId::Link(2), axis: 1, offset: 0.0, scale: -1.0 },
+///     ..p.singularities()[0].clone()
+/// };
+/// let q = p.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 0.2, -0.4]).unwrap();
+/// let kin = forward_kinematics(&p, &q);
+/// assert!((measure_value(&p, &kin, &d) - measure_value(&p, &kin, &p.singularities()[0])).abs() < 1e-12);
+/// let g = measure_gradient(&p, &kin, &d);
+/// let h = 1e-6;
+/// for i in 0..6 {
+///     let (mut qp, mut qm) = (q, q);
+///     qp[i] += h;
+///     qm[i] -= h;
+///     let fd = (measure_value(&p, &forward_kinematics(&p, &qp), &d) - measure_value(&p, &forward_kinematics(&p, &qm), &d)) / (2.0 * h);
+///     assert!((fd - g[i]).abs() < 1e-8, "joint {}: {fd} vs {}", i + 1, g[i]);
+/// }
+/// ```
 pub fn measure_gradient(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> JVec {
     let mut g = JVec::zeros();
     match d.measure {
@@ -261,6 +301,27 @@ pub fn measure_gradient(model: &Model, kin: &Kinematics, d: &SingularityDecl) ->
                 };
             }
         }
+        Measure::LinkPointCoordinate { link, point, frame, axis, scale, .. } => {
+            let (rf, _) = kin.frame(model, frame);
+            let (rl, ol) = kin.frame(model, link);
+            let p = ol + rl * point;
+            let e = rf.column(axis).into_owned() * scale;
+            let (lp, lf) = (last_joint(model, link), last_joint(model, frame));
+            for i in 0..model.dof() {
+                let moves = |last: Option<usize>| if last.is_some_and(|l| i <= l) { 1.0 } else { 0.0 };
+                let sign = moves(lp) - moves(lf);
+                if sign == 0.0 {
+                    continue;
+                }
+                let (r, o) = kin.joint_frame(i);
+                let z = r.column(2).into_owned();
+                g[i] = sign
+                    * match model.joints()[i].kind {
+                        JointKind::Revolute => e.dot(&z.cross(&(p - o))),
+                        JointKind::Prismatic => e.dot(&z),
+                    };
+            }
+        }
         Measure::TaskDeterminant | Measure::SigmaMin => {
             let h = 1e-7;
             let q = *kin.q();
@@ -281,6 +342,14 @@ pub fn measure_gradient(model: &Model, kin: &Kinematics, d: &SingularityDecl) ->
 pub fn direction_base(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> Vec6 {
     match d.direction {
         LostDirection::InFrame(v) => twist_rotation(&kin.frame(model, d.frame).0) * v,
+        LostDirection::ScrewInFrame(v) => {
+            let (rf, of) = kin.frame(model, d.frame);
+            let (_, p) = kin.point_frame(model, &Point::control_point(model));
+            let w = rf * Vec3::new(v[3], v[4], v[5]);
+            let vp = rf * Vec3::new(v[0], v[1], v[2]) + w.cross(&(p - of));
+            let t = Vec6::new(vp.x, vp.y, vp.z, w.x, w.y, w.z);
+            t / t.norm()
+        }
         LostDirection::TowardControlPoint { from } => {
             let (rf, of) = kin.frame(model, from);
             let (_, p) = kin.point_frame(model, &Point::control_point(model));
@@ -368,6 +437,19 @@ pub fn region_state(model: &Model, kin: &Kinematics) -> RegionState {
         st.count = k + 1;
     }
     st
+}
+
+/// Whether the task Jacobian's smallest singular value is within `sigma0`: the singular region of
+/// a robot without a catalog, as the singularity-robust controllers see it
+/// ([`crate::control::DirectionSource::Svd`]).
+///
+/// ```
+/// use sroc::{kinematics::forward_kinematics, model::robots, singularity::svd_region_active};
+/// let puma = robots::puma560();
+/// assert!(svd_region_active(&puma, &forward_kinematics(&puma, &puma.pose("qz").unwrap()), 0.02));
+/// ```
+pub fn svd_region_active(model: &Model, kin: &Kinematics, sigma0: f64) -> bool {
+    measures(model, kin).sigma_min <= sigma0
 }
 
 /// Outcome of the numerical type test at a singular configuration.

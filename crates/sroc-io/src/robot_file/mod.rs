@@ -7,7 +7,9 @@
 //! `robots/planar3.toml` (a planar three-link arm), `robots/planar2-urdf.toml` (the built-in
 //! `planar2`, wrapping `robots/planar2.urdf`) and the real arms `robots/ur5.toml`,
 //! `robots/panda.toml`, `robots/jaco2.toml` (wrapping public URDFs; also built into the crate
-//! and loadable by name, [`shipped`]); `robots/README.md` repeats this reference.
+//! and loadable by name, [`shipped`]), and `robots/puma560-flange.toml` (the AKB PUMA with the
+//! control point at the tool flange, built in by name too); `robots/README.md` repeats this
+//! reference.
 //!
 //! # Format
 //!
@@ -52,6 +54,9 @@
 //! name = "qz"
 //! q = [0, 0, 0, 0, 0, 0]          # one entry per joint, rad (m for prismatic joints)
 //!
+//! include = "arm.catalog.toml"    # optional: catalog files whose [[singularities]] are
+//!                                 #   appended (a path or an array of paths, relative to this file)
+//!
 //! [[singularities]]               # optional singularity catalog (see below), at most 8
 //! name = "wrist"                  # required, unique
 //! type = "II"                     # required: "I" or "II" (the paper's §4)
@@ -89,6 +94,7 @@
 //! |---|---|---|
 //! | `"joint-sine"` | `joint` (1-based), `offset` (rad, default 0), `scale` (default 1) | `scale · sin(q_joint + offset)` |
 //! | `"point-coordinate"` | `frame`, `axis` (`"x"`, `"y"` or `"z"`), `scale` (default 1) | `scale ·` the control point's coordinate along `axis` of `frame` |
+//! | `"link-point-coordinate"` | `link` (a frame), `point` (m, default `[0, 0, 0]`), `frame`, `axis`, `offset` (m, default 0), `scale` (default 1) | `scale · (`the coordinate along `axis` of `frame` of the point `point` fixed in `link` `− offset)` |
 //! | `"task-determinant"` | none | `det J_t` (`m = n`) or `det(J_t J_tᵀ)` (`m < n`) |
 //! | `"sigma-min"` | none | the smallest singular value of `J_t` |
 //!
@@ -97,6 +103,7 @@
 //! | `kind` | keys | direction |
 //! |---|---|---|
 //! | `"in-frame"` | `vector`: 6 numbers `[vx, vy, vz, wx, wy, wz]`, unit to 1e-9 | fixed in the singularity's `frame` |
+//! | `"screw-in-frame"` | `vector`, as for `"in-frame"` | a twist fixed in the singularity's `frame` and referred to its origin `o` (`v` is the velocity at `o`): `[R v + R ω × (p − o); R ω]` at the control point `p`, normalised (a rotation about a wrist centre when the control point is a tool frame) |
 //! | `"toward-control-point"` | `from` (a frame) | translation along the line from the origin of `from` to the control point, its component along `from`'s z axis removed |
 //! | `"linear-block"` | `joints` (`1..=min(n, 6)`) | the translation the first `joints` joints reach least (the smallest left singular vector of the `3 × joints` linear block of the control-point Jacobian) |
 //! | `"svd"` | none | the last left singular vector of `J_t` |
@@ -105,6 +112,15 @@
 //! and wrist singularities exactly as the built-in model
 //! ([`sroc::model::robots::puma560_singularities`]); `robots/planar3.toml` declares its elbow
 //! (`det J = a1 a2 sin q2`).
+//!
+//! # Catalog files
+//!
+//! A catalog file ([`parse_catalog`], [`load_catalog`]; written by [`catalog_toml`], as `sroc
+//! discover` does) holds `[[singularities]]` tables and an optional `[catalog]` table (`robot`,
+//! `dof`, `control_point`, `source`; `dof` and `control_point` are checked against the robot
+//! that includes it). A robot file appends its singularities with `include = "file.toml"` (or
+//! an array); errors in it name it and its keys (`… (included by arm.toml):
+//! singularities[0].threshold: …`).
 //!
 //! # Errors
 //!
@@ -200,15 +216,19 @@
 //! ```
 
 mod catalog;
+mod catalog_file;
 mod keys;
 mod schema;
 mod shipped;
+
+pub use catalog_file::{catalog_toml, load_catalog, parse_catalog, Catalog, CatalogMeta};
 
 use crate::error::{line_column, IoError};
 use crate::pose::{fmt_num, xyz_rpy};
 use crate::urdf::{ChainSelection, SelectionKeys, UrdfChain};
 use schema::{
-    Axis, ControlPointFile, Convention, FrameRef, JointFile, Kind, NamedPoseFile, PoseFile, RobotFile, SingularityFile, UrdfRobotFile,
+    Axis, ControlPointFile, Convention, FrameRef, Include, JointFile, Kind, NamedPoseFile, PoseFile, RobotFile, SingularityFile,
+    UrdfRobotFile,
 };
 use sroc::model::{Dh, DhConvention, Drive, Field, FrameId, Inertial, JointSpec, Limits, ModelBuilder, TaskAxes, MAX_SINGULARITIES};
 use sroc::spatial::Iso3;
@@ -285,11 +305,17 @@ pub fn parse_robot_toml(text: &str, origin: &str) -> Result<Model, IoError> {
 /// ```
 /// let ur5 = sroc_io::robot_file::shipped("ur5", &Default::default()).unwrap().unwrap();
 /// assert_eq!((ur5.dof(), ur5.control_point().name.as_str()), (6, "tool0"));
+/// let puma = sroc_io::robot_file::shipped("puma560-flange", &Default::default()).unwrap().unwrap();
+/// assert_eq!((puma.dof(), puma.control_point().name.as_str()), (6, "flange"));
 /// assert!(sroc_io::robot_file::shipped("ur10", &Default::default()).is_none());
 /// ```
 pub fn shipped(name: &str, chain: &ChainSelection) -> Option<Result<Model, IoError>> {
     let s = shipped::SHIPPED.iter().find(|s| s.name == name)?;
-    Some(parse_in(s.text, &format!("robots/{} (built in)", s.file), &UrdfSource::Shipped(s.urdf), chain))
+    let source = match s.urdf {
+        Some(u) => UrdfSource::Shipped(u),
+        None => UrdfSource::Dir(Path::new("")),
+    };
+    Some(parse_in(s.text, &format!("robots/{} (built in)", s.file), &source, chain))
 }
 
 /// Names of the robot files [`shipped`] knows, in `robots/` order.
@@ -331,7 +357,7 @@ fn parse_in(text: &str, origin: &str, source: &UrdfSource, chain: &ChainSelectio
             ));
         }
         let file: RobotFile = from_toml(text, origin)?;
-        return file.into_model(origin);
+        return file.into_model(origin, source);
     }
     if let Some(key) = CHAIN_KEYS.iter().find(|k| table.contains_key(**k)) {
         return Err(IoError::invalid(
@@ -396,7 +422,7 @@ impl Checker<'_> {
 }
 
 impl RobotFile {
-    fn into_model(self, origin: &str) -> Result<Model, IoError> {
+    fn into_model(self, origin: &str, source: &UrdfSource) -> Result<Model, IoError> {
         let c = Checker { origin };
         let convention = match self.convention {
             Convention::Standard => DhConvention::Standard,
@@ -418,8 +444,11 @@ impl RobotFile {
         for (i, j) in self.joints.iter().enumerate() {
             b = b.joint(joint_spec(&c, i, j, convention)?);
         }
-        let b = add_task(&c, b, self.task_axes.as_deref(), &self.poses, &self.singularities, n)?;
-        b.build().map_err(|e| keys::map_model_error(origin, e))
+        let included = read_includes(&c, self.include.as_ref(), source, n)?;
+        let b = add_task(&c, b, self.task_axes.as_deref(), &self.poses, &self.singularities, &included, n)?;
+        let m = b.build().map_err(|e| map_build_error(origin, self.singularities.len(), &included, e))?;
+        check_included_control_point(origin, &m, &included)?;
+        Ok(m)
     }
 }
 
@@ -470,15 +499,17 @@ impl UrdfRobotFile {
             let (name, frame, offset) = control_point(&c, cp, Some(&chain))?;
             b = b.control_point(name, frame, offset);
         }
-        let b = add_task(&c, b, self.task_axes.as_deref(), &self.poses, &self.singularities, chain.dof())?;
+        let included = read_includes(&c, self.include.as_ref(), source, chain.dof())?;
+        let b = add_task(&c, b, self.task_axes.as_deref(), &self.poses, &self.singularities, &included, chain.dof())?;
         let m = b.build().map_err(|e| match &e {
             // The chain's own values are the URDF's.
             ModelError::Invalid { field: Field::Joints | Field::Joint { .. } | Field::BaseTransform | Field::ToolTransform, .. } => {
                 chain.map_model_error(e)
             }
-            _ => keys::map_model_error(origin, e),
+            _ => map_build_error(origin, self.singularities.len(), &included, e),
         })?;
         chain.check_inertia(&m)?;
+        check_included_control_point(origin, &m, &included)?;
         Ok(m)
     }
 }
@@ -517,13 +548,88 @@ fn control_point(c: &Checker, cp: &ControlPointFile, chain: Option<&UrdfChain>) 
     }
 }
 
-/// Applies `task_axes`, `[[poses]]` and `[[singularities]]` (validated; `n` joints) to `b`.
+/// A catalog file a robot file includes: the origin its errors name and its contents.
+struct Included {
+    origin: String,
+    catalog: Catalog,
+}
+
+/// Reads the catalog files of `include` (paths relative to the robot file's directory), each
+/// of whose `[catalog] dof` must be `n`.
+fn read_includes(c: &Checker, include: Option<&Include>, source: &UrdfSource, n: usize) -> Result<Vec<Included>, IoError> {
+    let Some(include) = include else { return Ok(Vec::new()) };
+    let paths = include.paths();
+    let key = |i: usize| if matches!(include, Include::One(_)) { "include".to_string() } else { format!("include[{i}]") };
+    let mut out = Vec::new();
+    for (i, p) in paths.iter().enumerate() {
+        let dir = match source {
+            UrdfSource::Dir(dir) => dir,
+            UrdfSource::Shipped(_) => return Err(c.err(key(i), "expected no `include` in a robot file built into sroc")),
+        };
+        if p.is_empty() {
+            return Err(c.err(key(i), "expected the path of a catalog file, got \"\""));
+        }
+        let path = dir.join(p);
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| c.err(key(i), format!("expected a readable catalog file, cannot read '{shown}': {e}")))?;
+        let origin = format!("{shown} (included by {})", c.origin);
+        let catalog = parse_catalog(&text, &origin)?;
+        if let Some(d) = catalog.meta.dof {
+            if d != n {
+                return Err(IoError::invalid(&origin, "catalog.dof", format!("expected {n} (the joints of {}), got {d}", c.origin)));
+            }
+        }
+        out.push(Included { origin, catalog });
+    }
+    Ok(out)
+}
+
+/// A builder error as the key of the robot file, or of the included catalog file that holds the
+/// offending singularity (the file's own `own` singularities come first, then each include's).
+fn map_build_error(origin: &str, own: usize, included: &[Included], e: ModelError) -> IoError {
+    if let ModelError::Invalid { field: Field::Singularity { index, name, field }, reason } = &e {
+        let mut start = own;
+        for inc in included {
+            let len = inc.catalog.singularities.len();
+            if *index >= start && *index < start + len {
+                let local = Field::Singularity { index: index - start, name: name.clone(), field: *field };
+                return IoError::invalid(&inc.origin, keys::toml_key(&local), format!("expected {reason}"));
+            }
+            start += len;
+        }
+    }
+    keys::map_model_error(origin, e)
+}
+
+/// Each included catalog's `[catalog] control_point`, if given, must be the model's.
+fn check_included_control_point(origin: &str, m: &Model, included: &[Included]) -> Result<(), IoError> {
+    for inc in included {
+        if let Some(cp) = &inc.catalog.meta.control_point {
+            if cp != &m.control_point().name {
+                return Err(IoError::invalid(
+                    &inc.origin,
+                    "catalog.control_point",
+                    format!(
+                        "expected '{}' (the control point of {origin}: the catalog's coordinates and directions refer to its control point), got '{cp}'",
+                        m.control_point().name
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Applies `task_axes`, `[[poses]]` and `[[singularities]]` (validated; `n` joints), then the
+/// included catalogs' singularities, to `b`.
 fn add_task(
     c: &Checker,
     mut b: ModelBuilder,
     task_axes: Option<&[Axis]>,
     poses: &[NamedPoseFile],
     singularities: &[SingularityFile],
+    included: &[Included],
     n: usize,
 ) -> Result<ModelBuilder, IoError> {
     if let Some(axes) = task_axes {
@@ -552,6 +658,15 @@ fn add_task(
     }
     for i in 0..singularities.len() {
         b = b.singularity(catalog::singularity_decl(c, i, singularities, n)?);
+    }
+    let total = singularities.len() + included.iter().map(|i| i.catalog.singularities.len()).sum::<usize>();
+    if total > MAX_SINGULARITIES {
+        return Err(c.err("include", format!("expected at most {MAX_SINGULARITIES} singularities with the included catalogs, got {total}")));
+    }
+    for inc in included {
+        for d in &inc.catalog.singularities {
+            b = b.singularity(d.clone());
+        }
     }
     Ok(b)
 }

@@ -12,7 +12,7 @@
 
 use super::error::{check_finite, check_frame, invalid, Field, ModelError, SingularityField};
 use super::FrameId;
-use crate::spatial::Vec6;
+use crate::spatial::{Vec3, Vec6};
 
 /// Largest number of declared singularities a model may carry (the capacity of the fixed-size
 /// per-singularity arrays of [`crate::singularity`] and the controllers).
@@ -50,6 +50,26 @@ pub enum Measure {
         /// Scale factor.
         scale: f64,
     },
+    /// `s = scale · (e_axisᵀ ᶠRᵀ (p − o_f) − offset)` with `p = o_l + ˡR · point`: a coordinate of
+    /// a point fixed in a link frame `l` (not necessarily the control point) in a frame `f`,
+    /// minus a constant. Real arms need it where the factor is a coordinate of an inner point
+    /// while the control point is elsewhere (the UR5's shoulder singularity with the control
+    /// point at the flange: `a2 c2 + a3 c23 − d5 s234` is a coordinate of the wrist point, the
+    /// origin of `wrist_3_link`, in frame 1), as `sroc discover` finds.
+    LinkPointCoordinate {
+        /// Frame the point is fixed in.
+        link: FrameId,
+        /// The point in that frame (m).
+        point: Vec3,
+        /// Frame the coordinate is measured in.
+        frame: FrameId,
+        /// Axis 0, 1, 2 = x, y, z.
+        axis: usize,
+        /// Constant subtracted from the coordinate (m).
+        offset: f64,
+        /// Scale factor.
+        scale: f64,
+    },
     /// The whole task measure: `det J_t` (square) or `det(J_t J_tᵀ)` (redundant).
     TaskDeterminant,
     /// The smallest singular value of the task Jacobian.
@@ -62,6 +82,12 @@ pub enum LostDirection {
     /// A fixed unit `[v; ω]` 6-vector expressed in the singular frame (wrist lock: rotation about
     /// `x4` = `[0,0,0,1,0,0]` in frame 4; head lock: translation along `y1`).
     InFrame(Vec6),
+    /// A unit twist `[v; ω]` fixed in the singular frame and referred to the frame's origin `o`
+    /// (`v` is the velocity of the point at `o`): at the control point `p` it is
+    /// `[R v + R ω × (p − o); R ω]`, normalised. A lost rotation about a point fixed in a link
+    /// (the wrist centre) when the control point is elsewhere (a tool frame), as
+    /// `sroc discover` finds it on the Jaco2.
+    ScrewInFrame(Vec6),
     /// Translation along the line from the origin of `from` to the control point, with its
     /// component along `from`'s z axis removed (the planar arm's radial direction).
     TowardControlPoint {
@@ -137,10 +163,20 @@ pub(crate) fn validate(decls: &[SingularityDecl], n: usize) -> Result<(), ModelE
                 }
                 check_finite(f(SingularityField::MeasureScale), &[scale])?;
             }
+            Measure::LinkPointCoordinate { link, point, frame, axis, offset, scale } => {
+                check_frame(f(SingularityField::MeasureLink), link, n)?;
+                check_finite(f(SingularityField::MeasurePoint), point.as_slice())?;
+                check_frame(f(SingularityField::MeasureFrame), frame, n)?;
+                if axis > 2 {
+                    return Err(invalid(f(SingularityField::MeasureAxis), "x, y or z"));
+                }
+                check_finite(f(SingularityField::MeasureOffset), &[offset])?;
+                check_finite(f(SingularityField::MeasureScale), &[scale])?;
+            }
             Measure::TaskDeterminant | Measure::SigmaMin => {}
         }
         match d.direction {
-            LostDirection::InFrame(v) => {
+            LostDirection::InFrame(v) | LostDirection::ScrewInFrame(v) => {
                 check_finite(f(SingularityField::DirectionVector), v.as_slice())?;
                 if (v.norm() - 1.0).abs() > 1e-9 {
                     return Err(invalid(f(SingularityField::DirectionVector), format!("a unit 6-vector, got norm {}", v.norm())));
