@@ -252,8 +252,9 @@ pub fn inverse_kinematics_track(
         }
         out
     };
+    let jjt: Mat6 = tj.j * tj.j.transpose();
     let gram = |lambda: f64| {
-        let mut g: Mat6 = tj.j * tj.j.transpose();
+        let mut g = jjt;
         for k in 0..6 {
             if k < tj.m {
                 g[(k, k)] += lambda * lambda;

@@ -32,16 +32,44 @@ pub struct TaskJacobian {
 
 /// Packs the task rows of the control-point Jacobian.
 pub fn task_jacobian(model: &Model, kin: &Kinematics) -> TaskJacobian {
-    let full = jacobian(model, kin, &Point::control_point(model), Expressed::Base);
-    let mut t = TaskJacobian { m: 0, rows: [0; 6], j: Jac::zeros(), full };
+    let mut t = TaskJacobian { m: 0, rows: [0; 6], j: Jac::zeros(), full: Jac::zeros() };
+    task_jacobian_into(model, kin, &mut t);
+    t
+}
+
+/// [`task_jacobian`] written into `out` (no 800-byte value returned through the stack: the
+/// controllers keep one as their workspace). With all six rows controlled, `J_t = J`.
+///
+/// ```
+/// use sroc::{kinematics::forward_kinematics, model::robots, singularity::*};
+/// let p = robots::puma560();
+/// let kin = forward_kinematics(&p, &p.pose("qn").unwrap());
+/// let mut t = task_jacobian(&p, &kin);
+/// t.j.fill(7.0);
+/// task_jacobian_into(&p, &kin, &mut t);
+/// assert_eq!(t, task_jacobian(&p, &kin));
+/// ```
+pub fn task_jacobian_into(model: &Model, kin: &Kinematics, t: &mut TaskJacobian) {
+    t.full = jacobian(model, kin, &Point::control_point(model), Expressed::Base);
+    let axes = &model.task_axes().0;
+    if axes.iter().all(|&a| a) {
+        t.m = 6;
+        t.rows = [0, 1, 2, 3, 4, 5];
+        t.j = t.full;
+        return;
+    }
+    t.m = 0;
+    t.rows = [0; 6];
+    t.j.fill(0.0);
     for r in 0..6 {
-        if model.task_axes().0[r] {
+        if axes[r] {
             t.rows[t.m] = r;
-            t.j.row_mut(t.m).copy_from(&full.row(r));
+            for c in 0..MAX_DOF {
+                t.j[(t.m, c)] = t.full[(r, c)];
+            }
             t.m += 1;
         }
     }
-    t
 }
 
 impl TaskJacobian {

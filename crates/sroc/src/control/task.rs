@@ -8,7 +8,7 @@ use crate::dynamics::kinematics_and_dynamics_into;
 use crate::kinematics::{bias_acceleration, Kinematics, Point};
 use crate::linalg::{svd, SmallCholesky};
 use crate::model::Model;
-use crate::singularity::{task_jacobian, TaskJacobian};
+use crate::singularity::{task_jacobian_into, TaskJacobian};
 use crate::spatial::{orientation_error, JMat, JVec, Jac, Mat3, Mat6, Vec3, Vec6, MAX_DOF};
 use nalgebra::SMatrix;
 
@@ -126,7 +126,7 @@ impl TickData {
         kinematics_and_dynamics_into(model, &state.q, &state.qd, &mut self.kin, &mut self.a, &mut self.nle);
         let pt = Point::control_point(model);
         let (r, p) = self.kin.point_frame(model, &pt);
-        self.task = task_jacobian(model, &self.kin);
+        task_jacobian_into(model, &self.kin, &mut self.task);
         self.xd = self.task.full * state.qd;
         let dphi = orientation_error(&r, &reference.rotation);
         let dp = reference.position - p;
