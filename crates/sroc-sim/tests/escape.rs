@@ -378,3 +378,33 @@ fn flange_escape_meets_the_targets_and_y_is_most_affected() {
     assert!(a.orientation <= 1.0 / 3.0 && a.position <= 1.0 / 100.0);
     campaign(&sc, N);
 }
+
+// ---------------------------------------------------------------------------------------------
+// A boundary singularity the path touches tangentially.
+
+/// `head-crossing`: the wrist centre sweeps past the inner cylinder of head lock (a boundary
+/// singularity, type I) and continues on the other side. The workspace limit and the type I
+/// potential used to hold the arm on the side it came from until the reference had moved far
+/// across (peak 3.54 mm against osc-dls's 0.134 mm); the side is now re-decided from the pose
+/// ahead when it is reachable across the locus (`RegionTracker::recheck_sides`): measured
+/// 0.032 mm (0.24 × osc-dls), final error ≈ 1e-13 m. Asserted: ≤ 0.5 × osc-dls, final ≤ 1 µm;
+/// and under 4 seeded draws of the campaign's perturbations sr-osc's peak position error stays
+/// within 1 % of osc-dls's in every draw (measured 0.36/0.36, 0.88/0.90, 1.49/1.54, 1.31/1.31 mm:
+/// under model error and friction the PD floor, not the singularity, sets the peak).
+#[test]
+fn head_crossing_passes_the_tangent_boundary() {
+    let sc = scenario("head-crossing");
+    let a = against_dls(&sc);
+    assert!(a.position <= 0.5, "head-crossing: sr-osc / osc-dls position {}", a.position);
+    assert!(a.sr.final_position_error_m <= 1e-6, "final {}", a.sr.final_position_error_m);
+    let model = sc.robot().unwrap();
+    let sr = Variant { controller: "sr-osc".into(), null_off: false };
+    let dls = Variant { controller: "osc-dls".into(), null_off: false };
+    for k in 0..N {
+        let p = perturbed(&sc, &draw(&sc.campaign, &model, 1, k));
+        let (a, b) = (run_variant(&p, &sr).unwrap(), run_variant(&p, &dls).unwrap());
+        println!("draw {k}: peak position sr-osc {:.4} mm, osc-dls {:.4} mm", a.peak_position_m * 1e3, b.peak_position_m * 1e3);
+        assert!(!a.diverged && !a.saturated, "draw {k}");
+        assert!(a.peak_position_m <= 1.01 * b.peak_position_m, "draw {k}: {} against {}", a.peak_position_m, b.peak_position_m);
+    }
+}

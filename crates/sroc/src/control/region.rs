@@ -306,6 +306,13 @@ const BRAKE_TIME_CONSTANTS: f64 = 3.0;
 /// excess of the braking distance over the margin's band.
 const BRAKE_COLLAPSE: f64 = 4.0;
 
+/// Ticks between two checks of [`RegionTracker::recheck_sides`] for one singularity.
+pub(crate) const RECHECK_TICKS: u32 = 20;
+/// Damped least-squares steps of that check's solve of the pose ahead.
+pub(crate) const RECHECK_STEPS: usize = 15;
+/// Task error norm below which that solve counts as converged (m and rad).
+pub(crate) const RECHECK_TOLERANCE: f64 = 1e-6;
+
 /// Fraction of `s0` within which a singularity first met inside its region has no side yet.
 pub(crate) const UNDECIDED_SIDE: f64 = 0.5;
 
@@ -316,6 +323,9 @@ pub(crate) const UNDECIDED_SIDE: f64 = 0.5;
 pub(crate) struct RegionTracker {
     sense: [f64; MAX_SINGULARITIES],
     side: [f64; MAX_SINGULARITIES],
+    /// Ticks until the side of each boundary singularity may be checked against the reference
+    /// again ([`RegionTracker::recheck_sides`]).
+    recheck_in: [u32; MAX_SINGULARITIES],
 }
 
 impl RegionTracker {
@@ -332,6 +342,61 @@ impl RegionTracker {
             let left_band = self.side[k] == 0.0 && s.abs() >= UNDECIDED_SIDE * decl.threshold;
             if far || left_band {
                 self.side[k] = if s < 0.0 { -1.0 } else { 1.0 };
+            }
+        }
+    }
+
+    /// Re-decides the side of a boundary singularity the arm approaches when the reference crosses
+    /// it: within the slowing band of the workspace limit (`s < s0 (1 + WATCH_BAND · margin)` on
+    /// the remembered side), at most every [`RECHECK_TICKS`] ticks, the pose ahead is solved from
+    /// the measured `q` ([`RECHECK_STEPS`] damped least-squares steps). If that converges (error
+    /// below [`RECHECK_TOLERANCE`]) to a configuration on the other side (`s · side <
+    /// −UNDECIDED_SIDE · s0`), the reference is reachable across the locus — the locus touches the
+    /// workspace boundary only tangentially along this path, e.g. a wrist centre sweeping past
+    /// the inner cylinder of the PUMA's head or the UR5's shoulder — and the side becomes the
+    /// other one, so the workspace limit and the type I potential let the arm through instead of
+    /// holding it on the side it came from. A reference beyond the reach has no converging
+    /// solution and keeps the side.
+    pub(crate) fn recheck_sides(
+        &mut self,
+        model: &Model,
+        q: &JVec,
+        reference: &super::TaskReference,
+        cat: &CatalogEval,
+        limit: WorkspaceLimit,
+    ) {
+        let WorkspaceLimit::On { margin } = limit else { return };
+        let mut solution: Option<Option<JVec>> = None;
+        for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
+            if !decl.boundary || decl.kind != SingularityType::I || self.side[k] == 0.0 {
+                continue;
+            }
+            let s = cat.values[k] * self.side[k];
+            if s >= decl.threshold * (1.0 + WATCH_BAND * margin.max(1.0)) {
+                self.recheck_in[k] = 0;
+                continue;
+            }
+            if self.recheck_in[k] > 0 {
+                self.recheck_in[k] -= 1;
+                continue;
+            }
+            self.recheck_in[k] = RECHECK_TICKS;
+            let sol = *solution.get_or_insert_with(|| {
+                let (p, r) = reference.pose_ahead();
+                let ik = crate::inverse_kinematics::inverse_kinematics(
+                    model,
+                    q,
+                    &p,
+                    &r,
+                    RECHECK_STEPS,
+                    &crate::inverse_kinematics::IkOptions::default(),
+                );
+                (ik.error < RECHECK_TOLERANCE && ik.q.iter().all(|x| x.is_finite())).then_some(ik.q)
+            });
+            let Some(sol) = sol else { continue };
+            let s_ahead = measure_value(model, &crate::kinematics::forward_kinematics(model, &sol), decl) * self.side[k];
+            if s_ahead < -UNDECIDED_SIDE * decl.threshold {
+                self.side[k] = -self.side[k];
             }
         }
     }
