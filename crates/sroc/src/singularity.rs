@@ -61,14 +61,12 @@ pub fn task_jacobian_into(model: &Model, kin: &Kinematics, t: &mut TaskJacobian)
     t.m = 0;
     t.rows = [0; 6];
     t.j.fill(0.0);
-    for r in 0..6 {
-        if axes[r] {
-            t.rows[t.m] = r;
-            for c in 0..MAX_DOF {
-                t.j[(t.m, c)] = t.full[(r, c)];
-            }
-            t.m += 1;
+    for (r, _) in axes.iter().enumerate().filter(|(_, &a)| a) {
+        t.rows[t.m] = r;
+        for c in 0..MAX_DOF {
+            t.j[(t.m, c)] = t.full[(r, c)];
         }
+        t.m += 1;
     }
 }
 
