@@ -347,8 +347,8 @@ impl RegionTracker {
     }
 
     /// Re-decides the side of a boundary singularity the arm approaches when the reference crosses
-    /// it: within the slowing band of the workspace limit (`s < s0 (1 + WATCH_BAND · margin)` on
-    /// the remembered side), at most every [`RECHECK_TICKS`] ticks, the pose ahead is solved from
+    /// it: within the slowing band of the workspace limit (`s < s0 (1 + margin)` on the remembered
+    /// side, or closer than the braking distance of the approach), at most every [`RECHECK_TICKS`] ticks, the pose ahead is solved from
     /// the measured `q` ([`RECHECK_STEPS`] damped least-squares steps). If that converges (error
     /// below [`RECHECK_TOLERANCE`]) to a configuration on the other side (`s · side <
     /// −UNDECIDED_SIDE · s0`), the reference is reachable across the locus — the locus touches the
@@ -357,22 +357,34 @@ impl RegionTracker {
     /// other one, so the workspace limit and the type I potential let the arm through instead of
     /// holding it on the side it came from. A reference beyond the reach has no converging
     /// solution and keeps the side.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn recheck_sides(
         &mut self,
         model: &Model,
-        q: &JVec,
+        kin: &Kinematics,
+        state: &super::JointState,
         reference: &super::TaskReference,
-        cat: &CatalogEval,
+        gains: &Gains,
+        cat: &mut CatalogEval,
         limit: WorkspaceLimit,
     ) {
         let WorkspaceLimit::On { margin } = limit else { return };
+        let kv = gains.kv.iter().copied().fold(f64::INFINITY, f64::min).max(1e-9);
         let mut solution: Option<Option<JVec>> = None;
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
             if !decl.boundary || decl.kind != SingularityType::I || self.side[k] == 0.0 {
                 continue;
             }
+            // Only where the workspace limit acts: within its slowing band (the margin's, or the
+            // braking distance of the current approach) of the region, or inside it.
             let s = cat.values[k] * self.side[k];
-            if s >= decl.threshold * (1.0 + WATCH_BAND * margin.max(1.0)) {
+            let s0 = decl.threshold;
+            let mut near = s < s0 * (1.0 + margin);
+            if !near && s < s0 * (1.0 + WATCH_BAND * margin.max(1.0)) {
+                let approach = (-(cat.gradient(model, kin, k) * self.side[k]).dot(&state.qd)).max(0.0);
+                near = s < s0 + BRAKE_TIME_CONSTANTS * approach / kv;
+            }
+            if !near {
                 self.recheck_in[k] = 0;
                 continue;
             }
@@ -385,7 +397,7 @@ impl RegionTracker {
                 let (p, r) = reference.pose_ahead();
                 let ik = crate::inverse_kinematics::inverse_kinematics(
                     model,
-                    q,
+                    &state.q,
                     &p,
                     &r,
                     RECHECK_STEPS,

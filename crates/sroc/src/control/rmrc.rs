@@ -134,7 +134,7 @@ impl Controller for SrRmrc {
         let mut td = tick_data(model, state, reference, &o.gains);
         let mut cat = CatalogEval::new(model, &td.kin);
         self.region.update_sides(model, &cat, o.workspace_limit);
-        self.region.recheck_sides(model, &state.q, reference, &cat, o.workspace_limit);
+        self.region.recheck_sides(model, &td.kin, state, reference, &o.gains, &mut cat, o.workspace_limit);
         self.region.apply_workspace_limit(model, &mut td, &state.qd, &o.gains, o.workspace_limit, &mut cat);
         let mut d = base_diagnostics(&td);
         // Robots without a catalog: lost directions from the SVD.

@@ -110,7 +110,7 @@ impl Controller for SrOsc {
         td.fill(model, state, reference, &o.gains);
         let mut cat = CatalogEval::new(model, &td.kin);
         region.update_sides(model, &cat, o.workspace_limit);
-        region.recheck_sides(model, &state.q, reference, &cat, o.workspace_limit);
+        region.recheck_sides(model, &td.kin, state, reference, &o.gains, &mut cat, o.workspace_limit);
         let svd_mode = !matches!(o.source, DirectionSource::Catalog) || model.singularities().is_empty();
         let sigma0 = svd_threshold(o.source);
         let (sv, sm) = if svd_mode {
