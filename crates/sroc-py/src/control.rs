@@ -6,7 +6,7 @@
 //! options, ranges and defaults; [`controller_options`] reads the defaults back from them for the
 //! generated help.
 
-use crate::convert::{jvec, out_jvec, rotation as rotation_matrix, value_error, vec3, vec6, Input, OptionsError};
+use crate::convert::{out_array, out_jvec, read_jvec, rotation as rotation_matrix, value_error, vec3, vec6, Input, OptionsError};
 use crate::robot::Robot;
 use numpy::{PyArray1, PyArrayDyn};
 use pyo3::prelude::*;
@@ -343,18 +343,66 @@ impl Controller {
     }
 
     /// One control tick at the measured state ``(q, qd)`` toward ``reference``; returns
-    /// ``(command, diagnostics)`` (``command``: shape ``(n,)``, always finite).
+    /// ``(command, diagnostics)`` (``command``: shape ``(n,)``, always finite). ``q`` and ``qd``
+    /// are read fastest as float64 arrays (lists work too); the reference is used as it is
+    /// (validated when it was built).
     fn tick<'py>(
         &self,
         py: Python<'py>,
-        q: Input<'py>,
-        qd: Input<'py>,
-        reference: PyRef<'py, TaskReference>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        reference: &Bound<'py, TaskReference>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Diagnostics)> {
         let m = &*self.model;
-        let state = JointState { q: jvec(m, "q", &q)?, qd: jvec(m, "qd", &qd)? };
-        let out = self.inner.lock().expect("a controller tick never panics").tick(m, &state, &reference.r);
+        let state = JointState { q: read_jvec(m, "q", q)?, qd: read_jvec(m, "qd", qd)? };
+        let out = self.inner.lock().expect("a controller tick never panics").tick(m, &state, &reference.get().r);
         Ok((out_jvec(py, &out.command, m.dof()), Diagnostics { d: out.diagnostics, kind: out.kind, model: self.model.clone() }))
+    }
+
+    /// ``tick`` without the diagnostics: only the command (shape ``(n,)``), the leanest call of
+    /// a control loop. ``out``: a float64 array of shape ``(n,)`` to write the command into
+    /// (then returned; no allocation at all).
+    #[pyo3(signature = (q, qd, reference, *, out=None))]
+    fn tick_command<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        reference: &Bound<'py, TaskReference>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let m = &*self.model;
+        let n = m.dof();
+        let state = JointState { q: read_jvec(m, "q", q)?, qd: read_jvec(m, "qd", qd)? };
+        let cmd = self.inner.lock().expect("a controller tick never panics").tick(m, &state, &reference.get().r).command;
+        match out {
+            None => Ok(out_jvec(py, &cmd, n).into_any()),
+            Some(o) => {
+                out_array("out", o, &[n])?.as_slice_mut().expect("C-contiguous").copy_from_slice(&cmd.as_slice()[..n]);
+                Ok(o.clone())
+            }
+        }
+    }
+
+    /// Benchmark support (``bench/bench.py``), not API: the Rust tick at ``(q, qd, reference)``
+    /// timed in-process over ``calls`` ticks, in ns per tick (what a Python ``tick`` costs on
+    /// top of this is the bindings' overhead).
+    fn _bench_tick(
+        &self,
+        q: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
+        reference: &Bound<'_, TaskReference>,
+        calls: usize,
+    ) -> PyResult<f64> {
+        let m = &*self.model;
+        let state = JointState { q: read_jvec(m, "q", q)?, qd: read_jvec(m, "qd", qd)? };
+        let r = &reference.get().r;
+        let mut c = self.inner.lock().expect("a controller tick never panics");
+        let t = std::time::Instant::now();
+        for _ in 0..calls {
+            std::hint::black_box(c.tick(m, std::hint::black_box(&state), r));
+        }
+        Ok(t.elapsed().as_nanos() as f64 / calls.max(1) as f64)
     }
 
     /// Forgets the state kept between ticks (a new controller with the same options).
@@ -516,9 +564,9 @@ impl TaskReference {
 
     /// Hold the control point's pose at configuration ``q`` (zero twist and acceleration).
     #[staticmethod]
-    fn hold(robot: PyRef<'_, Robot>, q: Input<'_>) -> PyResult<Self> {
+    fn hold(robot: PyRef<'_, Robot>, q: &Bound<'_, PyAny>) -> PyResult<Self> {
         let m = &*robot.model;
-        Ok(TaskReference { r: control::TaskReference::hold(m, &jvec(m, "q", &q)?) })
+        Ok(TaskReference { r: control::TaskReference::hold(m, &read_jvec(m, "q", q)?) })
     }
 
     /// A copy with ``preview`` (a ``Preview`` or ``None``).
@@ -587,8 +635,9 @@ fn reference(
     Ok(TaskReference { r: control::TaskReference { position, rotation, twist, accel, preview: preview.map(|p| p.p) } })
 }
 
-/// What a tick reports besides its command.
-#[pyclass(module = "sroc", frozen)]
+/// What a tick reports besides its command. Cheap to create (the fields are computed when read;
+/// the objects come from a free list); ``Controller.tick_command`` skips it altogether.
+#[pyclass(module = "sroc", frozen, freelist = 16)]
 pub struct Diagnostics {
     pub d: control::Diagnostics,
     pub kind: CommandKind,

@@ -1,13 +1,24 @@
-//! numpy in and out: every array argument is read as float64 (a float64 array is borrowed, not
-//! copied; anything else array-like is converted once by `numpy.asarray`), its shape checked,
-//! and joint vectors validated by [`Model::joint_vector`] (length, finiteness), whose message is
-//! the Python error's. Results are new float64 arrays that own their Rust buffers (no copy).
+//! numpy in and out: every array argument is read as float64, its shape checked, and joint
+//! vectors validated by [`Model::joint_vector`] (length, finiteness), whose message is the
+//! Python error's.
+//!
+//! Fast paths (the per-call cost of a 1 kHz loop): a single joint vector given as a 1-D float64
+//! array is read element by element ([`fast_jvec`]: no borrow registry, no temporary), a list or
+//! tuple of numbers directly; a batch (2-D float64 array) is borrowed, not copied. Anything else
+//! array-like is converted once by `numpy.asarray`. Single results are new arrays copied from a
+//! stack buffer; batch results are written in place into arrays allocated once (`numpy.zeros`:
+//! the zero pages are mapped lazily, so nothing is written twice) or into the caller's `out=`
+//! arrays ([`out_array`]).
 
 use numpy::ndarray::{ArrayView2, ArrayViewD, Axis, Ix2};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyUntypedArrayMethods};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyReadwriteArrayDyn, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::{PyList, PyTuple};
 use sroc::spatial::{Mat3, Vec3};
 use sroc::{JVec, Model, MAX_DOF};
 
@@ -41,6 +52,117 @@ pub fn value_error(what: &str, message: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(format!("{what}: {message}"))
 }
 
+/// `(4, 4)`, `(6,)`: a shape as Python writes it.
+pub fn shape_str(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!("({})", shape.iter().map(usize::to_string).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+/// What an argument is, for error messages: `an array of dtype float32 and shape (3,)`, `a str`.
+pub fn describe(ob: &Bound<'_, PyAny>) -> String {
+    if let Ok(a) = ob.cast::<PyUntypedArray>() {
+        let dtype = a.dtype().str().map(|s| s.to_string()).unwrap_or_else(|_| "?".into());
+        return format!("an array of dtype {dtype} and shape {}", shape_str(a.shape()));
+    }
+    let name = ob.get_type().name().map(|s| s.to_string()).unwrap_or_else(|_| "?".into());
+    format!("a {name}")
+}
+
+/// Any array-like argument as float64 (`numpy.asarray` unless it is a float64 array already);
+/// a failed conversion is a `ValueError` naming the argument.
+pub fn input<'py>(what: &str, ob: &Bound<'py, PyAny>) -> PyResult<Input<'py>> {
+    ob.extract::<Input<'py>>().map_err(|e| {
+        let e = e.value(ob.py()).to_string();
+        value_error(what, format!("expected an array of numbers (read as float64), got {}: {e}", describe(ob)))
+    })
+}
+
+/// The fast reading of one joint vector: a 1-D float64 array (any strides) read element by
+/// element, or a list or tuple of numbers; `None` for anything else (then [`input`] converts
+/// it, and reports shape errors). Validated like [`jvec`].
+pub fn fast_jvec(model: &Model, what: &str, ob: &Bound<'_, PyAny>) -> Option<PyResult<JVec>> {
+    let mut buf = [0.0; MAX_DOF];
+    let len;
+    if let Ok(a) = ob.cast::<PyArray1<f64>>() {
+        len = a.len();
+        if len > MAX_DOF {
+            return None;
+        }
+        for (i, b) in buf[..len].iter_mut().enumerate() {
+            *b = a.get_owned(i)?;
+        }
+    } else if let Ok(l) = ob.cast::<PyList>() {
+        len = l.len();
+        if len > MAX_DOF {
+            return None;
+        }
+        for (b, x) in buf.iter_mut().zip(l.iter()) {
+            *b = x.extract::<f64>().ok()?;
+        }
+    } else if let Ok(t) = ob.cast::<PyTuple>() {
+        len = t.len();
+        if len > MAX_DOF {
+            return None;
+        }
+        for (b, x) in buf.iter_mut().zip(t.iter()) {
+            *b = x.extract::<f64>().ok()?;
+        }
+    } else {
+        return None;
+    }
+    Some(model.joint_vector(what, &buf[..len]).map_err(model_error))
+}
+
+/// One joint vector from any array-like argument ([`fast_jvec`], else [`input`] and [`jvec`]).
+pub fn read_jvec(model: &Model, what: &str, ob: &Bound<'_, PyAny>) -> PyResult<JVec> {
+    match fast_jvec(model, what, ob) {
+        Some(r) => r,
+        None => jvec(model, what, &input(what, ob)?),
+    }
+}
+
+/// A joint-space argument: one state or a batch (2-D, borrowed).
+pub enum Arg<'py> {
+    One(JVec),
+    Many(Input<'py>),
+}
+
+/// A joint-space argument of shape `(n,)` or `(m, n)`; anything else is an error naming it.
+pub fn joint_arg<'py>(model: &Model, what: &str, ob: &Bound<'py, PyAny>) -> PyResult<Arg<'py>> {
+    if let Some(r) = fast_jvec(model, what, ob) {
+        return r.map(Arg::One);
+    }
+    let a = input(what, ob)?;
+    match a.ndim() {
+        1 => jvec(model, what, &a).map(Arg::One),
+        2 => Ok(Arg::Many(a)),
+        _ => Err(value_error(what, format!("expected shape ({n},) or (m, {n}) (one state per row), got {:?}", a.shape(), n = model.dof()))),
+    }
+}
+
+/// The caller's `out=` array: float64, exactly `shape`, C-contiguous, writeable and not shared
+/// with an input (each a `ValueError` naming it). Borrowed for writing until the guard drops.
+pub fn out_array<'py>(what: &str, ob: &Bound<'py, PyAny>, shape: &[usize]) -> PyResult<PyReadwriteArrayDyn<'py, f64>> {
+    let Ok(a) = ob.cast::<PyArrayDyn<f64>>() else {
+        return Err(value_error(what, format!("expected a float64 array of shape {}, got {}", shape_str(shape), describe(ob))));
+    };
+    if a.shape() != shape {
+        return Err(value_error(what, format!("expected shape {}, got {}", shape_str(shape), shape_str(a.shape()))));
+    }
+    if !a.is_c_contiguous() {
+        return Err(value_error(what, "expected a C-contiguous array (e.g. numpy.empty(shape)), got a strided view"));
+    }
+    a.try_readwrite().map_err(|e| value_error(what, format!("cannot write into it: {e} (read-only, or the same memory as an input)")))
+}
+
+/// A new array of `shape` copied from the row-major `data` (a single state's result).
+pub fn out_small<'py>(py: Python<'py>, shape: &[usize], data: &[f64]) -> Bound<'py, PyArrayDyn<f64>> {
+    use numpy::ToPyArray;
+    ArrayViewD::from_shape(shape, data).expect("buffer length matches shape").to_pyarray(py)
+}
+
 /// A joint vector (1-D, one finite value per joint).
 pub fn jvec(model: &Model, what: &str, a: &Input<'_>) -> PyResult<JVec> {
     let v = a.as_array();
@@ -52,16 +174,6 @@ pub fn jvec(model: &Model, what: &str, a: &Input<'_>) -> PyResult<JVec> {
         None => model.joint_vector(what, &v.iter().copied().collect::<Vec<_>>()),
     }
     .map_err(model_error)
-}
-
-/// `true` for a batch (2-D) argument, `false` for a single state (1-D); anything else is an
-/// error naming the argument.
-pub fn is_batch(model: &Model, what: &str, a: &Input<'_>) -> PyResult<bool> {
-    match a.ndim() {
-        1 => Ok(false),
-        2 => Ok(true),
-        _ => Err(value_error(what, format!("expected shape ({n},) or (m, {n}) (one state per row), got {:?}", a.shape(), n = model.dof()))),
-    }
 }
 
 /// The 2-D view of a batch argument with `rows` rows of `n` joint values each.
@@ -76,13 +188,21 @@ pub fn batch_view<'a>(model: &Model, what: &str, a: &'a ArrayViewD<'a, f64>, row
     Ok(v)
 }
 
-/// Row `i` of a batch as a validated joint vector; errors name the row.
+/// Row `i` of a batch as a validated joint vector (read in place when the row is contiguous);
+/// errors name the row.
 pub fn row(model: &Model, what: &str, v: &ArrayView2<'_, f64>, i: usize) -> Result<JVec, String> {
-    let mut buf = [0.0; MAX_DOF];
-    for (b, x) in buf.iter_mut().zip(v.index_axis(Axis(0), i).iter()) {
-        *b = *x;
+    let r = v.index_axis(Axis(0), i);
+    match r.as_slice() {
+        Some(s) => model.joint_vector(what, s),
+        None => {
+            let mut buf = [0.0; MAX_DOF];
+            for (b, x) in buf.iter_mut().zip(r.iter()) {
+                *b = *x;
+            }
+            model.joint_vector(what, &buf[..model.dof()])
+        }
     }
-    model.joint_vector(what, &buf[..model.dof()]).map_err(|e| format!("row {i}: {e}"))
+    .map_err(|e| format!("row {i}: {e}"))
 }
 
 /// A 3-vector.

@@ -3,19 +3,19 @@
 //! row); a batch runs with the GIL released, in parallel over the rows (rayon).
 
 use crate::convert::{
-    batch_view, fill_mat, fill_pose, is_batch, jvec, model_error, out_buf, out_jvec, out_mat, row, value_error, DynamicsError, Input,
-    RobotFileError,
+    batch_view, fill_mat, fill_pose, joint_arg, model_error, out_array, out_buf, out_jvec, out_mat, out_small, read_jvec, row, value_error,
+    Arg, DynamicsError, Input, RobotFileError,
 };
 use numpy::ndarray::ArrayView2;
-use numpy::{PyArray1, PyArrayDyn};
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyTuple};
 use rayon::prelude::*;
 use sroc::dynamics::{coriolis_torque, crba, forward_dynamics, gravity_torque, nonlinear_effects, rnea};
 use sroc::kinematics::{forward_kinematics, jacobian, Expressed, Point};
 use sroc::model::{FrameId, JointKind, LostDirection, Measure, SingularityType};
 use sroc::singularity::{classify, measures, region_state};
-use sroc::{JVec, Model};
+use sroc::{JVec, Model, MAX_DOF};
 use std::sync::Arc;
 
 /// Loads a robot by built-in name, shipped robot-file name or file, its chain cut at `base` /
@@ -75,59 +75,143 @@ fn frame_point(model: &Model, frame: Option<&Bound<'_, PyAny>>) -> PyResult<Poin
     Ok(Point::origin(model.link_frame(k).map_err(model_error)?))
 }
 
+/// Rows per parallel task of a batch (a few tens of microseconds of work).
+const BLOCK: usize = 128;
+
+/// What a state function computes per state: from the joint-space inputs `x` into one or two
+/// row-major result blocks (the second empty when there is one result).
+type Kernel<'a> = dyn Fn(&[JVec; 3], &mut [f64], &mut [f64]) -> Result<(), Failure> + Sync + 'a;
+
 impl Robot {
     pub fn new(model: Model) -> Self {
         Robot { model: Arc::new(model) }
     }
 
-    /// Evaluates `f` at one state or over a batch (GIL released, rows in parallel). `args` are
-    /// the joint-space inputs (name, array), `shape` the shape of one result.
-    fn eval<'py, F>(&self, py: Python<'py>, args: &[(&str, &Input<'py>)], shape: &[usize], f: F) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
-    where
-        F: Fn(&[JVec; 3], &mut [f64]) -> Result<(), Failure> + Sync,
-    {
+    /// Evaluates `f` at one state or over a batch. `args` are the joint-space inputs (name,
+    /// object), `shapes` the shape of each result for one state (one or two), `outs` the
+    /// caller's `out=` arrays (name, object) if any. A single state reads its inputs by the
+    /// fast path and copies its results out of a stack buffer; a batch borrows its inputs,
+    /// allocates each result once (or writes into `out=`), and fills it with the GIL released,
+    /// blocks of rows in parallel.
+    fn eval<'py>(
+        &self,
+        py: Python<'py>,
+        args: &[(&str, &Bound<'py, PyAny>)],
+        shapes: &[&[usize]],
+        outs: [Option<(&str, &Bound<'py, PyAny>)>; 2],
+        f: &Kernel<'_>,
+    ) -> PyResult<[Option<Bound<'py, PyAny>>; 2]> {
         let m = &*self.model;
-        let stride: usize = shape.iter().product();
-        let batch = is_batch(m, args[0].0, args[0].1)?;
-        for (what, a) in &args[1..] {
-            if is_batch(m, what, a)? != batch {
+        let size = |k: usize| shapes.get(k).map_or(0, |s| s.iter().product::<usize>());
+        let (s0, s1) = (size(0), size(1));
+        let mut one = [JVec::zeros(); 3];
+        let mut many: [Option<Input<'py>>; 3] = [None, None, None];
+        for (k, (what, ob)) in args.iter().enumerate() {
+            match joint_arg(m, what, ob)? {
+                Arg::One(v) => one[k] = v,
+                Arg::Many(a) => many[k] = Some(a),
+            }
+            if many[k].is_some() != many[0].is_some() {
                 return Err(value_error(what, format!("expected the same number of dimensions as {}", args[0].0)));
             }
         }
-        if !batch {
-            let mut x = [JVec::zeros(); 3];
-            for (k, (what, a)) in args.iter().enumerate() {
-                x[k] = jvec(m, what, a)?;
+        let mut results: [Option<Bound<'py, PyAny>>; 2] = [None, None];
+        let Some(first) = &many[0] else {
+            let mut b0 = [0.0; MAX_DOF * MAX_DOF];
+            let mut b1 = [0.0; 6 * MAX_DOF];
+            f(&one, &mut b0[..s0], &mut b1[..s1]).map_err(Failure::err)?;
+            for (k, data) in [&b0[..s0], &b1[..s1]].into_iter().enumerate().take(shapes.len()) {
+                results[k] = Some(match outs[k] {
+                    Some((what, ob)) => {
+                        out_array(what, ob, shapes[k])?.as_slice_mut().expect("C-contiguous").copy_from_slice(data);
+                        ob.clone()
+                    }
+                    None => out_small(py, shapes[k], data).into_any(),
+                });
             }
-            let mut out = vec![0.0; stride];
-            f(&x, &mut out).map_err(Failure::err)?;
-            return Ok(out_buf(py, shape, out));
-        }
-        let dyn_views: Vec<_> = args.iter().map(|(_, a)| a.as_array()).collect();
-        let rows = dyn_views[0].shape()[0];
+            return Ok(results);
+        };
+        let rows = first.shape()[0];
+        let dyn_views: Vec<_> = many.iter().flatten().map(|a| a.as_array()).collect();
         let mut views: Vec<ArrayView2<'_, f64>> = Vec::with_capacity(args.len());
         for (k, v) in dyn_views.iter().enumerate() {
             views.push(batch_view(m, args[k].0, v, (k > 0).then_some(rows))?);
         }
         let names: Vec<&str> = args.iter().map(|a| a.0).collect();
-        let mut out = vec![0.0; rows * stride];
-        let result = py.detach(|| {
-            out.par_chunks_mut(stride.max(1)).enumerate().with_min_len(64).try_for_each(|(i, chunk)| {
-                let mut x = [JVec::zeros(); 3];
-                for (k, v) in views.iter().enumerate() {
-                    x[k] = row(m, names[k], v, i).map_err(Failure::Input)?;
+        let mut guards = Vec::with_capacity(2);
+        for (k, shape) in shapes.iter().enumerate() {
+            let mut full = vec![rows];
+            full.extend_from_slice(shape);
+            let guard = match outs[k] {
+                Some((what, ob)) => out_array(what, ob, &full)?,
+                None => {
+                    let a = PyArrayDyn::<f64>::zeros(py, full, false);
+                    results[k] = Some(a.clone().into_any());
+                    a.try_readwrite().expect("a new array is writeable")
                 }
-                f(&x, chunk).map_err(|e| match e {
-                    Failure::Dynamics(s) => Failure::Dynamics(format!("row {i}: {s}")),
-                    other => other,
-                })
-            })
-        });
-        result.map_err(Failure::err)?;
-        let mut full = vec![rows];
-        full.extend_from_slice(shape);
-        Ok(out_buf(py, &full, out))
+            };
+            if let Some((_, ob)) = outs[k] {
+                results[k] = Some(ob.clone());
+            }
+            guards.push(guard);
+        }
+        let mut slices = guards.iter_mut().map(|g| g.as_slice_mut().expect("C-contiguous"));
+        let o0 = slices.next().expect("one result at least");
+        let o1 = slices.next().unwrap_or_default();
+        py.detach(|| fill(m, &names, &views, rows, (s0, o0), (s1, o1), f)).map_err(Failure::err)?;
+        Ok(results)
     }
+
+    /// [`Robot::eval`] of a function with one result.
+    fn eval1<'py>(
+        &self,
+        py: Python<'py>,
+        args: &[(&str, &Bound<'py, PyAny>)],
+        shape: &[usize],
+        out: Option<&Bound<'py, PyAny>>,
+        f: impl Fn(&[JVec; 3], &mut [f64]) -> Result<(), Failure> + Sync,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let [r, _] = self.eval(py, args, &[shape], [out.map(|o| ("out", o)), None], &|x, o, _| f(x, o))?;
+        Ok(r.expect("one result"))
+    }
+}
+
+/// Fills the batch results: `rows` states, blocks of [`BLOCK`] rows in parallel.
+fn fill(
+    m: &Model,
+    names: &[&str],
+    views: &[ArrayView2<'_, f64>],
+    rows: usize,
+    (s0, mut o0): (usize, &mut [f64]),
+    (s1, mut o1): (usize, &mut [f64]),
+    f: &Kernel<'_>,
+) -> Result<(), Failure> {
+    let block = |start: usize, count: usize, o0: &mut [f64], o1: &mut [f64]| -> Result<(), Failure> {
+        let mut x = [JVec::zeros(); 3];
+        for i in 0..count {
+            let r = start + i;
+            for (k, v) in views.iter().enumerate() {
+                x[k] = row(m, names[k], v, r).map_err(Failure::Input)?;
+            }
+            f(&x, &mut o0[i * s0..(i + 1) * s0], &mut o1[i * s1..(i + 1) * s1]).map_err(|e| match e {
+                Failure::Dynamics(s) => Failure::Dynamics(format!("row {r}: {s}")),
+                other => other,
+            })?;
+        }
+        Ok(())
+    };
+    if rows <= BLOCK {
+        return block(0, rows, o0, o1);
+    }
+    let mut blocks = Vec::with_capacity(rows.div_ceil(BLOCK));
+    for start in (0..rows).step_by(BLOCK) {
+        let count = BLOCK.min(rows - start);
+        let (h0, t0) = std::mem::take(&mut o0).split_at_mut(count * s0);
+        let (h1, t1) = std::mem::take(&mut o1).split_at_mut(count * s1);
+        (o0, o1) = (t0, t1);
+        blocks.push((start, count, h0, h1));
+    }
+    blocks.into_par_iter().try_for_each(|(start, count, h0, h1)| block(start, count, h0, h1))
 }
 
 #[pymethods]
@@ -226,12 +310,20 @@ impl Robot {
         self.model.singularities().iter().map(SingularityDecl::from).collect()
     }
 
-    /// Pose ``[[R, p], [0, 0, 0, 1]]`` (4×4, base frame) of the control point, or of ``frame``.
-    #[pyo3(signature = (q, frame=None))]
-    fn fk<'py>(&self, py: Python<'py>, q: Input<'py>, frame: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    /// Pose ``[[R, p], [0, 0, 0, 1]]`` (4×4, base frame) of the control point, or of ``frame``;
+    /// ``(m, 4, 4)`` for a batch. ``out``: an array of the result's shape to write into (float64,
+    /// C-contiguous), returned.
+    #[pyo3(signature = (q, frame=None, *, out=None))]
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: Option<&Bound<'py, PyAny>>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let m = &*self.model;
         let pt = frame_point(m, frame)?;
-        self.eval(py, &[("q", &q)], &[4, 4], |x, out| {
+        self.eval1(py, &[("q", q)], &[4, 4], out, |x, out| {
             let (r, p) = forward_kinematics(m, &x[0]).point_frame(m, &pt);
             fill_pose(&r, &p, out);
             Ok(())
@@ -239,87 +331,157 @@ impl Robot {
     }
 
     /// Geometric Jacobian (6×n, rows ``[v; ω]``) of the control point, or of ``frame``'s origin,
-    /// in the base frame (``local=True``: in the point's own frame).
-    #[pyo3(signature = (q, frame=None, local=false))]
+    /// in the base frame (``local=True``: in the point's own frame); ``(m, 6, n)`` for a batch.
+    /// ``out``: as for ``fk``.
+    #[pyo3(signature = (q, frame=None, local=false, *, out=None))]
     fn jacobian<'py>(
         &self,
         py: Python<'py>,
-        q: Input<'py>,
+        q: &Bound<'py, PyAny>,
         frame: Option<&Bound<'py, PyAny>>,
         local: bool,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let m = &*self.model;
         let n = m.dof();
         let pt = frame_point(m, frame)?;
         let ex = if local { Expressed::Local } else { Expressed::Base };
-        self.eval(py, &[("q", &q)], &[6, n], |x, out| {
+        self.eval1(py, &[("q", q)], &[6, n], out, |x, out| {
             let j = jacobian(m, &forward_kinematics(m, &x[0]), &pt, ex);
             fill_mat(&j, 6, n, out);
             Ok(())
         })
     }
 
-    /// Joint-space inertia ``A(q)`` (n×n, armature included).
-    fn mass_matrix<'py>(&self, py: Python<'py>, q: Input<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    /// ``(fk(q, frame), jacobian(q, frame, local))`` from one forward-kinematics pass per state:
+    /// ``(4×4, 6×n)``, or ``((m, 4, 4), (m, 6, n))`` for a batch (GIL released, rows in
+    /// parallel, each result allocated once). Equal to the separate calls bit for bit.
+    /// ``out``: a tuple ``(T, J)`` of arrays of the results' shapes to write into, returned.
+    #[pyo3(signature = (q, frame=None, local=false, *, out=None))]
+    fn fk_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: Option<&Bound<'py, PyAny>>,
+        local: bool,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let m = &*self.model;
         let n = m.dof();
-        self.eval(py, &[("q", &q)], &[n, n], |x, out| {
+        let pt = frame_point(m, frame)?;
+        let ex = if local { Expressed::Local } else { Expressed::Base };
+        let pair = match out {
+            None => None,
+            Some(o) => {
+                let t = o.cast::<PyTuple>().ok().filter(|t| t.len() == 2).ok_or_else(|| {
+                    value_error("out", format!("expected a tuple (T, J) of two float64 arrays, got {}", crate::convert::describe(o)))
+                })?;
+                Some((t.get_item(0)?, t.get_item(1)?))
+            }
+        };
+        let outs = match &pair {
+            None => [None, None],
+            Some((t, j)) => [Some(("out[0]", t)), Some(("out[1]", j))],
+        };
+        let [t, j] = self.eval(py, &[("q", q)], &[&[4, 4], &[6, n]], outs, &|x, t, j| {
+            let kin = forward_kinematics(m, &x[0]);
+            let (r, p) = kin.point_frame(m, &pt);
+            fill_pose(&r, &p, t);
+            fill_mat(&jacobian(m, &kin, &pt, ex), 6, n, j);
+            Ok(())
+        })?;
+        Ok((t.expect("two results"), j.expect("two results")))
+    }
+
+    /// Joint-space inertia ``A(q)`` (n×n, armature included). ``out``: as for ``fk``.
+    #[pyo3(signature = (q, *, out=None))]
+    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyAny>> {
+        let m = &*self.model;
+        let n = m.dof();
+        self.eval1(py, &[("q", q)], &[n, n], out, |x, out| {
             fill_mat(&crba(m, &x[0]), n, n, out);
             Ok(())
         })
     }
 
-    /// Gravity torque ``g(q)`` (n).
-    fn gravity<'py>(&self, py: Python<'py>, q: Input<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    /// Gravity torque ``g(q)`` (n). ``out``: as for ``fk``.
+    #[pyo3(signature = (q, *, out=None))]
+    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyAny>> {
         let m = &*self.model;
         let n = m.dof();
-        self.eval(py, &[("q", &q)], &[n], |x, out| {
+        self.eval1(py, &[("q", q)], &[n], out, |x, out| {
             out.copy_from_slice(&gravity_torque(m, &x[0]).as_slice()[..n]);
             Ok(())
         })
     }
 
-    /// Coriolis and centrifugal torque ``b(q, q̇)`` (n).
-    fn coriolis<'py>(&self, py: Python<'py>, q: Input<'py>, qd: Input<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    /// Coriolis and centrifugal torque ``b(q, q̇)`` (n). ``out``: as for ``fk``.
+    #[pyo3(signature = (q, qd, *, out=None))]
+    fn coriolis<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let m = &*self.model;
         let n = m.dof();
-        self.eval(py, &[("q", &q), ("qd", &qd)], &[n], |x, out| {
+        self.eval1(py, &[("q", q), ("qd", qd)], &[n], out, |x, out| {
             out.copy_from_slice(&coriolis_torque(m, &x[0], &x[1]).as_slice()[..n]);
             Ok(())
         })
     }
 
-    /// ``b(q, q̇) + g(q)`` (n).
-    fn nonlinear_effects<'py>(&self, py: Python<'py>, q: Input<'py>, qd: Input<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    /// ``b(q, q̇) + g(q)`` (n). ``out``: as for ``fk``.
+    #[pyo3(signature = (q, qd, *, out=None))]
+    fn nonlinear_effects<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let m = &*self.model;
         let n = m.dof();
-        self.eval(py, &[("q", &q), ("qd", &qd)], &[n], |x, out| {
+        self.eval1(py, &[("q", q), ("qd", qd)], &[n], out, |x, out| {
             out.copy_from_slice(&nonlinear_effects(m, &x[0], &x[1]).as_slice()[..n]);
             Ok(())
         })
     }
 
-    /// Inverse dynamics ``τ = A(q) q̈ + b(q, q̇) + g(q)`` (n; friction not included).
-    fn rnea<'py>(&self, py: Python<'py>, q: Input<'py>, qd: Input<'py>, qdd: Input<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    /// Inverse dynamics ``τ = A(q) q̈ + b(q, q̇) + g(q)`` (n; friction not included). ``out``: as
+    /// for ``fk``.
+    #[pyo3(signature = (q, qd, qdd, *, out=None))]
+    fn rnea<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let m = &*self.model;
         let n = m.dof();
-        self.eval(py, &[("q", &q), ("qd", &qd), ("qdd", &qdd)], &[n], |x, out| {
+        self.eval1(py, &[("q", q), ("qd", qd), ("qdd", qdd)], &[n], out, |x, out| {
             out.copy_from_slice(&rnea(m, &x[0], &x[1], &x[2]).as_slice()[..n]);
             Ok(())
         })
     }
 
-    /// Forward dynamics ``q̈ = A⁻¹(τ − b − g − B q̇)`` (n; viscous friction included).
+    /// Forward dynamics ``q̈ = A⁻¹(τ − b − g − B q̇)`` (n; viscous friction included). ``out``:
+    /// as for ``fk``.
+    #[pyo3(signature = (q, qd, tau, *, out=None))]
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
-        q: Input<'py>,
-        qd: Input<'py>,
-        tau: Input<'py>,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let m = &*self.model;
         let n = m.dof();
-        self.eval(py, &[("q", &q), ("qd", &qd), ("tau", &tau)], &[n], |x, out| {
+        self.eval1(py, &[("q", q), ("qd", qd), ("tau", tau)], &[n], out, |x, out| {
             let a = forward_dynamics(m, &x[0], &x[1], &x[2]).map_err(|e| Failure::Dynamics(e.to_string()))?;
             out.copy_from_slice(&a.as_slice()[..n]);
             Ok(())
@@ -327,9 +489,9 @@ impl Robot {
     }
 
     /// Generic singularity measures of the task Jacobian at one configuration.
-    fn measures(&self, py: Python<'_>, q: Input<'_>) -> PyResult<Measures> {
+    fn measures(&self, py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<Measures> {
         let m = &*self.model;
-        let q = jvec(m, "q", &q)?;
+        let q = read_jvec(m, "q", q)?;
         let ms = measures(m, &forward_kinematics(m, &q));
         let (t, n) = (ms.task.m, m.dof());
         let names = ["vx", "vy", "vz", "wx", "wy", "wz"];
@@ -350,13 +512,13 @@ impl Robot {
     /// task directions and null motions at singular-value tolerance ``tol``, and each declared
     /// singularity's value, region, lost direction and (when it holds exactly) numerical type.
     #[pyo3(signature = (q, tol=1e-6))]
-    fn singularities(&self, py: Python<'_>, q: Input<'_>, tol: f64) -> PyResult<Singularities> {
+    fn singularities(&self, py: Python<'_>, q: &Bound<'_, PyAny>, tol: f64) -> PyResult<Singularities> {
         let m = &*self.model;
         let n = m.dof();
         if !(tol.is_finite() && tol > 0.0) {
             return Err(value_error("tol", format!("expected a finite positive singular-value tolerance, got {tol}")));
         }
-        let q = jvec(m, "q", &q)?;
+        let q = read_jvec(m, "q", q)?;
         let kin = forward_kinematics(m, &q);
         let ms = measures(m, &kin);
         let st = region_state(m, &kin);

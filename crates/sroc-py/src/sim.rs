@@ -4,7 +4,7 @@
 //! same per-tick records and `summary.json` fields as `sroc simulate`.
 
 use crate::control::{Controller, Diagnostics, TaskReference};
-use crate::convert::{jvec, out_buf, out_jvec, value_error, Input, ScenarioError};
+use crate::convert::{out_buf, out_jvec, read_jvec, value_error, ScenarioError};
 use crate::robot::Robot;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -329,25 +329,25 @@ impl Recorder {
     fn add(
         &self,
         t: f64,
-        q: Input<'_>,
-        qd: Input<'_>,
-        tau: Input<'_>,
+        q: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
+        tau: &Bound<'_, PyAny>,
         reference: PyRef<'_, TaskReference>,
         diagnostics: PyRef<'_, Diagnostics>,
-        qdd: Option<Input<'_>>,
+        qdd: Option<&Bound<'_, PyAny>>,
         saturated: bool,
     ) -> PyResult<()> {
         let mut st = self.inner.lock().expect("not poisoned");
         let st = &mut *st;
         let (model, plant) = (&st.sim.model, &st.sim.plant.model);
-        let (q, qd, tau) = (jvec(plant, "q", &q)?, jvec(plant, "qd", &qd)?, jvec(plant, "tau", &tau)?);
+        let (q, qd, tau) = (read_jvec(plant, "q", q)?, read_jvec(plant, "qd", qd)?, read_jvec(plant, "tau", tau)?);
         let cp = Point::control_point(model);
         let kin = forward_kinematics(plant, &q);
         let (r, p) = kin.point_frame(plant, &cp);
         let (active, in_region) = sroc_sim::run::regions(model, &kin);
         let (linear_accel, angular_accel) = match qdd {
             Some(a) => {
-                let a = jvec(plant, "qdd", &a)?;
+                let a = read_jvec(plant, "qdd", a)?;
                 let x = jacobian(plant, &kin, &cp, Expressed::Base) * a + bias_acceleration(plant, &kin, &qd, &cp);
                 (x.fixed_rows::<3>(0).norm(), x.fixed_rows::<3>(3).norm())
             }
