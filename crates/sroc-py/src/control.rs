@@ -6,7 +6,7 @@
 //! options, ranges and defaults; [`controller_options`] reads the defaults back from them for the
 //! generated help.
 
-use crate::convert::{out_array, out_jvec, read_jvec, rotation as rotation_matrix, value_error, vec3, vec6, Input, OptionsError};
+use crate::convert::{out_array, out_jvec, read_jvec, rotation as rotation_matrix, value_error, vec3, vec6, OptionsError};
 use crate::robot::Robot;
 use numpy::{PyArray1, PyArrayDyn};
 use pyo3::prelude::*;
@@ -495,12 +495,12 @@ impl Preview {
     /// ``Preview(horizon, position, rotation)``: the desired position (3,) and rotation (3×3)
     /// ``horizon`` seconds ahead.
     #[new]
-    fn new(horizon: f64, position: Input<'_>, rotation: Input<'_>) -> PyResult<Self> {
+    fn new(horizon: f64, position: &Bound<'_, PyAny>, rotation: &Bound<'_, PyAny>) -> PyResult<Self> {
         if !(horizon.is_finite() && horizon >= 0.0) {
             return Err(value_error("horizon", format!("expected a finite time ≥ 0 s, got {horizon}")));
         }
         Ok(Preview {
-            p: control::Preview { horizon, position: vec3("position", &position)?, rotation: rotation_matrix("rotation", &rotation)? },
+            p: control::Preview { horizon, position: vec3("position", position)?, rotation: rotation_matrix("rotation", rotation)? },
         })
     }
     /// Horizon (s).
@@ -539,26 +539,26 @@ impl TaskReference {
     #[new]
     #[pyo3(signature = (position, rotation, velocity=None, acceleration=None, preview=None))]
     fn new(
-        position: Input<'_>,
-        rotation: Input<'_>,
-        velocity: Option<Input<'_>>,
-        acceleration: Option<Input<'_>>,
+        position: &Bound<'_, PyAny>,
+        rotation: &Bound<'_, PyAny>,
+        velocity: Option<&Bound<'_, PyAny>>,
+        acceleration: Option<&Bound<'_, PyAny>>,
         preview: Option<PyRef<'_, Preview>>,
     ) -> PyResult<Self> {
-        let r = rotation_matrix("rotation", &rotation)?;
-        reference(vec3("position", &position)?, r, velocity, acceleration, preview)
+        let r = rotation_matrix("rotation", rotation)?;
+        reference(vec3("position", position)?, r, velocity, acceleration, preview)
     }
 
     /// From a 4×4 homogeneous pose ``[[R, p], [0, 0, 0, 1]]``.
     #[staticmethod]
     #[pyo3(signature = (pose, velocity=None, acceleration=None, preview=None))]
     fn from_pose(
-        pose: Input<'_>,
-        velocity: Option<Input<'_>>,
-        acceleration: Option<Input<'_>>,
+        pose: &Bound<'_, PyAny>,
+        velocity: Option<&Bound<'_, PyAny>>,
+        acceleration: Option<&Bound<'_, PyAny>>,
         preview: Option<PyRef<'_, Preview>>,
     ) -> PyResult<Self> {
-        let (p, r) = crate::convert::pose("pose", &pose)?;
+        let (p, r) = crate::convert::pose("pose", pose)?;
         reference(p, r, velocity, acceleration, preview)
     }
 
@@ -620,16 +620,16 @@ impl TaskReference {
 fn reference(
     position: Vec3,
     rotation: Mat3,
-    velocity: Option<Input<'_>>,
-    acceleration: Option<Input<'_>>,
+    velocity: Option<&Bound<'_, PyAny>>,
+    acceleration: Option<&Bound<'_, PyAny>>,
     preview: Option<PyRef<'_, Preview>>,
 ) -> PyResult<TaskReference> {
     let twist = match velocity {
-        Some(v) => vec6("velocity", &v)?,
+        Some(v) => vec6("velocity", v)?,
         None => Vec6::zeros(),
     };
     let accel = match acceleration {
-        Some(a) => vec6("acceleration", &a)?,
+        Some(a) => vec6("acceleration", a)?,
         None => Vec6::zeros(),
     };
     Ok(TaskReference { r: control::TaskReference { position, rotation, twist, accel, preview: preview.map(|p| p.p) } })

@@ -12,7 +12,7 @@
 
 use numpy::ndarray::{ArrayView2, ArrayViewD, Axis, Ix2};
 use numpy::{
-    AllowTypeChange, IntoPyArray, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyReadwriteArrayDyn, PyUntypedArray,
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyReadwriteArrayDyn, PyUntypedArray,
     PyUntypedArrayMethods,
 };
 use pyo3::create_exception;
@@ -205,24 +205,50 @@ pub fn row(model: &Model, what: &str, v: &ArrayView2<'_, f64>, i: usize) -> Resu
     .map_err(|e| format!("row {i}: {e}"))
 }
 
-/// A 3-vector.
-pub fn vec3(what: &str, a: &Input<'_>) -> PyResult<Vec3> {
-    let v = a.as_array();
-    if v.shape() != [3] {
-        return Err(value_error(what, format!("expected shape (3,), got {:?}", v.shape())));
+/// A small fixed-shape argument (`(3,)`, `(6,)`, `(3, 3)`, `(4, 4)`) row-major: a float64
+/// array of that shape is read element by element, anything else through [`input`]. `Err`
+/// carries the shape it had instead, for the caller's message.
+fn small(what: &str, ob: &Bound<'_, PyAny>, shape: &[usize]) -> PyResult<Result<[f64; 16], Vec<usize>>> {
+    let mut buf = [0.0; 16];
+    if let Ok(a) = ob.cast::<PyArray1<f64>>() {
+        if a.shape() == shape {
+            for (i, b) in buf[..shape[0]].iter_mut().enumerate() {
+                *b = a.get_owned(i).expect("in bounds");
+            }
+            return Ok(Ok(buf));
+        }
+    } else if let Ok(a) = ob.cast::<PyArray2<f64>>() {
+        if a.shape() == shape {
+            let c = shape[1];
+            for (k, b) in buf[..shape[0] * c].iter_mut().enumerate() {
+                *b = a.get_owned([k / c, k % c]).expect("in bounds");
+            }
+            return Ok(Ok(buf));
+        }
     }
-    let out = Vec3::from_iterator(v.iter().copied());
+    let a = input(what, ob)?;
+    let v = a.as_array();
+    if v.shape() != shape {
+        return Ok(Err(v.shape().to_vec()));
+    }
+    for (b, x) in buf.iter_mut().zip(v.iter()) {
+        *b = *x;
+    }
+    Ok(Ok(buf))
+}
+
+/// A 3-vector.
+pub fn vec3(what: &str, a: &Bound<'_, PyAny>) -> PyResult<Vec3> {
+    let v = small(what, a, &[3])?.map_err(|s| value_error(what, format!("expected shape (3,), got {s:?}")))?;
+    let out = Vec3::from_column_slice(&v[..3]);
     finite(what, out.as_slice())?;
     Ok(out)
 }
 
 /// A 6-vector `[linear; angular]`.
-pub fn vec6(what: &str, a: &Input<'_>) -> PyResult<sroc::spatial::Vec6> {
-    let v = a.as_array();
-    if v.shape() != [6] {
-        return Err(value_error(what, format!("expected shape (6,) [vx vy vz wx wy wz], got {:?}", v.shape())));
-    }
-    let out = sroc::spatial::Vec6::from_iterator(v.iter().copied());
+pub fn vec6(what: &str, a: &Bound<'_, PyAny>) -> PyResult<sroc::spatial::Vec6> {
+    let v = small(what, a, &[6])?.map_err(|s| value_error(what, format!("expected shape (6,) [vx vy vz wx wy wz], got {s:?}")))?;
+    let out = sroc::spatial::Vec6::from_column_slice(&v[..6]);
     finite(what, out.as_slice())?;
     Ok(out)
 }
@@ -235,12 +261,9 @@ fn finite(what: &str, v: &[f64]) -> PyResult<()> {
 }
 
 /// A rotation matrix (3×3, orthonormal with determinant +1 to 1e-6).
-pub fn rotation(what: &str, a: &Input<'_>) -> PyResult<Mat3> {
-    let v = a.as_array();
-    if v.shape() != [3, 3] {
-        return Err(value_error(what, format!("expected a 3×3 rotation matrix, got shape {:?}", v.shape())));
-    }
-    let r = Mat3::from_fn(|i, j| v[[i, j]]);
+pub fn rotation(what: &str, a: &Bound<'_, PyAny>) -> PyResult<Mat3> {
+    let v = small(what, a, &[3, 3])?.map_err(|s| value_error(what, format!("expected a 3×3 rotation matrix, got shape {s:?}")))?;
+    let r = Mat3::from_row_slice(&v[..9]);
     finite(what, r.transpose().as_slice())?;
     let err = (r.transpose() * r - Mat3::identity()).amax();
     if !(err < 1e-6 && r.determinant() > 0.0) {
@@ -250,15 +273,13 @@ pub fn rotation(what: &str, a: &Input<'_>) -> PyResult<Mat3> {
 }
 
 /// A 4×4 homogeneous pose `[[R, p], [0, 0, 0, 1]]`.
-pub fn pose(what: &str, a: &Input<'_>) -> PyResult<(Vec3, Mat3)> {
-    let v = a.as_array();
-    if v.shape() != [4, 4] {
-        return Err(value_error(what, format!("expected a 4×4 homogeneous transform, got shape {:?}", v.shape())));
-    }
-    let p = Vec3::new(v[[0, 3]], v[[1, 3]], v[[2, 3]]);
+pub fn pose(what: &str, a: &Bound<'_, PyAny>) -> PyResult<(Vec3, Mat3)> {
+    let v = small(what, a, &[4, 4])?.map_err(|s| value_error(what, format!("expected a 4×4 homogeneous transform, got shape {s:?}")))?;
+    let at = |i: usize, j: usize| v[4 * i + j];
+    let p = Vec3::new(at(0, 3), at(1, 3), at(2, 3));
     finite(what, p.as_slice())?;
-    let r = Mat3::from_fn(|i, j| v[[i, j]]);
-    let bottom = [v[[3, 0]], v[[3, 1]], v[[3, 2]], v[[3, 3]]];
+    let r = Mat3::from_fn(at);
+    let bottom = [at(3, 0), at(3, 1), at(3, 2), at(3, 3)];
     if bottom != [0.0, 0.0, 0.0, 1.0] {
         return Err(value_error(what, format!("expected the last row [0, 0, 0, 1], got {bottom:?}")));
     }

@@ -218,3 +218,27 @@ def test_recorder_and_singularities_take_any_array_like():
     assert np.array_equal(r.singularities(q).singular_values, r.singularities(np.array(q)).singular_values)
     assert np.array_equal(r.measures(tuple(q)).task_jacobian, r.jacobian(np.array(q)))
     assert np.array_equal(sroc.TaskReference.hold(r, q).pose, r.fk(q))
+
+
+def test_task_reference_reads_any_array_like_the_same():
+    r = sroc.Robot.load("puma560")
+    T = r.fk(np.array([0.3, -0.5, 0.4, 0.7, 1.1, -0.4]))
+    p, R, v = T[:3, 3], T[:3, :3], np.array([0.02, 0.01, 0.0, 0.1, 0.0, 0.0])
+    want = sroc.TaskReference(p.copy(), R.copy(), velocity=v, acceleration=v * 2)
+    for args in [(p, R), (list(p), R.tolist()), (tuple(p), np.asfortranarray(R)), (p.astype(np.float32).astype(float), R.T.copy().T)]:
+        got = sroc.TaskReference(*args, velocity=list(v), acceleration=v * 2)
+        assert np.array_equal(got.pose, want.pose) and np.array_equal(got.velocity, want.velocity)
+        assert np.array_equal(got.acceleration, want.acceleration)
+    assert np.array_equal(sroc.TaskReference.from_pose(np.asfortranarray(T)).pose, T)
+    assert np.array_equal(sroc.TaskReference.from_pose(T.tolist()).pose, T)
+    assert np.array_equal(sroc.Preview(0.2, p, R).rotation, R)
+    with pytest.raises(ValueError, match=r"position: expected shape \(3,\), got \[4\]"):
+        sroc.TaskReference(np.zeros(4), R)
+    with pytest.raises(ValueError, match=r"rotation: expected a 3×3 rotation matrix, got shape \[4, 4\]"):
+        sroc.TaskReference(p, T)
+    with pytest.raises(ValueError, match=r"acceleration: expected shape \(6,\).*got \[2, 3\]"):
+        sroc.TaskReference(p, R, acceleration=np.zeros((2, 3)))
+    with pytest.raises(ValueError, match=r"velocity: entry 2: expected a finite number"):
+        sroc.TaskReference(p, R, velocity=[0, 0, np.nan, 0, 0, 0])
+    with pytest.raises(ValueError, match=r"pose: expected the last row"):
+        sroc.TaskReference.from_pose(np.ones((4, 4)))
