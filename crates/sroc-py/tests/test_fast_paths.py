@@ -225,7 +225,7 @@ def test_task_reference_reads_any_array_like_the_same():
     T = r.fk(np.array([0.3, -0.5, 0.4, 0.7, 1.1, -0.4]))
     p, R, v = T[:3, 3], T[:3, :3], np.array([0.02, 0.01, 0.0, 0.1, 0.0, 0.0])
     want = sroc.TaskReference(p.copy(), R.copy(), velocity=v, acceleration=v * 2)
-    for args in [(p, R), (list(p), R.tolist()), (tuple(p), np.asfortranarray(R)), (p.astype(np.float32).astype(float), R.T.copy().T)]:
+    for args in [(p, R), (list(p), R.tolist()), (tuple(p), np.asfortranarray(R)), (p[None, :][0], R.T.copy().T), (np.repeat(p, 2)[::2], R)]:
         got = sroc.TaskReference(*args, velocity=list(v), acceleration=v * 2)
         assert np.array_equal(got.pose, want.pose) and np.array_equal(got.velocity, want.velocity)
         assert np.array_equal(got.acceleration, want.acceleration)
