@@ -308,7 +308,8 @@ pub fn controller_options(name: &str) -> PyResult<Vec<(&'static str, String, &'s
 /// ``sroc.OscDls``, … do the same with their name fixed and list their options in ``help()``.
 ///
 /// ``tick(q, qd, reference)`` returns ``(command, diagnostics)``: joint torques (N·m) or, for the
-/// velocity-level controllers, joint velocities (rad/s), and a ``Diagnostics``. A controller
+/// velocity-level controllers, joint velocities (rad/s), and a ``Diagnostics``;
+/// ``tick_command(q, qd, reference, out=None)`` only the command (the leanest call). A controller
 /// keeps the state the algorithm needs between ticks (turning sense, committed escape branch);
 /// ``reset()`` forgets it.
 #[pyclass(module = "sroc", subclass, frozen)]
