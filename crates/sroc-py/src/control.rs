@@ -6,7 +6,7 @@
 //! options, ranges and defaults; [`controller_options`] reads the defaults back from them for the
 //! generated help.
 
-use crate::convert::{out_array, out_jvec, read_jvec, rotation as rotation_matrix, value_error, vec3, vec6, OptionsError};
+use crate::convert::{out_jvec, read_jvec, rotation as rotation_matrix, value_error, vec3, vec6, OptionsError};
 use crate::robot::Robot;
 use numpy::{PyArray1, PyArrayDyn};
 use pyo3::prelude::*;
@@ -309,7 +309,7 @@ pub fn controller_options(name: &str) -> PyResult<Vec<(&'static str, String, &'s
 ///
 /// ``tick(q, qd, reference)`` returns ``(command, diagnostics)``: joint torques (N·m) or, for the
 /// velocity-level controllers, joint velocities (rad/s), and a ``Diagnostics``;
-/// ``tick_command(q, qd, reference, out=None)`` only the command (the leanest call). A controller
+/// ``tick_command(q, qd, reference)`` only the command (the leanest call). A controller
 /// keeps the state the algorithm needs between ticks (turning sense, committed escape branch);
 /// ``reset()`` forgets it.
 #[pyclass(module = "sroc", subclass, frozen)]
@@ -361,28 +361,19 @@ impl Controller {
     }
 
     /// ``tick`` without the diagnostics: only the command (shape ``(n,)``), the leanest call of
-    /// a control loop. ``out``: a float64 array of shape ``(n,)`` to write the command into
-    /// (then returned; no allocation at all).
-    #[pyo3(signature = (q, qd, reference, *, out=None))]
+    /// a control loop. (No ``out=``: writing into a caller's array goes through numpy's borrow
+    /// checking, which costs more than allocating the 6-element result.)
     fn tick_command<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
         reference: &Bound<'py, TaskReference>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let m = &*self.model;
-        let n = m.dof();
         let state = JointState { q: read_jvec(m, "q", q)?, qd: read_jvec(m, "qd", qd)? };
         let cmd = self.inner.lock().expect("a controller tick never panics").tick(m, &state, &reference.get().r).command;
-        match out {
-            None => Ok(out_jvec(py, &cmd, n).into_any()),
-            Some(o) => {
-                out_array("out", o, &[n])?.as_slice_mut().expect("C-contiguous").copy_from_slice(&cmd.as_slice()[..n]);
-                Ok(o.clone())
-            }
-        }
+        Ok(out_jvec(py, &cmd, m.dof()))
     }
 
     /// Benchmark support (``bench/bench.py``), not API: the Rust tick at ``(q, qd, reference)``

@@ -150,18 +150,15 @@ def reference(r, q):
 @pytest.mark.parametrize("name", sroc.controller_names())
 def test_tick_command_equals_tick(name):
     r = sroc.Robot.load("puma560")
-    a, b, c = (sroc.Controller(r, name) for _ in range(3))
-    out = np.empty(6)
+    a, b = sroc.Controller(r, name), sroc.Controller(r, name)
     for k, (q, qd, _, _) in enumerate(states(6, 12, 5) + [(r.pose("qz"), np.zeros(6), 0, 0)]):
         ref = reference(r, q)
         cmd, d = a.tick(q, qd, ref)
         assert isinstance(d, sroc.Diagnostics) and cmd.shape == (6,) and cmd.dtype == np.float64
-        assert np.array_equal(b.tick_command(q, qd, ref), cmd), k
-        assert c.tick_command(q, qd, ref, out=out) is out and np.array_equal(out, cmd), k
-    with pytest.raises(ValueError, match=r"out: expected shape \(6,\), got \(5,\)"):
-        a.tick_command(q, qd, ref, out=np.empty(5))
-    with pytest.raises(ValueError, match=r"out: expected a float64 array of shape \(6,\)"):
-        a.tick_command(q, qd, ref, out=np.empty(6, np.int64))
+        got = b.tick_command(q, qd, ref)
+        assert got.shape == (6,) and got.dtype == np.float64 and np.array_equal(got, cmd), k
+    with pytest.raises(TypeError):
+        a.tick_command(q, qd, ref, out=np.empty(6))
 
 
 def test_tick_inputs_any_array_like_same_result():

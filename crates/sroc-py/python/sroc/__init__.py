@@ -61,7 +61,7 @@ def _controller_class(class_name, name):
         f"{class_name}(robot, **options): the '{name}' controller — {summary}.\n\n"
         f"Commands joint {'torques (N·m)' if kind == 'torque' else 'velocities (rad/s)'}. "
         "``tick(q, qd, reference)`` returns ``(command, diagnostics)``; "
-        "``tick_command(q, qd, reference, out=None)`` the command alone.\n\n"
+        "``tick_command(q, qd, reference)`` the command alone.\n\n"
         "Options (keyword arguments; the defaults shown are read from sroc's option structs,\n"
         "the one source of defaults and ranges; bad values raise sroc.OptionsError):\n\n"
         f"{_options_doc(name)}\n"

@@ -211,8 +211,8 @@ class Controller:
     def __new__(cls, robot: Robot, name: str, **options: Any) -> Controller: ...
     def tick(self, q: ArrayLike, qd: ArrayLike, reference: TaskReference) -> Tuple[Array, Diagnostics]:
         """``(command, diagnostics)``; ``q``, ``qd`` fastest as float64 arrays (lists work)."""
-    def tick_command(self, q: ArrayLike, qd: ArrayLike, reference: TaskReference, *, out: Optional[Array] = None) -> Array:
-        """The command of ``tick`` alone (no diagnostics); ``out``: an (n,) float64 array to write it into."""
+    def tick_command(self, q: ArrayLike, qd: ArrayLike, reference: TaskReference) -> Array:
+        """The command of ``tick`` alone (no diagnostics object, no tuple): the leanest call."""
     def reset(self) -> None: ...
     @property
     def name(self) -> str: ...
