@@ -163,7 +163,7 @@ def main():
     p.add_argument("--states", type=int, default=100_000)
     p.add_argument("--calls", type=int, default=200, help="ticks per timed loop (short: a loop that runs undisturbed is likelier)")
     p.add_argument("--repeats", type=int, default=200, help="timed loops per tick variant")
-    p.add_argument("--batch-repeats", type=int, default=7)
+    p.add_argument("--batch-repeats", type=int, default=9)
     p.add_argument("--json", action="store_true")
     a = p.parse_args()
     info = dict(python=sys.version.split()[0], numpy=np.__version__, sroc=sroc.__version__, cpus=os.cpu_count(),
