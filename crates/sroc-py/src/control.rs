@@ -6,7 +6,7 @@
 //! options, ranges and defaults; [`controller_options`] reads the defaults back from them for the
 //! generated help.
 
-use crate::convert::{jvec, out_jvec, rotation as rotation_matrix, value_error, vec3, vec6, Input, OptionsError};
+use crate::convert::{out_jvec, read_jvec, rotation as rotation_matrix, value_error, vec3, vec6, OptionsError};
 use crate::robot::Robot;
 use numpy::{PyArray1, PyArrayDyn};
 use pyo3::prelude::*;
@@ -308,7 +308,8 @@ pub fn controller_options(name: &str) -> PyResult<Vec<(&'static str, String, &'s
 /// ``sroc.OscDls``, … do the same with their name fixed and list their options in ``help()``.
 ///
 /// ``tick(q, qd, reference)`` returns ``(command, diagnostics)``: joint torques (N·m) or, for the
-/// velocity-level controllers, joint velocities (rad/s), and a ``Diagnostics``. A controller
+/// velocity-level controllers, joint velocities (rad/s), and a ``Diagnostics``;
+/// ``tick_command(q, qd, reference)`` only the command (the leanest call). A controller
 /// keeps the state the algorithm needs between ticks (turning sense, committed escape branch);
 /// ``reset()`` forgets it.
 #[pyclass(module = "sroc", subclass, frozen)]
@@ -343,18 +344,57 @@ impl Controller {
     }
 
     /// One control tick at the measured state ``(q, qd)`` toward ``reference``; returns
-    /// ``(command, diagnostics)`` (``command``: shape ``(n,)``, always finite).
+    /// ``(command, diagnostics)`` (``command``: shape ``(n,)``, always finite). ``q`` and ``qd``
+    /// are read fastest as float64 arrays (lists work too); the reference is used as it is
+    /// (validated when it was built).
     fn tick<'py>(
         &self,
         py: Python<'py>,
-        q: Input<'py>,
-        qd: Input<'py>,
-        reference: PyRef<'py, TaskReference>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        reference: &Bound<'py, TaskReference>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Diagnostics)> {
         let m = &*self.model;
-        let state = JointState { q: jvec(m, "q", &q)?, qd: jvec(m, "qd", &qd)? };
-        let out = self.inner.lock().expect("a controller tick never panics").tick(m, &state, &reference.r);
+        let state = JointState { q: read_jvec(m, "q", q)?, qd: read_jvec(m, "qd", qd)? };
+        let out = self.inner.lock().expect("a controller tick never panics").tick(m, &state, &reference.get().r);
         Ok((out_jvec(py, &out.command, m.dof()), Diagnostics { d: out.diagnostics, kind: out.kind, model: self.model.clone() }))
+    }
+
+    /// ``tick`` without the diagnostics: only the command (shape ``(n,)``), the leanest call of
+    /// a control loop. (No ``out=``: writing into a caller's array goes through numpy's borrow
+    /// checking, which costs more than allocating the 6-element result.)
+    fn tick_command<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        reference: &Bound<'py, TaskReference>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let m = &*self.model;
+        let state = JointState { q: read_jvec(m, "q", q)?, qd: read_jvec(m, "qd", qd)? };
+        let cmd = self.inner.lock().expect("a controller tick never panics").tick(m, &state, &reference.get().r).command;
+        Ok(out_jvec(py, &cmd, m.dof()))
+    }
+
+    /// Benchmark support (``bench/bench.py``), not API: the Rust tick at ``(q, qd, reference)``
+    /// timed in-process over ``calls`` ticks, in ns per tick (what a Python ``tick`` costs on
+    /// top of this is the bindings' overhead).
+    fn _bench_tick(
+        &self,
+        q: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
+        reference: &Bound<'_, TaskReference>,
+        calls: usize,
+    ) -> PyResult<f64> {
+        let m = &*self.model;
+        let state = JointState { q: read_jvec(m, "q", q)?, qd: read_jvec(m, "qd", qd)? };
+        let r = &reference.get().r;
+        let mut c = self.inner.lock().expect("a controller tick never panics");
+        let t = std::time::Instant::now();
+        for _ in 0..calls {
+            std::hint::black_box(c.tick(m, std::hint::black_box(&state), r));
+        }
+        Ok(t.elapsed().as_nanos() as f64 / calls.max(1) as f64)
     }
 
     /// Forgets the state kept between ticks (a new controller with the same options).
@@ -447,12 +487,12 @@ impl Preview {
     /// ``Preview(horizon, position, rotation)``: the desired position (3,) and rotation (3×3)
     /// ``horizon`` seconds ahead.
     #[new]
-    fn new(horizon: f64, position: Input<'_>, rotation: Input<'_>) -> PyResult<Self> {
+    fn new(horizon: f64, position: &Bound<'_, PyAny>, rotation: &Bound<'_, PyAny>) -> PyResult<Self> {
         if !(horizon.is_finite() && horizon >= 0.0) {
             return Err(value_error("horizon", format!("expected a finite time ≥ 0 s, got {horizon}")));
         }
         Ok(Preview {
-            p: control::Preview { horizon, position: vec3("position", &position)?, rotation: rotation_matrix("rotation", &rotation)? },
+            p: control::Preview { horizon, position: vec3("position", position)?, rotation: rotation_matrix("rotation", rotation)? },
         })
     }
     /// Horizon (s).
@@ -491,34 +531,34 @@ impl TaskReference {
     #[new]
     #[pyo3(signature = (position, rotation, velocity=None, acceleration=None, preview=None))]
     fn new(
-        position: Input<'_>,
-        rotation: Input<'_>,
-        velocity: Option<Input<'_>>,
-        acceleration: Option<Input<'_>>,
+        position: &Bound<'_, PyAny>,
+        rotation: &Bound<'_, PyAny>,
+        velocity: Option<&Bound<'_, PyAny>>,
+        acceleration: Option<&Bound<'_, PyAny>>,
         preview: Option<PyRef<'_, Preview>>,
     ) -> PyResult<Self> {
-        let r = rotation_matrix("rotation", &rotation)?;
-        reference(vec3("position", &position)?, r, velocity, acceleration, preview)
+        let r = rotation_matrix("rotation", rotation)?;
+        reference(vec3("position", position)?, r, velocity, acceleration, preview)
     }
 
     /// From a 4×4 homogeneous pose ``[[R, p], [0, 0, 0, 1]]``.
     #[staticmethod]
     #[pyo3(signature = (pose, velocity=None, acceleration=None, preview=None))]
     fn from_pose(
-        pose: Input<'_>,
-        velocity: Option<Input<'_>>,
-        acceleration: Option<Input<'_>>,
+        pose: &Bound<'_, PyAny>,
+        velocity: Option<&Bound<'_, PyAny>>,
+        acceleration: Option<&Bound<'_, PyAny>>,
         preview: Option<PyRef<'_, Preview>>,
     ) -> PyResult<Self> {
-        let (p, r) = crate::convert::pose("pose", &pose)?;
+        let (p, r) = crate::convert::pose("pose", pose)?;
         reference(p, r, velocity, acceleration, preview)
     }
 
     /// Hold the control point's pose at configuration ``q`` (zero twist and acceleration).
     #[staticmethod]
-    fn hold(robot: PyRef<'_, Robot>, q: Input<'_>) -> PyResult<Self> {
+    fn hold(robot: PyRef<'_, Robot>, q: &Bound<'_, PyAny>) -> PyResult<Self> {
         let m = &*robot.model;
-        Ok(TaskReference { r: control::TaskReference::hold(m, &jvec(m, "q", &q)?) })
+        Ok(TaskReference { r: control::TaskReference::hold(m, &read_jvec(m, "q", q)?) })
     }
 
     /// A copy with ``preview`` (a ``Preview`` or ``None``).
@@ -572,23 +612,24 @@ impl TaskReference {
 fn reference(
     position: Vec3,
     rotation: Mat3,
-    velocity: Option<Input<'_>>,
-    acceleration: Option<Input<'_>>,
+    velocity: Option<&Bound<'_, PyAny>>,
+    acceleration: Option<&Bound<'_, PyAny>>,
     preview: Option<PyRef<'_, Preview>>,
 ) -> PyResult<TaskReference> {
     let twist = match velocity {
-        Some(v) => vec6("velocity", &v)?,
+        Some(v) => vec6("velocity", v)?,
         None => Vec6::zeros(),
     };
     let accel = match acceleration {
-        Some(a) => vec6("acceleration", &a)?,
+        Some(a) => vec6("acceleration", a)?,
         None => Vec6::zeros(),
     };
     Ok(TaskReference { r: control::TaskReference { position, rotation, twist, accel, preview: preview.map(|p| p.p) } })
 }
 
-/// What a tick reports besides its command.
-#[pyclass(module = "sroc", frozen)]
+/// What a tick reports besides its command. Cheap to create (the fields are computed when read;
+/// the objects come from a free list); ``Controller.tick_command`` skips it altogether.
+#[pyclass(module = "sroc", frozen, freelist = 16)]
 pub struct Diagnostics {
     pub d: control::Diagnostics,
     pub kind: CommandKind,
