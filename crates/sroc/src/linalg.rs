@@ -369,3 +369,344 @@ pub fn cholesky_solve<const N: usize>(mut a: SMatrix<f64, N, N>, k: usize, mut b
     }
     Some(b)
 }
+
+/// Relative shifts `η₁` of the first factorisation of [`SigmaMinTracker::track`], tried in turn:
+/// `G − s₁ I` with `s₁ = (1 − η₁) θ₀` is factorised only if the warm start's Rayleigh quotient
+/// `θ₀` is within `η₁` of `σ_min²` (otherwise the next, then the full SVD). The closer shift
+/// converges faster (rate `η₁ θ₀ / (λ₂ − λ_min)`), the wider one accepts a poorer warm start.
+const WARM_SHIFTS: [f64; 2] = [1e-4, 1e-2];
+/// Relative margin `η₂` of the certificate of [`SigmaMinTracker::track`] (at least: it is widened
+/// to stay clear of the rounding of `G`).
+const CERTIFY_MARGIN: f64 = 1e-10;
+/// Below `σ_min² < WARM_FLOOR · tr(J Jᵀ)` the warm path hands over to the full SVD (the
+/// certificate on `J Jᵀ` cannot resolve such small singular values relative to the rest).
+const WARM_FLOOR: f64 = 1e-6;
+/// Largest number of shifted inverse iterations per tick.
+const WARM_ITERATIONS: usize = 4;
+
+/// Where [`SigmaMinTracker::track`] took `σ_min` from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SmallestSingular {
+    /// The warm-started path: `σ_min` (certified to a relative `≈ 1e-10`) and its left singular
+    /// vector `u` (unit, entries past `m` zero; sign arbitrary).
+    Warm {
+        /// `σ_min`.
+        sigma: f64,
+        /// `u_min`.
+        u: Vec6,
+    },
+    /// The full SVD (first tick, or the warm path could not certify its result).
+    Full(Svd),
+}
+
+impl SmallestSingular {
+    /// `σ_min` (zero when `n < m`, as [`Svd::sigma_min`]).
+    pub fn sigma(&self) -> f64 {
+        match self {
+            SmallestSingular::Warm { sigma, .. } => *sigma,
+            SmallestSingular::Full(s) => s.sigma_min(),
+        }
+    }
+}
+
+/// The smallest singular value `σ_min` of a task Jacobian, tracked from tick to tick: what the
+/// damped-least-squares schedules and the SVD region test need, at a fraction of a full SVD.
+///
+/// With `G = J Jᵀ` (`m × m`, `m ≤ n`), `σ_min² = λ_min(G)` and `u_min` is its eigenvector. The
+/// last tick's `u` (`x`, unit) is the warm start; one tick later (≈ 1 ms) it is nearly right:
+///
+/// 1. `θ₀ = ‖Jᵀ x‖²` (the Rayleigh quotient, `θ₀ ≥ λ_min`);
+/// 2. `G − s₁ I = L₁ L₁ᵀ` (Cholesky) with `s₁ = (1 − η₁) θ₀`, `η₁ = 10⁻⁴` (else `10⁻²`). By Sylvester's law of
+///    inertia it exists iff every eigenvalue of `G` exceeds `s₁`, so `λ_min ∈ (s₁, θ₀]`, and
+///    shifted inverse iteration on it converges to `λ_min`: `x ← (G − s₁ I)⁻¹ x / ‖·‖`,
+///    `θ = ‖Jᵀ x‖²`, at the rate `(λ_min − s₁)/(λ₂ − s₁) ≤ η₁ θ₀ / (λ₂ − λ_min)` per
+///    iteration (at most four, until `θ` stalls);
+/// 3. certificate: `G − s₂ I = L₂ L₂ᵀ` exists with `s₂ = (1 − η₂) θ`, `η₂ = max(10⁻¹⁰,
+///    64 ε tr G / θ)`, so `λ_min ∈ (s₂, θ]` and `σ_min = √θ` to a relative `η₂/2`.
+///
+/// The relative accuracy of `σ_min` is thus `η₂ / 2 ≤ 7·10⁻⁹` (`5·10⁻¹¹` once `σ_min² ≥ 0.14 tr G`);
+/// in practice, away from a cluster of equal smallest values, it is that of the SVD.
+///
+/// Any failure (no warm start, `θ₀ < 10⁻⁶ tr G`, either factorisation refused — a warm start
+/// off by more than `η₁`, as when the two smallest singular values swap — or non-finite
+/// entries) falls back to the full [`svd`], which also reseeds `x`. The first tick is therefore
+/// exactly the SVD's, and later ticks agree with it to rounding (`θ` is a Rayleigh quotient of
+/// `J` itself, not of `G`): the state changes the cost of a tick, not its result.
+/// [`SigmaMinTracker::reset`] forgets the warm start.
+///
+/// ```
+/// use sroc::linalg::{svd, SigmaMinTracker, SmallestSingular};
+/// use sroc::spatial::Jac;
+/// let mut j = Jac::zeros();
+/// for r in 0..6 {
+///     for c in 0..6 {
+///         j[(r, c)] = if r == c { 1.0 + r as f64 } else { 0.1 * ((r * 7 + c * 3) % 5) as f64 };
+///     }
+/// }
+/// let mut t = SigmaMinTracker::default();
+/// assert!(matches!(t.track(&j, 6, 6), SmallestSingular::Full(_))); // cold: the full SVD
+/// j[(2, 3)] += 1e-3; // one tick later
+/// let s = t.track(&j, 6, 6);
+/// assert!(matches!(s, SmallestSingular::Warm { .. }));
+/// let exact = svd(&j, 6, 6).sigma_min();
+/// assert!((s.sigma() - exact).abs() < 1e-12 * exact);
+/// ```
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SigmaMinTracker {
+    /// Last tick's `u_min` (unit over the first `m` entries).
+    u: Vec6,
+    /// Rows `m` and columns `n` it was computed for; `m = 0`: no warm start.
+    m: usize,
+    n: usize,
+}
+
+impl SigmaMinTracker {
+    /// Forgets the warm start: the next [`SigmaMinTracker::track`] is a full SVD.
+    pub fn reset(&mut self) {
+        *self = SigmaMinTracker::default();
+    }
+
+    /// Seeds the warm start from a full SVD of the same `m × n` block (its `u_min`).
+    pub fn seed(&mut self, s: &Svd) {
+        self.reset();
+        let (m, n) = (s.m, s.n);
+        if m == 0 || m > n || m > 6 {
+            return;
+        }
+        let u = s.u.column(m - 1).into_owned();
+        if u.iter().all(|x| x.is_finite()) && s.sigma_min().is_finite() {
+            for k in 0..m {
+                self.u[k] = u[k];
+            }
+            self.m = m;
+            self.n = n;
+        }
+    }
+
+    /// `σ_min` of the leading `m × n` block of `j` (see the type's docs): the certified warm
+    /// path when it can, else the full SVD (returned, and reseeding the warm start).
+    pub fn track(&mut self, j: &Jac, m: usize, n: usize) -> SmallestSingular {
+        if self.m == m && self.n == n {
+            if let Some((sigma, u)) = warm_sigma_min(j, m, n, &self.u) {
+                self.u = u;
+                return SmallestSingular::Warm { sigma, u };
+            }
+        }
+        let s = svd(j, m, n);
+        self.seed(&s);
+        SmallestSingular::Full(s)
+    }
+}
+
+/// The warm path of [`SigmaMinTracker::track`]: `Some((σ_min, u_min))` when certified.
+fn warm_sigma_min(j: &Jac, m: usize, n: usize, x0: &Vec6) -> Option<(f64, Vec6)> {
+    if m == 0 || m > n || m > 6 || n > MAX_DOF {
+        return None;
+    }
+    // G = J Jᵀ (leading m × m; identity beyond, never read by the m × m factorisations).
+    let mut g = Mat6::identity();
+    let mut trace = 0.0;
+    for r in 0..m {
+        for c in 0..=r {
+            let mut s = 0.0;
+            for k in 0..n {
+                s += j[(r, k)] * j[(c, k)];
+            }
+            g[(r, c)] = s;
+            g[(c, r)] = s;
+        }
+        trace += g[(r, r)];
+    }
+    // Rayleigh quotient ‖Jᵀ x‖² of a unit x (from J itself: as accurate as the SVD).
+    let rayleigh = |x: &Vec6| {
+        let mut t = 0.0;
+        for k in 0..n {
+            let mut s = 0.0;
+            for r in 0..m {
+                s += j[(r, k)] * x[r];
+            }
+            t += s * s;
+        }
+        t
+    };
+    let shifted = |s: f64| {
+        let mut h = g;
+        for k in 0..m {
+            h[(k, k)] -= s;
+        }
+        SmallCholesky::factor(&h, m)
+    };
+    let theta0 = rayleigh(x0);
+    if !(theta0 >= WARM_FLOOR * trace && trace.is_finite()) {
+        return None;
+    }
+    let c1 = WARM_SHIFTS.iter().find_map(|eta| shifted((1.0 - eta) * theta0))?;
+    let (mut x, mut theta) = (*x0, theta0);
+    for _ in 0..WARM_ITERATIONS {
+        let y = c1.solve(&x);
+        let mut norm = 0.0;
+        for k in 0..m {
+            norm += y[k] * y[k];
+        }
+        let norm = norm.sqrt();
+        if !(norm > 0.0 && norm.is_finite()) {
+            return None;
+        }
+        let mut next = Vec6::zeros();
+        for k in 0..m {
+            next[k] = y[k] / norm;
+        }
+        let t = rayleigh(&next);
+        let stalled = (theta - t).abs() <= 1e-14 * t;
+        x = next;
+        theta = t;
+        if stalled {
+            break;
+        }
+    }
+    let eta = CERTIFY_MARGIN.max(64.0 * f64::EPSILON * trace / theta);
+    shifted((1.0 - eta) * theta)?;
+    Some((theta.sqrt(), x))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic uniform numbers in `[-1, 1)` (xorshift).
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+        fn jac(&mut self, m: usize, n: usize, scale: f64) -> Jac {
+            let mut j = Jac::zeros();
+            for r in 0..m {
+                for c in 0..n {
+                    j[(r, c)] = scale * self.next();
+                }
+            }
+            j
+        }
+    }
+
+    /// `U diag(sigma) Vᵀ` (`m × n`) with random orthogonal `U`, `V`.
+    fn with_singular_values(rng: &mut Rng, m: usize, n: usize, sigma: &[f64]) -> Jac {
+        let u = svd(&rng.jac(m, m, 1.0), m, m).u;
+        let v = svd(&rng.jac(n, n, 1.0), n, n).v;
+        let mut j = Jac::zeros();
+        for r in 0..m {
+            for c in 0..n {
+                j[(r, c)] = (0..m).map(|k| u[(r, k)] * sigma[k] * v[(c, k)]).sum();
+            }
+        }
+        j
+    }
+
+    /// Tracks `j` through `ticks` small random steps; every warm result must match the SVD.
+    /// Returns the number of warm ticks.
+    fn follow(rng: &mut Rng, mut j: Jac, m: usize, n: usize, step: f64, ticks: usize) -> usize {
+        let mut t = SigmaMinTracker::default();
+        let first = t.track(&j, m, n);
+        assert!(matches!(first, SmallestSingular::Full(_)), "the first tick is the full SVD");
+        assert_eq!(first.sigma(), svd(&j, m, n).sigma_min(), "the first tick is exact");
+        let mut warm = 0;
+        for _ in 0..ticks {
+            j += rng.jac(m, n, step);
+            let exact = svd(&j, m, n);
+            let got = t.track(&j, m, n);
+            let scale = exact.sigma[0];
+            match got {
+                SmallestSingular::Warm { sigma, u } => {
+                    warm += 1;
+                    let e = exact.sigma_min();
+                    // The certified bound (see `SigmaMinTracker`), plus the SVD's own rounding.
+                    let trace: f64 = (0..m).map(|k| exact.sigma[k] * exact.sigma[k]).sum();
+                    let tol = 0.5 * CERTIFY_MARGIN.max(64.0 * f64::EPSILON * trace / (e * e)) * 1.01;
+                    assert!((sigma - e).abs() <= tol * e + 1e-14 * scale, "σ_min {sigma} vs SVD {e}");
+                    // u is a left singular vector of σ_min: ‖Jᵀu‖ = σ.
+                    let jtu: f64 = (0..n).map(|c| (0..m).map(|r| j[(r, c)] * u[r]).sum::<f64>().powi(2)).sum::<f64>().sqrt();
+                    assert!((jtu - sigma).abs() <= 1e-12 * scale);
+                }
+                SmallestSingular::Full(s) => assert_eq!(s, exact),
+            }
+        }
+        warm
+    }
+
+    #[test]
+    fn warm_sigma_min_matches_the_svd_at_random_matrices() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        for (m, n) in [(6, 6), (6, 7), (3, 6), (2, 2), (5, 8)] {
+            let mut warm = 0;
+            for _ in 0..20 {
+                let j = rng.jac(m, n, 1.0);
+                warm += follow(&mut rng, j, m, n, 1e-3, 20);
+            }
+            eprintln!("{m}×{n}: {warm} of 400 warm");
+            assert!(warm >= 300, "{m}×{n}: only {warm} of 400 ticks warm");
+        }
+    }
+
+    #[test]
+    fn warm_sigma_min_near_singular_and_repeated() {
+        let mut rng = Rng(12345);
+        let cases: [[f64; 6]; 7] = [
+            [1.0, 0.8, 0.5, 0.3, 0.1, 1e-2],
+            [1.0, 0.8, 0.5, 0.3, 0.1, 1e-3],
+            [1.0, 0.8, 0.5, 0.3, 0.1, 1e-5],
+            [1.0, 0.8, 0.5, 0.3, 0.1, 1e-9],
+            [1.0, 1.0, 0.5, 0.3, 0.3, 0.3],  // repeated smallest
+            [1.0, 0.5, 0.5, 0.2, 0.2, 0.2 * (1.0 + 1e-9)], // nearly repeated
+            [2.0, 1.0, 0.5, 0.1, 1e-3, 1e-3], // repeated, near-singular
+        ];
+        for sig in &cases {
+            let j = with_singular_values(&mut rng, 6, 6, sig);
+            let warm = follow(&mut rng, j, 6, 6, 1e-5 * sig[5].max(1e-4), 30);
+            eprintln!("{sig:?}: {warm} of 30 warm");
+            // Clusters of (nearly) equal smallest values, and σ_min² < 10⁻⁶ tr G, are left to the SVD.
+            if sig[5] >= 1e-2 && sig[4] > 1.1 * sig[5] {
+                assert!(warm >= 25, "{sig:?}: only {warm} of 30 ticks warm");
+            }
+        }
+    }
+
+    #[test]
+    fn a_warm_start_in_the_wrong_direction_never_gives_a_wrong_sigma() {
+        let mut rng = Rng(777);
+        for gap in [1e-1, 1e-2, 1e-3, 1e-6] {
+            for _ in 0..10 {
+                let j = with_singular_values(&mut rng, 6, 6, &[1.0, 0.9, 0.7, 0.5, 0.3 * (1.0 + gap), 0.3]);
+                let exact = svd(&j, 6, 6);
+                // Start from the second-smallest left singular vector (as after a swap).
+                let mut t = SigmaMinTracker { u: exact.u.column(4).into_owned(), m: 6, n: 6 };
+                let got = t.track(&j, 6, 6);
+                let e = exact.sigma_min();
+                assert!((got.sigma() - e).abs() <= 1e-9 * e, "gap {gap}: {} vs {e}", got.sigma());
+            }
+        }
+    }
+
+    #[test]
+    fn non_finite_input_falls_back_and_forgets_the_warm_start() {
+        let mut rng = Rng(99);
+        let mut j = rng.jac(6, 6, 1.0);
+        let mut t = SigmaMinTracker::default();
+        t.track(&j, 6, 6);
+        j[(2, 2)] = f64::NAN;
+        assert!(matches!(t.track(&j, 6, 6), SmallestSingular::Full(_)));
+        assert_eq!(t, SigmaMinTracker::default());
+        j[(2, 2)] = f64::INFINITY;
+        assert!(matches!(t.track(&j, 6, 6), SmallestSingular::Full(_)));
+        // A change of size is a cold start; m > n has σ_min = 0 from the SVD.
+        let j = rng.jac(6, 6, 1.0);
+        t.track(&j, 6, 6);
+        assert!(matches!(t.track(&j, 5, 6), SmallestSingular::Full(_)));
+        assert_eq!(t.track(&j, 6, 4).sigma(), 0.0);
+        t.reset();
+        assert_eq!(t, SigmaMinTracker::default());
+    }
+}
