@@ -499,42 +499,61 @@ impl SigmaMinTracker {
 }
 
 /// The warm path of [`SigmaMinTracker::track`]: `Some((σ_min, u_min))` when certified.
+///
+/// Everything is done at the fixed size `6 × MAX_DOF` (straight-line code): `J` is copied with
+/// zeros past `m × n`, and `G − s I` is padded past `m` with a unit diagonal, which leaves the
+/// factorisation and the solves of the leading block unchanged.
 fn warm_sigma_min(j: &Jac, m: usize, n: usize, x0: &Vec6) -> Option<(f64, Vec6)> {
     if m == 0 || m > n || m > 6 || n > MAX_DOF {
         return None;
     }
-    // G = J Jᵀ (leading m × m; identity beyond, never read by the m × m factorisations).
-    let mut g = Mat6::identity();
+    let mut b = [[0.0; MAX_DOF]; 6];
+    for (r, row) in b.iter_mut().enumerate().take(m) {
+        for (c, e) in row.iter_mut().enumerate().take(n) {
+            *e = j[(r, c)];
+        }
+    }
+    // G = J Jᵀ (lower triangle).
+    let mut g = [[0.0; 6]; 6];
     let mut trace = 0.0;
-    for r in 0..m {
+    for r in 0..6 {
         for c in 0..=r {
             let mut s = 0.0;
-            for k in 0..n {
-                s += j[(r, k)] * j[(c, k)];
+            for k in 0..MAX_DOF {
+                s += b[r][k] * b[c][k];
             }
-            g[(r, c)] = s;
-            g[(c, r)] = s;
+            g[r][c] = s;
         }
-        trace += g[(r, r)];
+        trace += g[r][r];
     }
     // Rayleigh quotient ‖Jᵀ x‖² of a unit x (from J itself: as accurate as the SVD).
     let rayleigh = |x: &Vec6| {
-        let mut t = 0.0;
-        for k in 0..n {
-            let mut s = 0.0;
-            for r in 0..m {
-                s += j[(r, k)] * x[r];
+        let mut y = [0.0; MAX_DOF];
+        for r in 0..6 {
+            for k in 0..MAX_DOF {
+                y[k] += b[r][k] * x[r];
             }
-            t += s * s;
         }
-        t
+        y.iter().map(|v| v * v).sum::<f64>()
     };
+    // Cholesky of G − s I (padded past m with 1 on the diagonal).
     let shifted = |s: f64| {
-        let mut h = g;
-        for k in 0..m {
-            h[(k, k)] -= s;
-        }
-        SmallCholesky::factor(&h, m)
+        let h = Mat6::from_fn(|r, c| {
+            if r < c {
+                0.0
+            } else if r >= m {
+                if r == c {
+                    1.0
+                } else {
+                    0.0
+                }
+            } else if r == c {
+                g[r][r] - s
+            } else {
+                g[r][c]
+            }
+        });
+        SmallCholesky::factor(&h, 6)
     };
     let theta0 = rayleigh(x0);
     if !(theta0 >= WARM_FLOOR * trace && trace.is_finite()) {
@@ -544,18 +563,11 @@ fn warm_sigma_min(j: &Jac, m: usize, n: usize, x0: &Vec6) -> Option<(f64, Vec6)>
     let (mut x, mut theta) = (*x0, theta0);
     for _ in 0..WARM_ITERATIONS {
         let y = c1.solve(&x);
-        let mut norm = 0.0;
-        for k in 0..m {
-            norm += y[k] * y[k];
-        }
-        let norm = norm.sqrt();
+        let norm = y.norm();
         if !(norm > 0.0 && norm.is_finite()) {
             return None;
         }
-        let mut next = Vec6::zeros();
-        for k in 0..m {
-            next[k] = y[k] / norm;
-        }
+        let next = y / norm;
         let t = rayleigh(&next);
         let stalled = (theta - t).abs() <= 1e-14 * t;
         x = next;

@@ -6,10 +6,10 @@
 
 use super::bound::{bound, Limit};
 use super::task::{
-    base_diagnostics, factor_a, finite_or, health_of, operational_space, retained_basis, smallest_sigma, task_torque, tick_data,
-    torque_output,
+    base_diagnostics, factor_a, finite_or, health_of, operational_space, retained_basis, task_torque, tick_data, torque_output,
 };
 use super::{Controller, Damping, Gains, Health, JointState, OptionsError, OscOptions, Output, TaskReference};
+use crate::linalg::SigmaMinTracker;
 use crate::model::Model;
 use crate::spatial::JVec;
 
@@ -49,13 +49,14 @@ impl Controller for Osc {
 }
 
 /// The operational-space tick on the full task, shared by `osc` (`damping = None`) and
-/// `osc-dls`: `τ = Jᵀ Λ (ẍ* − J̇ q̇) + b + g` with `Λ = (J A⁻¹ Jᵀ + λ² I)⁻¹`.
+/// `osc-dls`: `τ = Jᵀ Λ (ẍ* − J̇ q̇) + b + g` with `Λ = (J A⁻¹ Jᵀ + λ² I)⁻¹`. `osc-dls` passes its
+/// schedule with the tracker of `σ_min` it keeps ([`SigmaMinTracker`]).
 pub(crate) fn full_task_tick(
     model: &Model,
     state: &JointState,
     reference: &TaskReference,
     gains: &Gains,
-    damping: Option<&Damping>,
+    damping: Option<(&Damping, &mut SigmaMinTracker)>,
 ) -> Output {
     let td = tick_data(model, state, reference, gains);
     let mut d = base_diagnostics(&td);
@@ -65,8 +66,8 @@ pub(crate) fn full_task_tick(
     };
     let lambda_sq = match damping {
         None => 0.0,
-        Some(schedule) => {
-            let sig = smallest_sigma(&td, model.dof());
+        Some((schedule, tracker)) => {
+            let sig = tracker.track(&td.task.j, td.task.m, model.dof()).sigma();
             d.sigma_min = sig;
             schedule.lambda_sq(sig)
         }

@@ -5,9 +5,14 @@
 //!
 //! with `λ` constant or adaptive in `σ_min` ([`super::Damping`]): `λ² = λ_max² (1 − (σ_min/ε)²)` for
 //! `σ_min < ε`, else 0 (Nakamura–Hanafusa, Maciejewski–Klein). The paper's baseline.
+//!
+//! `σ_min` (of `J`) comes from a [`SigmaMinTracker`]: a full SVD on the first tick, then a
+//! certified inverse iteration warm-started from the last tick's `u_min` (same value to
+//! rounding, a tenth of the cost).
 
 use super::osc::full_task_tick;
 use super::{Controller, JointState, OptionsError, OscDlsOptions, Output, TaskReference};
+use crate::linalg::SigmaMinTracker;
 use crate::model::Model;
 
 /// `osc-dls`: operational space with a damped inverse `Λ = (J A⁻¹ Jᵀ + λ² I)⁻¹`.
@@ -20,17 +25,25 @@ use crate::model::Model;
 /// let out = ctl.tick(&puma, &JointState { q, qd: sroc::JVec::zeros() }, &TaskReference::hold(&puma, &q));
 /// assert!(out.diagnostics.condition < 1e8);
 /// ```
+///
+/// Its only state is the warm start of `σ_min` (the last tick's `u_min`): it changes the cost
+/// of a tick, not its command (beyond rounding); [`OscDls::reset`] forgets it.
 #[derive(Debug, Clone, Default)]
 pub struct OscDls {
     /// Options.
     pub options: OscDlsOptions,
+    sigma_min: SigmaMinTracker,
 }
 
 impl OscDls {
     /// A controller with the given options, validated.
     pub fn new(options: OscDlsOptions) -> Result<Self, OptionsError> {
         options.validate()?;
-        Ok(OscDls { options })
+        Ok(OscDls { options, sigma_min: SigmaMinTracker::default() })
+    }
+    /// Forgets the warm start of `σ_min`: the next tick computes it by a full SVD.
+    pub fn reset(&mut self) {
+        self.sigma_min.reset();
     }
 }
 
@@ -39,6 +52,6 @@ impl Controller for OscDls {
         "osc-dls"
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
-        full_task_tick(model, state, reference, &self.options.gains, Some(&self.options.damping))
+        full_task_tick(model, state, reference, &self.options.gains, Some((&self.options.damping, &mut self.sigma_min)))
     }
 }

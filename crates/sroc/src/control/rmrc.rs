@@ -11,9 +11,9 @@ use super::bound::{bound, Limit};
 use super::branch::{BranchTracker, Goal};
 use super::potential::potential_gradient;
 use super::region::{lost_directions, CatalogEval, RegionTracker};
-use super::task::{base_diagnostics, finite_or, health_of, retained_basis, smallest_sigma, tick_data, velocity_output, TickData};
+use super::task::{base_diagnostics, finite_or, health_of, retained_basis, tick_data, velocity_output, TickData};
 use super::{Controller, Escape, JointState, NullMotion, OptionsError, Output, RmrcOptions, TaskReference, DEFAULT_SIGMA0};
-use crate::linalg::{svd, SmallCholesky};
+use crate::linalg::{svd, SigmaMinTracker, SmallCholesky};
 use crate::model::{Model, SingularityType};
 use crate::spatial::{JVec, Mat6, Vec6};
 
@@ -50,7 +50,9 @@ impl SrRmrc {
     }
 }
 
-/// `dls-rmrc`: damped least squares `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ*`.
+/// `dls-rmrc`: damped least squares `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ*`, `λ²` scheduled on `σ_min(J)`
+/// from a [`SigmaMinTracker`] (its warm start, the last tick's `u_min`, is the only state: it
+/// changes the cost of a tick, not its command beyond rounding; [`DlsRmrc::reset`] forgets it).
 ///
 /// ```
 /// use sroc::control::{Controller, DlsRmrc, JointState, TaskReference};
@@ -63,13 +65,18 @@ impl SrRmrc {
 pub struct DlsRmrc {
     /// Options.
     pub options: RmrcOptions,
+    sigma_min: SigmaMinTracker,
 }
 
 impl DlsRmrc {
     /// A controller with the given options, validated.
     pub fn new(options: RmrcOptions) -> Result<Self, OptionsError> {
         options.validate()?;
-        Ok(DlsRmrc { options })
+        Ok(DlsRmrc { options, sigma_min: SigmaMinTracker::default() })
+    }
+    /// Forgets the warm start of `σ_min`: the next tick computes it by a full SVD.
+    pub fn reset(&mut self) {
+        self.sigma_min.reset();
     }
 }
 
@@ -242,7 +249,7 @@ impl Controller for DlsRmrc {
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let td = tick_data(model, state, reference, &self.options.gains);
         let mut d = base_diagnostics(&td);
-        let sig = smallest_sigma(&td, model.dof());
+        let sig = self.sigma_min.track(&td.task.j, td.task.m, model.dof()).sigma();
         d.sigma_min = sig;
         let (s, r) = retained_basis(td.task.m, &[]);
         let x = td.pack(&td.velocity_command);

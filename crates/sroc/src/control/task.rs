@@ -6,7 +6,7 @@
 use super::{CommandKind, Diagnostics, Gains, Health, JointState, Output, TaskReference, MAX_SINGULARITIES};
 use crate::dynamics::kinematics_and_dynamics_into;
 use crate::kinematics::{bias_acceleration, Kinematics, Point};
-use crate::linalg::{svd, SmallCholesky};
+use crate::linalg::SmallCholesky;
 use crate::model::Model;
 use crate::singularity::{task_jacobian, TaskJacobian};
 use crate::spatial::{orientation_error, JMat, JVec, Jac, Mat3, Mat6, Vec3, Vec6, MAX_DOF};
@@ -478,10 +478,6 @@ pub(crate) fn finite_or(cmd: JVec, fallback: JVec, d: &mut Diagnostics) -> JVec 
 
 pub(crate) fn torque_output(cmd: JVec, d: Diagnostics) -> Output {
     Output { kind: CommandKind::Torque, command: cmd, diagnostics: d }
-}
-
-pub(crate) fn smallest_sigma(td: &TickData, n: usize) -> f64 {
-    svd(&td.task.j, td.task.m, n).sigma_min()
 }
 
 pub(crate) fn velocity_output(cmd: JVec, d: Diagnostics) -> Output {
