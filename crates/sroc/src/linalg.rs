@@ -455,6 +455,8 @@ impl SmallestSingular {
 pub struct SigmaMinTracker {
     /// Last tick's `u_min` (unit over the first `m` entries).
     u: Vec6,
+    /// Last tick's `σ_min` (0 when there is no warm start).
+    sigma: f64,
     /// Rows `m` and columns `n` it was computed for; `m = 0`: no warm start.
     m: usize,
     n: usize,
@@ -480,7 +482,15 @@ impl SigmaMinTracker {
             }
             self.m = m;
             self.n = n;
+            self.sigma = s.sigma_min();
         }
+    }
+
+    /// The last `σ_min` tracked (`None` before the first, after [`SigmaMinTracker::reset`] or a
+    /// non-finite input): lets a caller that needs the full SVD below some `σ_min` go straight
+    /// to it while the last tick was there.
+    pub fn last_sigma(&self) -> Option<f64> {
+        (self.m > 0).then_some(self.sigma)
     }
 
     /// `σ_min` of the leading `m × n` block of `j` (see the type's docs): the certified warm
@@ -489,6 +499,7 @@ impl SigmaMinTracker {
         if self.m == m && self.n == n {
             if let Some((sigma, u)) = warm_sigma_min(j, m, n, &self.u) {
                 self.u = u;
+                self.sigma = sigma;
                 return SmallestSingular::Warm { sigma, u };
             }
         }
@@ -694,7 +705,7 @@ mod tests {
                 let j = with_singular_values(&mut rng, 6, 6, &[1.0, 0.9, 0.7, 0.5, 0.3 * (1.0 + gap), 0.3]);
                 let exact = svd(&j, 6, 6);
                 // Start from the second-smallest left singular vector (as after a swap).
-                let mut t = SigmaMinTracker { u: exact.u.column(4).into_owned(), m: 6, n: 6 };
+                let mut t = SigmaMinTracker { u: exact.u.column(4).into_owned(), sigma: exact.sigma[4], m: 6, n: 6 };
                 let got = t.track(&j, 6, 6);
                 let e = exact.sigma_min();
                 assert!((got.sigma() - e).abs() <= 1e-9 * e, "gap {gap}: {} vs {e}", got.sigma());

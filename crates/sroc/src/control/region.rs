@@ -17,10 +17,10 @@
 use super::task::TickData;
 use super::{Diagnostics, Gains, Transition, WorkspaceLimit, DEFAULT_SIGMA0, MAX_SINGULARITIES};
 use crate::kinematics::Kinematics;
-use crate::linalg::{svd, SmallCholesky, Svd};
+use crate::linalg::{svd, SigmaMinTracker, SmallCholesky, SmallestSingular, Svd};
 use crate::model::{Model, SingularityType};
 use crate::singularity::{direction_base, measure_gradient, measure_value, singular_value_gradient};
-use crate::spatial::{JVec, Vec6};
+use crate::spatial::{JMat, JVec, Mat6, Vec6};
 
 /// Largest number of directions blended at once (the others count as removed).
 pub(crate) const MAX_BLENDING: usize = 2;
@@ -260,13 +260,48 @@ pub(crate) struct SigmaMin {
     /// `u` as a base-frame `[v; ω]` 6-vector.
     pub(crate) u6: Vec6,
     pub(crate) v: JVec,
+    /// `∇σ_min`; zero (not computed) when `σ_min ≥ SVD_CLEAR · σ0`, where no consumer reads it.
     pub(crate) grad: JVec,
 }
 
-/// The SVD of the task Jacobian and its smallest pair.
-pub(crate) fn sigma_min_pair(model: &Model, td: &TickData) -> (Svd, Option<SigmaMin>) {
-    let sv = svd(&td.task.j, td.task.m, model.dof());
+/// `σ_min ≥ SVD_CLEAR · σ0` is clear of every SVD region (`σ_k < σ0`) and of the SVD workspace
+/// limit's band (`σ_min < (1 + margin) σ0`, margin at most [`SVD_MARGIN`]), with room for the
+/// tracker's certified accuracy (relative `< 10⁻⁸`).
+const SVD_CLEAR: f64 = (1.0 + SVD_MARGIN) * 1.01;
+
+/// The SVD of the task Jacobian and its smallest pair (with `∇σ_min`).
+///
+/// `σ_min` comes from the controller's [`SigmaMinTracker`] first. Where it is clear of the
+/// regions and the band (`σ_min ≥ SVD_CLEAR · σ0`) that is all a tick needs: no direction is
+/// lost, the workspace limit and the null potential do not act, so neither the full SVD nor
+/// `∇σ_min` is computed, and the returned `Svd` is a stand-in holding `σ_min` alone (every `σ_k`
+/// set to it, identity `U`, `V`), which gives [`lost_directions`] exactly what the full SVD
+/// would: no direction, and `σ_min` for the diagnostics. Otherwise the full SVD, as before
+/// (directly, without the tracker's attempt, while the last tick was below `SVD_CLEAR · σ0`).
+pub(crate) fn sigma_min_pair(model: &Model, td: &TickData, sigma0: f64, tracker: &mut SigmaMinTracker) -> (Svd, Option<SigmaMin>) {
     let (m, n) = (td.task.m, model.dof());
+    let near = tracker.last_sigma().is_some_and(|s| s < SVD_CLEAR * sigma0);
+    let estimate = if near { SmallestSingular::Full(svd(&td.task.j, m, n)) } else { tracker.track(&td.task.j, m, n) };
+    let sv = match estimate {
+        SmallestSingular::Full(sv) if near => {
+            tracker.seed(&sv);
+            sv
+        }
+        SmallestSingular::Full(sv) => sv,
+        SmallestSingular::Warm { sigma, u } if sigma >= SVD_CLEAR * sigma0 => {
+            let mut stand_in = Svd { m, n, u: Mat6::identity(), sigma: Vec6::zeros(), v: JMat::identity() };
+            for k in 0..m {
+                stand_in.sigma[k] = sigma;
+            }
+            let v = td.task.j.transpose() * u / sigma;
+            return (stand_in, Some(SigmaMin { sigma, u6: td.task.unpack(&u), v, grad: JVec::zeros() }));
+        }
+        SmallestSingular::Warm { .. } => {
+            let sv = svd(&td.task.j, m, n);
+            tracker.seed(&sv);
+            sv
+        }
+    };
     if m > n || m == 0 {
         return (sv, None);
     }

@@ -29,6 +29,7 @@ use super::task::{
 };
 use super::{Controller, DirectionSource, Escape, Health, JointState, NullMotion, OptionsError, Output, SrOscOptions, TaskReference};
 use crate::kinematics::forward_kinematics;
+use crate::linalg::SigmaMinTracker;
 use crate::model::{Model, SingularityType};
 use crate::singularity::measure_value;
 use crate::spatial::JVec;
@@ -60,6 +61,8 @@ pub struct SrOsc {
     ws: TickData,
     /// Workspace: the fully collapsed operational space of the tick.
     os_all: OperationalSpace,
+    /// SVD source: the warm start of `σ_min` (cost only, not the command; see `SigmaMinTracker`).
+    sigma_min: SigmaMinTracker,
 }
 
 impl SrOsc {
@@ -72,6 +75,7 @@ impl SrOsc {
             posture: PostureTracker::default(),
             ws: TickData::default(),
             os_all: OperationalSpace::default(),
+            sigma_min: SigmaMinTracker::default(),
         }
     }
     /// A controller with the given options, validated.
@@ -106,14 +110,14 @@ impl Controller for SrOsc {
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
-        let SrOsc { region, branch, posture, ws: td, os_all, .. } = self;
+        let SrOsc { region, branch, posture, ws: td, os_all, sigma_min, .. } = self;
         td.fill(model, state, reference, &o.gains);
         let mut cat = CatalogEval::new(model, &td.kin);
         region.update_sides(model, &cat, o.workspace_limit);
         let svd_mode = !matches!(o.source, DirectionSource::Catalog) || model.singularities().is_empty();
         let sigma0 = svd_threshold(o.source);
         let (sv, sm) = if svd_mode {
-            let (sv, sm) = sigma_min_pair(model, td);
+            let (sv, sm) = sigma_min_pair(model, td, sigma0, sigma_min);
             (Some(sv), sm)
         } else {
             (None, None)
