@@ -38,47 +38,16 @@ pub struct Svd {
 /// assert!((u * sig * v.transpose() - j.fixed_view::<2, 2>(0, 0)).norm() < 1e-12);
 /// ```
 pub fn svd(j: &Jac, m: usize, n: usize) -> Svd {
-    // B = Jᵀ (n × m); rotate its columns until orthogonal: Jᵀ U = V Σ.
-    let mut b: SMatrix<f64, MAX_DOF, 6> = SMatrix::zeros();
-    for r in 0..m {
-        for c in 0..n {
-            b[(c, r)] = j[(r, c)];
-        }
-    }
+    // B = Jᵀ (n × m); rotate its columns until orthogonal: Jᵀ U = V Σ. The columns of B and U
+    // are kept as fixed-length arrays with zeros past `n` (and U's past `m`): the sums and
+    // rotations run over all rows, the padding adding exact zeros, so the result is that of
+    // `n` rows (and straight-line code).
     let mut u = Mat6::identity();
-    for _sweep in 0..40 {
-        let mut rotated = false;
-        for p in 0..m {
-            for q in p + 1..m {
-                let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
-                for k in 0..n {
-                    alpha += b[(k, p)] * b[(k, p)];
-                    beta += b[(k, q)] * b[(k, q)];
-                    gamma += b[(k, p)] * b[(k, q)];
-                }
-                if gamma.abs() <= 1e-15 * (alpha * beta).sqrt() || gamma == 0.0 {
-                    continue;
-                }
-                rotated = true;
-                let zeta = (beta - alpha) / (2.0 * gamma);
-                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = c * t;
-                for k in 0..n {
-                    let (bp, bq) = (b[(k, p)], b[(k, q)]);
-                    b[(k, p)] = c * bp - s * bq;
-                    b[(k, q)] = s * bp + c * bq;
-                }
-                for k in 0..m {
-                    let (up, uq) = (u[(k, p)], u[(k, q)]);
-                    u[(k, p)] = c * up - s * uq;
-                    u[(k, q)] = s * up + c * uq;
-                }
-            }
-        }
-        if !rotated {
-            break;
-        }
+    let mut b: SMatrix<f64, MAX_DOF, 6> = SMatrix::zeros();
+    if n <= 6 {
+        jacobi_rotations::<6>(j, m, n, &mut u, &mut b);
+    } else {
+        jacobi_rotations::<MAX_DOF>(j, m, n, &mut u, &mut b);
     }
     let mut sigma = Vec6::zeros();
     for k in 0..m {
@@ -115,6 +84,64 @@ pub fn svd(j: &Jac, m: usize, n: usize) -> Svd {
         v[(k, k)] = 1.0;
     }
     Svd { m, n, u, sigma, v }
+}
+
+/// The one-sided Jacobi rotations of [`svd`] on the columns of `B = Jᵀ` (`R ≥ n` rows, zero
+/// past `n`), accumulated in `U`; writes the rotated `B` (= `V Σ`) and `U`.
+fn jacobi_rotations<const R: usize>(j: &Jac, m: usize, n: usize, u_out: &mut Mat6, b_out: &mut SMatrix<f64, MAX_DOF, 6>) {
+    let m = m.min(6);
+    let mut cols = [[0.0; R]; 6];
+    for r in 0..m {
+        for c in 0..n.min(R) {
+            cols[r][c] = j[(r, c)];
+        }
+    }
+    let mut u = [[0.0; 6]; 6];
+    for (k, col) in u.iter_mut().enumerate() {
+        col[k] = 1.0;
+    }
+    for _sweep in 0..40 {
+        let mut rotated = false;
+        for p in 0..m {
+            for q in p + 1..m {
+                let (bp, bq) = (cols[p], cols[q]);
+                let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
+                for k in 0..R {
+                    alpha += bp[k] * bp[k];
+                    beta += bq[k] * bq[k];
+                    gamma += bp[k] * bq[k];
+                }
+                if gamma.abs() <= 1e-15 * (alpha * beta).sqrt() || gamma == 0.0 {
+                    continue;
+                }
+                rotated = true;
+                let zeta = (beta - alpha) / (2.0 * gamma);
+                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = c * t;
+                for k in 0..R {
+                    cols[p][k] = c * bp[k] - s * bq[k];
+                    cols[q][k] = s * bp[k] + c * bq[k];
+                }
+                let (up, uq) = (u[p], u[q]);
+                for k in 0..6 {
+                    u[p][k] = c * up[k] - s * uq[k];
+                    u[q][k] = s * up[k] + c * uq[k];
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    for c in 0..6 {
+        for k in 0..6 {
+            u_out[(k, c)] = u[c][k];
+        }
+        for k in 0..R {
+            b_out[(k, c)] = cols[c][k];
+        }
+    }
 }
 
 /// Fills columns `filled..n` of `v` (size `n` used) with an orthonormal completion of the
