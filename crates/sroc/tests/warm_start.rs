@@ -1,0 +1,73 @@
+//! The warm start of `σ_min` (`linalg::SigmaMinTracker`, kept by `osc-dls`, `dls-rmrc` and
+//! `sr-osc-svd`) changes the cost of a tick, not its command: along paths through the PUMA's
+//! wrist and elbow regions, a controller ticked at every state gives the command of a fresh
+//! controller (whose first tick is a full SVD) at that state, to rounding.
+
+use sroc::control::{Controller, DlsRmrc, JointState, OscDls, OscDlsOptions, RmrcOptions, TaskReference};
+use sroc::model::robots;
+use sroc::spatial::Vec6;
+use sroc::JVec;
+
+fn path(k: usize, through: usize) -> JVec {
+    let s = k as f64 * 1e-3;
+    let mut q = JVec::zeros();
+    let base = [0.3, -0.5, 0.4, 0.7, 0.3, -0.4];
+    for i in 0..6 {
+        q[i] = base[i] + 0.05 * (i as f64 + 1.0) * (s * (1.0 + 0.3 * i as f64)).sin();
+    }
+    // Drive one joint through its singular value (q5 = 0: wrist; q3 ≈ 1.52: elbow).
+    q[through] = if through == 4 { 0.25 - 0.5 * s } else { 1.4 + 0.25 * s };
+    q
+}
+
+fn compare(mut warm: impl Controller, fresh: impl Fn() -> Box<dyn Controller>, through: usize) {
+    let p = robots::puma560();
+    let mut worst = 0.0f64;
+    let mut damped = 0;
+    for k in 0..1000 {
+        let q = path(k, through);
+        let st = JointState { q, qd: JVec::from_fn(|i, _| if i < 6 { 0.2 * (i as f64 - 2.5) } else { 0.0 }) };
+        let mut r = TaskReference::hold(&p, &q);
+        r.position.x += 0.01;
+        r.twist = Vec6::new(0.05, 0.0, -0.03, 0.2, 0.1, -0.1);
+        let a = warm.tick(&p, &st, &r);
+        let b = fresh().tick(&p, &st, &r);
+        let scale = b.command.amax().max(1e-12);
+        worst = worst.max((a.command - b.command).amax() / scale);
+        let (sa, sb) = (a.diagnostics.sigma_min, b.diagnostics.sigma_min);
+        assert!((sa - sb).abs() <= 1e-12 * sb.max(1e-3), "{}: σ_min {sa} vs {sb} at tick {k}", warm.name());
+        damped += usize::from(sb < 0.05); // inside the default schedule's band, λ > 0
+    }
+    assert!(damped > 50, "{}: the path spends only {damped} ticks in the damping band", warm.name());
+    assert!(worst < 1e-9, "{}: commands differ by {worst:e} (relative)", warm.name());
+}
+
+#[test]
+fn osc_dls_with_a_warm_start_commands_what_a_fresh_one_does() {
+    for through in [4, 2] {
+        compare(OscDls::new(OscDlsOptions::default()).unwrap(), || Box::new(OscDls::new(OscDlsOptions::default()).unwrap()), through);
+    }
+}
+
+#[test]
+fn dls_rmrc_with_a_warm_start_commands_what_a_fresh_one_does() {
+    for through in [4, 2] {
+        compare(DlsRmrc::new(RmrcOptions::default()).unwrap(), || Box::new(DlsRmrc::new(RmrcOptions::default()).unwrap()), through);
+    }
+}
+
+#[test]
+fn reset_forgets_the_warm_start() {
+    let p = robots::puma560();
+    let q = path(0, 4);
+    let st = JointState { q, qd: JVec::zeros() };
+    let r = TaskReference::hold(&p, &q);
+    let mut c = OscDls::new(OscDlsOptions::default()).unwrap();
+    let first = c.tick(&p, &st, &r);
+    c.reset();
+    assert_eq!(c.tick(&p, &st, &r), first, "after reset the tick is the first tick's again");
+    let mut d = DlsRmrc::new(RmrcOptions::default()).unwrap();
+    let first = d.tick(&p, &st, &r);
+    d.reset();
+    assert_eq!(d.tick(&p, &st, &r), first);
+}
