@@ -545,7 +545,16 @@ fn warm_sigma_min(j: &Jac, m: usize, n: usize, x0: &Vec6) -> Option<(f64, Vec6)>
     if m == 0 || m > n || m > 6 || n > MAX_DOF {
         return None;
     }
-    let mut b = [[0.0; MAX_DOF]; 6];
+    if n <= 6 {
+        warm_sigma_min_fixed::<6>(j, m, n, x0)
+    } else {
+        warm_sigma_min_fixed::<MAX_DOF>(j, m, n, x0)
+    }
+}
+
+/// [`warm_sigma_min`] with the rows of `J` held as `C ≥ n` entries.
+fn warm_sigma_min_fixed<const C: usize>(j: &Jac, m: usize, n: usize, x0: &Vec6) -> Option<(f64, Vec6)> {
+    let mut b = [[0.0; C]; 6];
     for (r, row) in b.iter_mut().enumerate().take(m) {
         for (c, e) in row.iter_mut().enumerate().take(n) {
             *e = j[(r, c)];
@@ -557,7 +566,7 @@ fn warm_sigma_min(j: &Jac, m: usize, n: usize, x0: &Vec6) -> Option<(f64, Vec6)>
     for r in 0..6 {
         for c in 0..=r {
             let mut s = 0.0;
-            for k in 0..MAX_DOF {
+            for k in 0..C {
                 s += b[r][k] * b[c][k];
             }
             g[r][c] = s;
@@ -566,9 +575,9 @@ fn warm_sigma_min(j: &Jac, m: usize, n: usize, x0: &Vec6) -> Option<(f64, Vec6)>
     }
     // Rayleigh quotient ‖Jᵀ x‖² of a unit x (from J itself: as accurate as the SVD).
     let rayleigh = |x: &Vec6| {
-        let mut y = [0.0; MAX_DOF];
+        let mut y = [0.0; C];
         for r in 0..6 {
-            for k in 0..MAX_DOF {
+            for k in 0..C {
                 y[k] += b[r][k] * x[r];
             }
         }
