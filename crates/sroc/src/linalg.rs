@@ -407,7 +407,7 @@ const WARM_SHIFTS: [f64; 2] = [1e-4, 1e-2];
 const CERTIFY_MARGIN: f64 = 1e-10;
 /// Below `σ_min² < WARM_FLOOR · tr(J Jᵀ)` the warm path hands over to the full SVD (the
 /// certificate on `J Jᵀ` cannot resolve such small singular values relative to the rest).
-const WARM_FLOOR: f64 = 1e-6;
+const WARM_FLOOR: f64 = 1e-8;
 /// Largest number of shifted inverse iterations per tick.
 const WARM_ITERATIONS: usize = 4;
 
@@ -451,10 +451,12 @@ impl SmallestSingular {
 /// 3. certificate: `G − s₂ I = L₂ L₂ᵀ` exists with `s₂ = (1 − η₂) θ`, `η₂ = max(10⁻¹⁰,
 ///    64 ε tr G / θ)`, so `λ_min ∈ (s₂, θ]` and `σ_min = √θ` to a relative `η₂/2`.
 ///
-/// The relative accuracy of `σ_min` is thus `η₂ / 2 ≤ 7·10⁻⁹` (`5·10⁻¹¹` once `σ_min² ≥ 0.14 tr G`);
-/// in practice, away from a cluster of equal smallest values, it is that of the SVD.
+/// The certified relative accuracy of `σ_min` is thus `η₂ / 2 ≤ 7·10⁻⁷` (`5·10⁻¹¹` once
+/// `σ_min² ≥ 0.14 tr G`); that bound is approached only for a cluster of nearly equal, small
+/// smallest singular values (a double singularity), and otherwise the value is that of the SVD
+/// to `≈ 10⁻¹⁴` (`θ` is a Rayleigh quotient of `J`, and the vector converges).
 ///
-/// Any failure (no warm start, `θ₀ < 10⁻⁶ tr G`, either factorisation refused — a warm start
+/// Any failure (no warm start, `θ₀ < 10⁻⁸ tr G`, either factorisation refused — a warm start
 /// off by more than `η₁`, as when the two smallest singular values swap — or non-finite
 /// entries) falls back to the full [`svd`], which also reseeds `x`. The first tick is therefore
 /// exactly the SVD's, and later ticks agree with it to rounding (`θ` is a Rayleigh quotient of
@@ -718,15 +720,15 @@ mod tests {
             [1.0, 0.8, 0.5, 0.3, 0.1, 1e-3],
             [1.0, 0.8, 0.5, 0.3, 0.1, 1e-5],
             [1.0, 0.8, 0.5, 0.3, 0.1, 1e-9],
-            [1.0, 1.0, 0.5, 0.3, 0.3, 0.3],  // repeated smallest
+            [1.0, 1.0, 0.5, 0.3, 0.3, 0.3],                // repeated smallest
             [1.0, 0.5, 0.5, 0.2, 0.2, 0.2 * (1.0 + 1e-9)], // nearly repeated
-            [2.0, 1.0, 0.5, 0.1, 1e-3, 1e-3], // repeated, near-singular
+            [2.0, 1.0, 0.5, 0.1, 1e-3, 1e-3],              // repeated, near-singular
         ];
         for sig in &cases {
             let j = with_singular_values(&mut rng, 6, 6, sig);
             let warm = follow(&mut rng, j, 6, 6, 1e-5 * sig[5].max(1e-4), 30);
             eprintln!("{sig:?}: {warm} of 30 warm");
-            // Clusters of (nearly) equal smallest values, and σ_min² < 10⁻⁶ tr G, are left to the SVD.
+            // Clusters of (nearly) equal smallest values, and σ_min² < 10⁻⁸ tr G, may be left to the SVD.
             if sig[5] >= 1e-2 && sig[4] > 1.1 * sig[5] {
                 assert!(warm >= 25, "{sig:?}: only {warm} of 30 ticks warm");
             }
