@@ -412,10 +412,12 @@ const WARM_FLOOR: f64 = 1e-8;
 const WARM_ITERATIONS: usize = 4;
 
 /// Where [`SigmaMinTracker::track`] took `σ_min` from.
+// Returned by value and consumed at once; boxing the SVD would allocate in a control tick.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SmallestSingular {
-    /// The warm-started path: `σ_min` (certified to a relative `≈ 1e-10`) and its left singular
-    /// vector `u` (unit, entries past `m` zero; sign arbitrary).
+    /// The warm-started path: `σ_min` (certified, see [`SigmaMinTracker`]) and its left
+    /// singular vector `u` (unit, entries past `m` zero; sign arbitrary).
     Warm {
         /// `σ_min`.
         sigma: f64,
