@@ -1,9 +1,10 @@
 //! The warm start of `σ_min` (`linalg::SigmaMinTracker`, kept by `osc-dls`, `dls-rmrc` and
 //! `sr-osc-svd`) changes the cost of a tick, not its command: along paths through the PUMA's
 //! wrist and elbow regions, a controller ticked at every state gives the command of a fresh
-//! controller (whose first tick is a full SVD) at that state, to rounding.
+//! controller (whose first tick is a full SVD) at that state, to rounding; `sr-osc-svd`, which
+//! also keeps region memory, is compared outside its regions and in the band near them.
 
-use sroc::control::{Controller, DlsRmrc, JointState, OscDls, OscDlsOptions, RmrcOptions, TaskReference};
+use sroc::control::{Controller, DlsRmrc, JointState, OscDls, OscDlsOptions, RmrcOptions, SrOsc, TaskReference};
 use sroc::model::robots;
 use sroc::spatial::Vec6;
 use sroc::JVec;
@@ -70,4 +71,35 @@ fn reset_forgets_the_warm_start() {
     let first = d.tick(&p, &st, &r);
     d.reset();
     assert_eq!(d.tick(&p, &st, &r), first);
+}
+
+#[test]
+fn sr_osc_svd_with_a_warm_start_commands_what_a_fresh_one_does_outside_and_near_its_regions() {
+    let p = robots::puma560();
+    let sigma0 = sroc::control::DEFAULT_SIGMA0;
+    let mut warm = SrOsc::svd(sigma0);
+    let (mut outside, mut band) = (0, 0);
+    for k in 0..2000 {
+        let mut q = path(k, 4);
+        q[4] = 0.6 - 3e-4 * k as f64; // toward wrist lock, stopping short of the SVD region
+        let sigma = sroc::singularity::measures(&p, &sroc::kinematics::forward_kinematics(&p, &q)).sigma_min;
+        if sigma < 1.05 * sigma0 {
+            break;
+        }
+        if sigma < 2.0 * sigma0 {
+            band += 1;
+        } else {
+            outside += 1;
+        }
+        let st = JointState { q, qd: JVec::from_fn(|i, _| if i < 6 { 0.1 * (i as f64 - 2.5) } else { 0.0 }) };
+        let mut r = TaskReference::hold(&p, &q);
+        r.position.x += 0.01;
+        r.twist = Vec6::new(0.05, 0.0, -0.03, 0.2, 0.1, -0.1);
+        let a = warm.tick(&p, &st, &r);
+        let b = SrOsc::svd(sigma0).tick(&p, &st, &r);
+        assert_eq!(a.command, b.command, "tick {k} (σ_min {sigma})");
+        let (sa, sb) = (a.diagnostics.sigma_min, b.diagnostics.sigma_min);
+        assert!((sa - sb).abs() <= 1e-12 * sb, "σ_min {sa} vs {sb} at tick {k}");
+    }
+    assert!(outside > 100 && band > 20, "the path covers {outside} ticks outside and {band} in the band");
 }
