@@ -8,7 +8,7 @@
 //!
 //! `σ_min` (of `J`) comes from a [`SigmaMinTracker`]: a full SVD on the first tick, then a
 //! certified inverse iteration warm-started from the last tick's `u_min` (same value to
-//! rounding, a tenth of the cost).
+//! rounding, about a sixth of the cost of the SVD).
 
 use super::osc::full_task_tick;
 use super::{Controller, JointState, OptionsError, OscDlsOptions, Output, TaskReference};

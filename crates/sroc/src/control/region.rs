@@ -266,7 +266,7 @@ pub(crate) struct SigmaMin {
 
 /// `σ_min ≥ SVD_CLEAR · σ0` is clear of every SVD region (`σ_k < σ0`) and of the SVD workspace
 /// limit's band (`σ_min < (1 + margin) σ0`, margin at most [`SVD_MARGIN`]), with room for the
-/// tracker's certified accuracy (relative `< 10⁻⁸`).
+/// tracker's certified accuracy (relative `< 10⁻⁶`).
 const SVD_CLEAR: f64 = (1.0 + SVD_MARGIN) * 1.01;
 
 /// The SVD of the task Jacobian and its smallest pair (with `∇σ_min`).
