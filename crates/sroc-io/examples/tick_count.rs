@@ -1,6 +1,7 @@
 //! Ticks one controller N times on one pose, for callgrind instruction counts per tick:
 //! `valgrind --tool=callgrind target/release/examples/tick_count CONTROLLER POSE N [ROBOT]`
-//! (count at N minus count at 0, divided by N). POSE: outside | wrist | head | wrist-head.
+//! (count at N minus count at 0, divided by N). POSE: outside | wrist | head | wrist-head (PUMA),
+//! outside | wrist | elbow (other 6-joint arms, e.g. ur5). `MOVE=1`: the state moves at `qd`.
 use sroc::control::{by_name, JointState, TaskReference};
 use sroc::spatial::Vec6;
 use std::hint::black_box;
@@ -30,7 +31,13 @@ fn main() {
     let mut acc = 0.0;
     let mut last = None;
     let t0 = std::time::Instant::now();
+    // MOVE=1: the state moves along the joint velocity (1 ms ticks) instead of holding still.
+    let moving = std::env::var("MOVE").is_ok_and(|v| v == "1");
+    let mut st = st;
     for _ in 0..n {
+        if moving {
+            st.q += st.qd * 1e-3;
+        }
         let out = ctl.tick(&p, black_box(&st), black_box(&r));
         acc += out.command[0];
         last = Some(out);
