@@ -400,8 +400,10 @@ pub fn cholesky_solve<const N: usize>(mut a: SMatrix<f64, N, N>, k: usize, mut b
 /// Relative shifts `η₁` of the first factorisation of [`SigmaMinTracker::track`], tried in turn:
 /// `G − s₁ I` with `s₁ = (1 − η₁) θ₀` is factorised only if the warm start's Rayleigh quotient
 /// `θ₀` is within `η₁` of `σ_min²` (otherwise the next, then the full SVD). The closer shift
-/// converges faster (rate `η₁ θ₀ / (λ₂ − λ_min)`), the wider one accepts a poorer warm start.
-const WARM_SHIFTS: [f64; 2] = [1e-4, 1e-2];
+/// converges faster (rate `η₁ θ₀ / (λ₂ − λ_min)`), the wider one accepts a poorer warm start;
+/// the last (`s₁ = 0`, plain inverse iteration, rate `λ_min / λ₂`) is for the fast rotation of
+/// `u_min` near a double singularity, where `σ_min ≪ σ₂` makes it converge quickly anyway.
+const WARM_SHIFTS: [f64; 3] = [1e-4, 1e-2, 1.0];
 /// Relative margin `η₂` of the certificate of [`SigmaMinTracker::track`] (at least: it is widened
 /// to stay clear of the rounding of `G`).
 const CERTIFY_MARGIN: f64 = 1e-10;
@@ -445,7 +447,7 @@ impl SmallestSingular {
 /// last tick's `u` (`x`, unit) is the warm start; one tick later (≈ 1 ms) it is nearly right:
 ///
 /// 1. `θ₀ = ‖Jᵀ x‖²` (the Rayleigh quotient, `θ₀ ≥ λ_min`);
-/// 2. `G − s₁ I = L₁ L₁ᵀ` (Cholesky) with `s₁ = (1 − η₁) θ₀`, `η₁ = 10⁻⁴` (else `10⁻²`). By Sylvester's law of
+/// 2. `G − s₁ I = L₁ L₁ᵀ` (Cholesky) with `s₁ = (1 − η₁) θ₀`, `η₁ = 10⁻⁴` (else `10⁻²`, else 1). By Sylvester's law of
 ///    inertia it exists iff every eigenvalue of `G` exceeds `s₁`, so `λ_min ∈ (s₁, θ₀]`, and
 ///    shifted inverse iteration on it converges to `λ_min`: `x ← (G − s₁ I)⁻¹ x / ‖·‖`,
 ///    `θ = ‖Jᵀ x‖²`, at the rate `(λ_min − s₁)/(λ₂ − s₁) ≤ η₁ θ₀ / (λ₂ − λ_min)` per
