@@ -38,47 +38,16 @@ pub struct Svd {
 /// assert!((u * sig * v.transpose() - j.fixed_view::<2, 2>(0, 0)).norm() < 1e-12);
 /// ```
 pub fn svd(j: &Jac, m: usize, n: usize) -> Svd {
-    // B = Jᵀ (n × m); rotate its columns until orthogonal: Jᵀ U = V Σ.
-    let mut b: SMatrix<f64, MAX_DOF, 6> = SMatrix::zeros();
-    for r in 0..m {
-        for c in 0..n {
-            b[(c, r)] = j[(r, c)];
-        }
-    }
+    // B = Jᵀ (n × m); rotate its columns until orthogonal: Jᵀ U = V Σ. The columns of B and U
+    // are kept as fixed-length arrays with zeros past `n` (and U's past `m`): the sums and
+    // rotations run over all rows, the padding adding exact zeros, so the result is that of
+    // `n` rows (and straight-line code).
     let mut u = Mat6::identity();
-    for _sweep in 0..40 {
-        let mut rotated = false;
-        for p in 0..m {
-            for q in p + 1..m {
-                let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
-                for k in 0..n {
-                    alpha += b[(k, p)] * b[(k, p)];
-                    beta += b[(k, q)] * b[(k, q)];
-                    gamma += b[(k, p)] * b[(k, q)];
-                }
-                if gamma.abs() <= 1e-15 * (alpha * beta).sqrt() || gamma == 0.0 {
-                    continue;
-                }
-                rotated = true;
-                let zeta = (beta - alpha) / (2.0 * gamma);
-                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = c * t;
-                for k in 0..n {
-                    let (bp, bq) = (b[(k, p)], b[(k, q)]);
-                    b[(k, p)] = c * bp - s * bq;
-                    b[(k, q)] = s * bp + c * bq;
-                }
-                for k in 0..m {
-                    let (up, uq) = (u[(k, p)], u[(k, q)]);
-                    u[(k, p)] = c * up - s * uq;
-                    u[(k, q)] = s * up + c * uq;
-                }
-            }
-        }
-        if !rotated {
-            break;
-        }
+    let mut b: SMatrix<f64, MAX_DOF, 6> = SMatrix::zeros();
+    if n <= 6 {
+        jacobi_rotations::<6>(j, m, n, &mut u, &mut b);
+    } else {
+        jacobi_rotations::<MAX_DOF>(j, m, n, &mut u, &mut b);
     }
     let mut sigma = Vec6::zeros();
     for k in 0..m {
@@ -115,6 +84,64 @@ pub fn svd(j: &Jac, m: usize, n: usize) -> Svd {
         v[(k, k)] = 1.0;
     }
     Svd { m, n, u, sigma, v }
+}
+
+/// The one-sided Jacobi rotations of [`svd`] on the columns of `B = Jᵀ` (`R ≥ n` rows, zero
+/// past `n`), accumulated in `U`; writes the rotated `B` (= `V Σ`) and `U`.
+fn jacobi_rotations<const R: usize>(j: &Jac, m: usize, n: usize, u_out: &mut Mat6, b_out: &mut SMatrix<f64, MAX_DOF, 6>) {
+    let m = m.min(6);
+    let mut cols = [[0.0; R]; 6];
+    for r in 0..m {
+        for c in 0..n.min(R) {
+            cols[r][c] = j[(r, c)];
+        }
+    }
+    let mut u = [[0.0; 6]; 6];
+    for (k, col) in u.iter_mut().enumerate() {
+        col[k] = 1.0;
+    }
+    for _sweep in 0..40 {
+        let mut rotated = false;
+        for p in 0..m {
+            for q in p + 1..m {
+                let (bp, bq) = (cols[p], cols[q]);
+                let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
+                for k in 0..R {
+                    alpha += bp[k] * bp[k];
+                    beta += bq[k] * bq[k];
+                    gamma += bp[k] * bq[k];
+                }
+                if gamma.abs() <= 1e-15 * (alpha * beta).sqrt() || gamma == 0.0 {
+                    continue;
+                }
+                rotated = true;
+                let zeta = (beta - alpha) / (2.0 * gamma);
+                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = c * t;
+                for k in 0..R {
+                    cols[p][k] = c * bp[k] - s * bq[k];
+                    cols[q][k] = s * bp[k] + c * bq[k];
+                }
+                let (up, uq) = (u[p], u[q]);
+                for k in 0..6 {
+                    u[p][k] = c * up[k] - s * uq[k];
+                    u[q][k] = s * up[k] + c * uq[k];
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    for c in 0..6 {
+        for k in 0..6 {
+            u_out[(k, c)] = u[c][k];
+        }
+        for k in 0..R {
+            b_out[(k, c)] = cols[c][k];
+        }
+    }
 }
 
 /// Fills columns `filled..n` of `v` (size `n` used) with an orthonormal completion of the
@@ -368,4 +395,383 @@ pub fn cholesky_solve<const N: usize>(mut a: SMatrix<f64, N, N>, k: usize, mut b
         b[i] = v / a[(i, i)];
     }
     Some(b)
+}
+
+/// Relative shifts `η₁` of the first factorisation of [`SigmaMinTracker::track`], tried in turn:
+/// `G − s₁ I` with `s₁ = (1 − η₁) θ₀` is factorised only if the warm start's Rayleigh quotient
+/// `θ₀` is within `η₁` of `σ_min²` (otherwise the next, then the full SVD). The closer shift
+/// converges faster (rate `η₁ θ₀ / (λ₂ − λ_min)`), the wider one accepts a poorer warm start;
+/// the last (`s₁ = 0`, plain inverse iteration, rate `λ_min / λ₂`) is for the fast rotation of
+/// `u_min` near a double singularity, where `σ_min ≪ σ₂` makes it converge quickly anyway.
+const WARM_SHIFTS: [f64; 3] = [1e-4, 1e-2, 1.0];
+/// Relative margin `η₂` of the certificate of [`SigmaMinTracker::track`] (at least: it is widened
+/// to stay clear of the rounding of `G`).
+const CERTIFY_MARGIN: f64 = 1e-10;
+/// Below `σ_min² < WARM_FLOOR · tr(J Jᵀ)` the warm path hands over to the full SVD (the
+/// certificate on `J Jᵀ` cannot resolve such small singular values relative to the rest).
+const WARM_FLOOR: f64 = 1e-8;
+/// Largest number of shifted inverse iterations per tick.
+const WARM_ITERATIONS: usize = 4;
+
+/// Where [`SigmaMinTracker::track`] took `σ_min` from.
+// Returned by value and consumed at once; boxing the SVD would allocate in a control tick.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SmallestSingular {
+    /// The warm-started path: `σ_min` (certified, see [`SigmaMinTracker`]) and its left
+    /// singular vector `u` (unit, entries past `m` zero; sign arbitrary).
+    Warm {
+        /// `σ_min`.
+        sigma: f64,
+        /// `u_min`.
+        u: Vec6,
+    },
+    /// The full SVD (first tick, or the warm path could not certify its result).
+    Full(Svd),
+}
+
+impl SmallestSingular {
+    /// `σ_min` (zero when `n < m`, as [`Svd::sigma_min`]).
+    pub fn sigma(&self) -> f64 {
+        match self {
+            SmallestSingular::Warm { sigma, .. } => *sigma,
+            SmallestSingular::Full(s) => s.sigma_min(),
+        }
+    }
+}
+
+/// The smallest singular value `σ_min` of a task Jacobian, tracked from tick to tick: what the
+/// damped-least-squares schedules and the SVD region test need, at a fraction of a full SVD.
+///
+/// With `G = J Jᵀ` (`m × m`, `m ≤ n`), `σ_min² = λ_min(G)` and `u_min` is its eigenvector. The
+/// last tick's `u` (`x`, unit) is the warm start; one tick later (≈ 1 ms) it is nearly right:
+///
+/// 1. `θ₀ = ‖Jᵀ x‖²` (the Rayleigh quotient, `θ₀ ≥ λ_min`);
+/// 2. `G − s₁ I = L₁ L₁ᵀ` (Cholesky) with `s₁ = (1 − η₁) θ₀`, `η₁ = 10⁻⁴` (else `10⁻²`, else 1). By Sylvester's law of
+///    inertia it exists iff every eigenvalue of `G` exceeds `s₁`, so `λ_min ∈ (s₁, θ₀]`, and
+///    shifted inverse iteration on it converges to `λ_min`: `x ← (G − s₁ I)⁻¹ x / ‖·‖`,
+///    `θ = ‖Jᵀ x‖²`, at the rate `(λ_min − s₁)/(λ₂ − s₁) ≤ η₁ θ₀ / (λ₂ − λ_min)` per
+///    iteration (at most four, until `θ` stalls);
+/// 3. certificate: `G − s₂ I = L₂ L₂ᵀ` exists with `s₂ = (1 − η₂) θ`, `η₂ = max(10⁻¹⁰,
+///    64 ε tr G / θ)`, so `λ_min ∈ (s₂, θ]` and `σ_min = √θ` to a relative `η₂/2`.
+///
+/// The certified relative accuracy of `σ_min` is thus `η₂ / 2 ≤ 7·10⁻⁷` (`5·10⁻¹¹` once
+/// `σ_min² ≥ 0.14 tr G`); that bound is approached only for a cluster of nearly equal, small
+/// smallest singular values (a double singularity), and otherwise the value is that of the SVD
+/// to `≈ 10⁻¹⁴` (`θ` is a Rayleigh quotient of `J`, and the vector converges).
+///
+/// Any failure (no warm start, `θ₀ < 10⁻⁸ tr G`, either factorisation refused — a warm start
+/// off by more than `η₁`, as when the two smallest singular values swap — or non-finite
+/// entries) falls back to the full [`svd`], which also reseeds `x`. The first tick is therefore
+/// exactly the SVD's, and later ticks agree with it to rounding (`θ` is a Rayleigh quotient of
+/// `J` itself, not of `G`): the state changes the cost of a tick, not its result.
+/// [`SigmaMinTracker::reset`] forgets the warm start.
+///
+/// ```
+/// use sroc::linalg::{svd, SigmaMinTracker, SmallestSingular};
+/// use sroc::spatial::Jac;
+/// let mut j = Jac::zeros();
+/// for r in 0..6 {
+///     for c in 0..6 {
+///         j[(r, c)] = if r == c { 1.0 + r as f64 } else { 0.1 * ((r * 7 + c * 3) % 5) as f64 };
+///     }
+/// }
+/// let mut t = SigmaMinTracker::default();
+/// assert!(matches!(t.track(&j, 6, 6), SmallestSingular::Full(_))); // cold: the full SVD
+/// j[(2, 3)] += 1e-3; // one tick later
+/// let s = t.track(&j, 6, 6);
+/// assert!(matches!(s, SmallestSingular::Warm { .. }));
+/// let exact = svd(&j, 6, 6).sigma_min();
+/// assert!((s.sigma() - exact).abs() < 1e-12 * exact);
+/// ```
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SigmaMinTracker {
+    /// Last tick's `u_min` (unit over the first `m` entries).
+    u: Vec6,
+    /// Last tick's `σ_min` (0 when there is no warm start).
+    sigma: f64,
+    /// Rows `m` and columns `n` it was computed for; `m = 0`: no warm start.
+    m: usize,
+    n: usize,
+}
+
+impl SigmaMinTracker {
+    /// Forgets the warm start: the next [`SigmaMinTracker::track`] is a full SVD.
+    pub fn reset(&mut self) {
+        *self = SigmaMinTracker::default();
+    }
+
+    /// Seeds the warm start from a full SVD of the same `m × n` block (its `u_min`).
+    pub fn seed(&mut self, s: &Svd) {
+        self.reset();
+        let (m, n) = (s.m, s.n);
+        if m == 0 || m > n || m > 6 {
+            return;
+        }
+        let u = s.u.column(m - 1).into_owned();
+        if u.iter().all(|x| x.is_finite()) && s.sigma_min().is_finite() {
+            for k in 0..m {
+                self.u[k] = u[k];
+            }
+            self.m = m;
+            self.n = n;
+            self.sigma = s.sigma_min();
+        }
+    }
+
+    /// The last `σ_min` tracked (`None` before the first, after [`SigmaMinTracker::reset`] or a
+    /// non-finite input): lets a caller that needs the full SVD below some `σ_min` go straight
+    /// to it while the last tick was there.
+    pub fn last_sigma(&self) -> Option<f64> {
+        (self.m > 0).then_some(self.sigma)
+    }
+
+    /// `σ_min` of the leading `m × n` block of `j` (see the type's docs): the certified warm
+    /// path when it can, else the full SVD (returned, and reseeding the warm start).
+    pub fn track(&mut self, j: &Jac, m: usize, n: usize) -> SmallestSingular {
+        if self.m == m && self.n == n {
+            if let Some((sigma, u)) = warm_sigma_min(j, m, n, &self.u) {
+                self.u = u;
+                self.sigma = sigma;
+                return SmallestSingular::Warm { sigma, u };
+            }
+        }
+        let s = svd(j, m, n);
+        self.seed(&s);
+        SmallestSingular::Full(s)
+    }
+}
+
+/// The warm path of [`SigmaMinTracker::track`]: `Some((σ_min, u_min))` when certified.
+///
+/// Everything is done at the fixed size `6 × MAX_DOF` (straight-line code): `J` is copied with
+/// zeros past `m × n`, and `G − s I` is padded past `m` with a unit diagonal, which leaves the
+/// factorisation and the solves of the leading block unchanged.
+fn warm_sigma_min(j: &Jac, m: usize, n: usize, x0: &Vec6) -> Option<(f64, Vec6)> {
+    if m == 0 || m > n || m > 6 || n > MAX_DOF {
+        return None;
+    }
+    if n <= 6 {
+        warm_sigma_min_fixed::<6>(j, m, n, x0)
+    } else {
+        warm_sigma_min_fixed::<MAX_DOF>(j, m, n, x0)
+    }
+}
+
+/// [`warm_sigma_min`] with the rows of `J` held as `C ≥ n` entries.
+fn warm_sigma_min_fixed<const C: usize>(j: &Jac, m: usize, n: usize, x0: &Vec6) -> Option<(f64, Vec6)> {
+    let mut b = [[0.0; C]; 6];
+    for (r, row) in b.iter_mut().enumerate().take(m) {
+        for (c, e) in row.iter_mut().enumerate().take(n) {
+            *e = j[(r, c)];
+        }
+    }
+    // G = J Jᵀ (lower triangle).
+    let mut g = [[0.0; 6]; 6];
+    let mut trace = 0.0;
+    for r in 0..6 {
+        for c in 0..=r {
+            let mut s = 0.0;
+            for k in 0..C {
+                s += b[r][k] * b[c][k];
+            }
+            g[r][c] = s;
+        }
+        trace += g[r][r];
+    }
+    // Rayleigh quotient ‖Jᵀ x‖² of a unit x (from J itself: as accurate as the SVD).
+    let rayleigh = |x: &Vec6| {
+        let mut y = [0.0; C];
+        for r in 0..6 {
+            for k in 0..C {
+                y[k] += b[r][k] * x[r];
+            }
+        }
+        y.iter().map(|v| v * v).sum::<f64>()
+    };
+    // Cholesky of G − s I (padded past m with 1 on the diagonal).
+    let shifted = |s: f64| {
+        let h = Mat6::from_fn(|r, c| {
+            if r < c {
+                0.0
+            } else if r >= m {
+                if r == c {
+                    1.0
+                } else {
+                    0.0
+                }
+            } else if r == c {
+                g[r][r] - s
+            } else {
+                g[r][c]
+            }
+        });
+        SmallCholesky::factor(&h, 6)
+    };
+    let theta0 = rayleigh(x0);
+    if !(theta0 >= WARM_FLOOR * trace && trace.is_finite()) {
+        return None;
+    }
+    let c1 = WARM_SHIFTS.iter().find_map(|eta| shifted((1.0 - eta) * theta0))?;
+    let (mut x, mut theta) = (*x0, theta0);
+    for _ in 0..WARM_ITERATIONS {
+        let y = c1.solve(&x);
+        let norm = y.norm();
+        if !(norm > 0.0 && norm.is_finite()) {
+            return None;
+        }
+        let next = y / norm;
+        let t = rayleigh(&next);
+        let stalled = (theta - t).abs() <= 1e-14 * t;
+        x = next;
+        theta = t;
+        if stalled {
+            break;
+        }
+    }
+    let eta = CERTIFY_MARGIN.max(64.0 * f64::EPSILON * trace / theta);
+    shifted((1.0 - eta) * theta)?;
+    Some((theta.sqrt(), x))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic uniform numbers in `[-1, 1)` (xorshift).
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+        fn jac(&mut self, m: usize, n: usize, scale: f64) -> Jac {
+            let mut j = Jac::zeros();
+            for r in 0..m {
+                for c in 0..n {
+                    j[(r, c)] = scale * self.next();
+                }
+            }
+            j
+        }
+    }
+
+    /// `U diag(sigma) Vᵀ` (`m × n`) with random orthogonal `U`, `V`.
+    fn with_singular_values(rng: &mut Rng, m: usize, n: usize, sigma: &[f64]) -> Jac {
+        let u = svd(&rng.jac(m, m, 1.0), m, m).u;
+        let v = svd(&rng.jac(n, n, 1.0), n, n).v;
+        let mut j = Jac::zeros();
+        for r in 0..m {
+            for c in 0..n {
+                j[(r, c)] = (0..m).map(|k| u[(r, k)] * sigma[k] * v[(c, k)]).sum();
+            }
+        }
+        j
+    }
+
+    /// Tracks `j` through `ticks` small random steps; every warm result must match the SVD.
+    /// Returns the number of warm ticks.
+    fn follow(rng: &mut Rng, mut j: Jac, m: usize, n: usize, step: f64, ticks: usize) -> usize {
+        let mut t = SigmaMinTracker::default();
+        let first = t.track(&j, m, n);
+        assert!(matches!(first, SmallestSingular::Full(_)), "the first tick is the full SVD");
+        assert_eq!(first.sigma(), svd(&j, m, n).sigma_min(), "the first tick is exact");
+        let mut warm = 0;
+        for _ in 0..ticks {
+            j += rng.jac(m, n, step);
+            let exact = svd(&j, m, n);
+            let got = t.track(&j, m, n);
+            let scale = exact.sigma[0];
+            match got {
+                SmallestSingular::Warm { sigma, u } => {
+                    warm += 1;
+                    let e = exact.sigma_min();
+                    // The certified bound (see `SigmaMinTracker`), plus the SVD's own rounding.
+                    let trace: f64 = (0..m).map(|k| exact.sigma[k] * exact.sigma[k]).sum();
+                    let tol = 0.5 * CERTIFY_MARGIN.max(64.0 * f64::EPSILON * trace / (e * e)) * 1.01;
+                    assert!((sigma - e).abs() <= tol * e + 1e-14 * scale, "σ_min {sigma} vs SVD {e}");
+                    // u is a left singular vector of σ_min: ‖Jᵀu‖ = σ.
+                    let jtu: f64 = (0..n).map(|c| (0..m).map(|r| j[(r, c)] * u[r]).sum::<f64>().powi(2)).sum::<f64>().sqrt();
+                    assert!((jtu - sigma).abs() <= 1e-12 * scale);
+                }
+                SmallestSingular::Full(s) => assert_eq!(s, exact),
+            }
+        }
+        warm
+    }
+
+    #[test]
+    fn warm_sigma_min_matches_the_svd_at_random_matrices() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        for (m, n) in [(6, 6), (6, 7), (3, 6), (2, 2), (5, 8)] {
+            let mut warm = 0;
+            for _ in 0..20 {
+                let j = rng.jac(m, n, 1.0);
+                warm += follow(&mut rng, j, m, n, 1e-3, 20);
+            }
+            eprintln!("{m}×{n}: {warm} of 400 warm");
+            assert!(warm >= 300, "{m}×{n}: only {warm} of 400 ticks warm");
+        }
+    }
+
+    #[test]
+    fn warm_sigma_min_near_singular_and_repeated() {
+        let mut rng = Rng(12345);
+        let cases: [[f64; 6]; 7] = [
+            [1.0, 0.8, 0.5, 0.3, 0.1, 1e-2],
+            [1.0, 0.8, 0.5, 0.3, 0.1, 1e-3],
+            [1.0, 0.8, 0.5, 0.3, 0.1, 1e-5],
+            [1.0, 0.8, 0.5, 0.3, 0.1, 1e-9],
+            [1.0, 1.0, 0.5, 0.3, 0.3, 0.3],                // repeated smallest
+            [1.0, 0.5, 0.5, 0.2, 0.2, 0.2 * (1.0 + 1e-9)], // nearly repeated
+            [2.0, 1.0, 0.5, 0.1, 1e-3, 1e-3],              // repeated, near-singular
+        ];
+        for sig in &cases {
+            let j = with_singular_values(&mut rng, 6, 6, sig);
+            let warm = follow(&mut rng, j, 6, 6, 1e-5 * sig[5].max(1e-4), 30);
+            eprintln!("{sig:?}: {warm} of 30 warm");
+            // Clusters of (nearly) equal smallest values, and σ_min² < 10⁻⁸ tr G, may be left to the SVD.
+            if sig[5] >= 1e-2 && sig[4] > 1.1 * sig[5] {
+                assert!(warm >= 25, "{sig:?}: only {warm} of 30 ticks warm");
+            }
+        }
+    }
+
+    #[test]
+    fn a_warm_start_in_the_wrong_direction_never_gives_a_wrong_sigma() {
+        let mut rng = Rng(777);
+        for gap in [1e-1, 1e-2, 1e-3, 1e-6] {
+            for _ in 0..10 {
+                let j = with_singular_values(&mut rng, 6, 6, &[1.0, 0.9, 0.7, 0.5, 0.3 * (1.0 + gap), 0.3]);
+                let exact = svd(&j, 6, 6);
+                // Start from the second-smallest left singular vector (as after a swap).
+                let mut t = SigmaMinTracker { u: exact.u.column(4).into_owned(), sigma: exact.sigma[4], m: 6, n: 6 };
+                let got = t.track(&j, 6, 6);
+                let e = exact.sigma_min();
+                assert!((got.sigma() - e).abs() <= 1e-9 * e, "gap {gap}: {} vs {e}", got.sigma());
+            }
+        }
+    }
+
+    #[test]
+    fn non_finite_input_falls_back_and_forgets_the_warm_start() {
+        let mut rng = Rng(99);
+        let mut j = rng.jac(6, 6, 1.0);
+        let mut t = SigmaMinTracker::default();
+        t.track(&j, 6, 6);
+        j[(2, 2)] = f64::NAN;
+        assert!(matches!(t.track(&j, 6, 6), SmallestSingular::Full(_)));
+        assert_eq!(t, SigmaMinTracker::default());
+        j[(2, 2)] = f64::INFINITY;
+        assert!(matches!(t.track(&j, 6, 6), SmallestSingular::Full(_)));
+        // A change of size is a cold start; m > n has σ_min = 0 from the SVD.
+        let j = rng.jac(6, 6, 1.0);
+        t.track(&j, 6, 6);
+        assert!(matches!(t.track(&j, 5, 6), SmallestSingular::Full(_)));
+        assert_eq!(t.track(&j, 6, 4).sigma(), 0.0);
+        t.reset();
+        assert_eq!(t, SigmaMinTracker::default());
+    }
 }
