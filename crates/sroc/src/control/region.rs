@@ -279,30 +279,12 @@ const SVD_CLEAR: f64 = (1.0 + SVD_MARGIN) * 1.01;
 /// would: no direction, and `σ_min` for the diagnostics. Otherwise the full SVD, as before
 /// (directly, without the tracker's attempt, while the last tick was below `SVD_CLEAR · σ0`).
 pub(crate) fn sigma_min_pair(model: &Model, td: &TickData, sigma0: f64, tracker: &mut SigmaMinTracker) -> (Svd, Option<SigmaMin>) {
-    let (m, n) = (td.task.m, model.dof());
-    let near = tracker.last_sigma().is_some_and(|s| s < SVD_CLEAR * sigma0);
-    let estimate = if near { SmallestSingular::Full(svd(&td.task.j, m, n)) } else { tracker.track(&td.task.j, m, n) };
-    let sv = match estimate {
-        SmallestSingular::Full(sv) if near => {
-            tracker.seed(&sv);
-            sv
-        }
-        SmallestSingular::Full(sv) => sv,
-        SmallestSingular::Warm { sigma, u } if sigma >= SVD_CLEAR * sigma0 => {
-            let mut stand_in = Svd { m, n, u: Mat6::identity(), sigma: Vec6::zeros(), v: JMat::identity() };
-            for k in 0..m {
-                stand_in.sigma[k] = sigma;
-            }
-            let v = td.task.j.transpose() * u / sigma;
-            return (stand_in, Some(SigmaMin { sigma, u6: td.task.unpack(&u), v, grad: JVec::zeros() }));
-        }
-        SmallestSingular::Warm { .. } => {
-            let sv = svd(&td.task.j, m, n);
-            tracker.seed(&sv);
-            sv
-        }
+    let sv = match tracked_svd(model, td, sigma0, tracker) {
+        TrackedSvd::Clear(stand_in, pair) => return (stand_in, Some(pair)),
+        TrackedSvd::Full(sv) => sv,
     };
-    if m > n || m == 0 {
+    let m = td.task.m;
+    if m > model.dof() || m == 0 {
         return (sv, None);
     }
     let k = m - 1;
@@ -314,6 +296,42 @@ pub(crate) fn sigma_min_pair(model: &Model, td: &TickData, sigma0: f64, tracker:
     let v = sv.v.column(k).into_owned();
     let pair = SigmaMin { sigma: sv.sigma[k], u6, v, grad: singular_value_gradient(model, &td.kin, &u6, &v) };
     (sv, Some(pair))
+}
+
+/// What [`tracked_svd`] found.
+pub(crate) enum TrackedSvd {
+    /// `σ_min ≥ SVD_CLEAR · σ0`: the stand-in `Svd` and the pair (no gradient).
+    Clear(Svd, SigmaMin),
+    /// The full SVD (near or inside a region).
+    Full(Svd),
+}
+
+/// The SVD a tick needs, as in [`sigma_min_pair`] but without `∇σ_min` (what the velocity-level
+/// `sr-rmrc` reads: the lost directions only).
+pub(crate) fn tracked_svd(model: &Model, td: &TickData, sigma0: f64, tracker: &mut SigmaMinTracker) -> TrackedSvd {
+    let (m, n) = (td.task.m, model.dof());
+    let near = tracker.last_sigma().is_some_and(|s| s < SVD_CLEAR * sigma0);
+    let estimate = if near { SmallestSingular::Full(svd(&td.task.j, m, n)) } else { tracker.track(&td.task.j, m, n) };
+    TrackedSvd::Full(match estimate {
+        SmallestSingular::Full(sv) if near => {
+            tracker.seed(&sv);
+            sv
+        }
+        SmallestSingular::Full(sv) => sv,
+        SmallestSingular::Warm { sigma, u } if sigma >= SVD_CLEAR * sigma0 => {
+            let mut stand_in = Svd { m, n, u: Mat6::identity(), sigma: Vec6::zeros(), v: JMat::identity() };
+            for k in 0..m {
+                stand_in.sigma[k] = sigma;
+            }
+            let v = td.task.j.transpose() * u / sigma;
+            return TrackedSvd::Clear(stand_in, SigmaMin { sigma, u6: td.task.unpack(&u), v, grad: JVec::zeros() });
+        }
+        SmallestSingular::Warm { .. } => {
+            let sv = svd(&td.task.j, m, n);
+            tracker.seed(&sv);
+            sv
+        }
+    })
 }
 
 /// Removes the share `1 − γ` of the component of `v` along `dir` when it is positive (motion

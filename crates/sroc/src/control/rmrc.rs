@@ -10,10 +10,10 @@
 use super::bound::{bound, Limit};
 use super::branch::{BranchTracker, Goal};
 use super::potential::potential_gradient;
-use super::region::{lost_directions, CatalogEval, RegionTracker};
+use super::region::{lost_directions, tracked_svd, CatalogEval, RegionTracker, TrackedSvd};
 use super::task::{base_diagnostics, finite_or, health_of, retained_basis, tick_data, velocity_output, TickData};
 use super::{Controller, Escape, JointState, NullMotion, OptionsError, Output, RmrcOptions, TaskReference, DEFAULT_SIGMA0};
-use crate::linalg::{svd, SigmaMinTracker, SmallCholesky};
+use crate::linalg::{SigmaMinTracker, SmallCholesky};
 use crate::model::{Model, SingularityType};
 use crate::spatial::{JVec, Mat6, Vec6};
 
@@ -36,12 +36,20 @@ pub struct SrRmrc {
     branch: BranchTracker,
     /// The branch escape's last commanded null velocity (ramped, see [`NULL_VELOCITY_STEP`]).
     escape_velocity: JVec,
+    /// Robots without a catalog: the warm start of `σ_min` (cost only, not the command).
+    sigma_min: SigmaMinTracker,
 }
 
 impl SrRmrc {
     /// A controller with the given options (not validated: see [`SrRmrc::try_new`]).
     pub fn new(options: RmrcOptions) -> Self {
-        SrRmrc { options, region: RegionTracker::default(), branch: BranchTracker::default(), escape_velocity: JVec::zeros() }
+        SrRmrc {
+            options,
+            region: RegionTracker::default(),
+            branch: BranchTracker::default(),
+            escape_velocity: JVec::zeros(),
+            sigma_min: SigmaMinTracker::default(),
+        }
     }
     /// A controller with the given options, validated.
     pub fn try_new(options: RmrcOptions) -> Result<Self, OptionsError> {
@@ -144,8 +152,15 @@ impl Controller for SrRmrc {
         self.region.recheck_sides(model, &td.kin, state, reference, &o.gains, &mut cat, o.workspace_limit);
         self.region.apply_workspace_limit(model, &mut td, &state.qd, &o.gains, o.workspace_limit, &mut cat);
         let mut d = base_diagnostics(&td);
-        // Robots without a catalog: lost directions from the SVD.
-        let sv = if model.singularities().is_empty() { Some(svd(&td.task.j, td.task.m, model.dof())) } else { None };
+        // Robots without a catalog: lost directions from the SVD, skipped where the warm-started
+        // σ_min is clear of the region (the full SVD only near it; `tracked_svd`).
+        let sv = if model.singularities().is_empty() {
+            Some(match tracked_svd(model, &td, DEFAULT_SIGMA0, &mut self.sigma_min) {
+                TrackedSvd::Clear(sv, _) | TrackedSvd::Full(sv) => sv,
+            })
+        } else {
+            None
+        };
         let lost = lost_directions(model, &td, o.transition, DEFAULT_SIGMA0, &mut cat, sv.as_ref(), &mut d);
         self.region.forget_departed(&lost);
         let mut v0 = JVec::zeros();
