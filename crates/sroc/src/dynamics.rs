@@ -11,7 +11,7 @@
 
 use crate::linalg::cholesky_solve;
 use crate::model::{JointKind, Model};
-use crate::spatial::{mul_rz, rotate_symmetric, sin_cos, JMat, JVec, Mat3, Vec3, MAX_DOF};
+use crate::spatial::{mul_rz, sin_cos, JMat, JVec, Mat3, Vec3, MAX_DOF};
 use thiserror::Error;
 
 /// Errors from dynamics computations on finite inputs.
@@ -231,62 +231,135 @@ pub fn crba(model: &Model, q: &JVec) -> JMat {
     crba_rel(model, &relative(model, q))
 }
 
+/// Symmetric 3×3 tensor stored as its six distinct entries `[xx, yy, zz, xy, xz, yz]`.
+type Sym3 = [f64; 6];
+
+/// `R S Rᵀ` for a symmetric `S` (the six distinct entries only): `tᵦ = S rᵦ`, `E_ab = r_a · tᵦ`
+/// with `r_a` the rows of `R` (45 + 30 flops).
+#[inline(always)]
+fn rotate_sym(r: &Mat3, s: &Sym3) -> Sym3 {
+    let [xx, yy, zz, xy, xz, yz] = *s;
+    let row = |a: usize| [r[(a, 0)], r[(a, 1)], r[(a, 2)]];
+    let (r0, r1, r2) = (row(0), row(1), row(2));
+    let sv = |v: &[f64; 3]| [xx * v[0] + xy * v[1] + xz * v[2], xy * v[0] + yy * v[1] + yz * v[2], xz * v[0] + yz * v[1] + zz * v[2]];
+    let (t0, t1, t2) = (sv(&r0), sv(&r1), sv(&r2));
+    let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    [dot(&r0, &t0), dot(&r1, &t1), dot(&r2, &t2), dot(&r0, &t1), dot(&r0, &t2), dot(&r1, &t2)]
+}
+
+/// `R v` on plain arrays (15 flops).
+#[inline(always)]
+fn rot3(r: &Mat3, v: &[f64; 3]) -> [f64; 3] {
+    [
+        r[(0, 0)] * v[0] + r[(0, 1)] * v[1] + r[(0, 2)] * v[2],
+        r[(1, 0)] * v[0] + r[(1, 1)] * v[1] + r[(1, 2)] * v[2],
+        r[(2, 0)] * v[0] + r[(2, 1)] * v[1] + r[(2, 2)] * v[2],
+    ]
+}
+
+/// Inertia of each body about its joint frame's origin: mass `m`, first moment `h = m c` and
+/// `I_O = I_c + m(|c|² E − c cᵀ)` (six entries).
+#[inline(always)]
+fn body_inertias(model: &Model, mass: &mut [f64; MAX_DOF], h: &mut [[f64; 3]; MAX_DOF], io: &mut [Sym3; MAX_DOF]) {
+    for (i, j) in model.joints().iter().enumerate() {
+        let b = &j.inertia;
+        let (m, c, ic) = (b.mass, &b.com, &b.inertia);
+        let (cx, cy, cz) = (c.x, c.y, c.z);
+        mass[i] = m;
+        h[i] = [cx * m, cy * m, cz * m];
+        let (xx, yy, zz) = (cx * cx, cy * cy, cz * cz);
+        io[i] = [
+            ic[(0, 0)] + (yy + zz) * m,
+            ic[(1, 1)] + (xx + zz) * m,
+            ic[(2, 2)] + (xx + yy) * m,
+            ic[(0, 1)] - cx * cy * m,
+            ic[(0, 2)] - cx * cz * m,
+            ic[(1, 2)] - cy * cz * m,
+        ];
+    }
+}
+
 #[inline(always)]
 fn crba_rel(model: &Model, rel: &Relative) -> JMat {
+    let mut a = JMat::identity();
+    crba_rel_into(model, rel, &mut a);
+    a
+}
+
+/// The CRBA on relative transforms, writing the leading `n×n` block of `a` (the rest is left
+/// as it is; callers start from the identity).
+#[inline(always)]
+fn crba_rel_into(model: &Model, rel: &Relative, a: &mut JMat) {
     let n = model.dof();
     let joints = model.joints();
     let (rel_r, rel_p) = (&rel.r, &rel.p);
     let mut mass = [0.0; MAX_DOF];
-    let mut h = [Vec3::zeros(); MAX_DOF];
-    let mut inertia = [Mat3::zeros(); MAX_DOF];
-    for (i, j) in joints.iter().enumerate() {
-        let body = &j.inertia;
-        mass[i] = body.mass;
-        h[i] = body.com * body.mass;
-        inertia[i] = body.about_origin();
-    }
+    let mut h = [[0.0; 3]; MAX_DOF];
+    let mut io = [[0.0; 6]; MAX_DOF];
+    body_inertias(model, &mut mass, &mut h, &mut io);
+    // Composite inertias, tip to base, each in its own joint frame.
     for i in (1..n).rev() {
         let r = &rel_r[i];
-        let p = &rel_p[i];
+        let p = [rel_p[i].x, rel_p[i].y, rel_p[i].z];
         let m = mass[i];
-        let hr = r * h[i];
-        let ir = rotate_symmetric(r, &inertia[i]);
-        // − hr pᵀ − p hrᵀ − m p pᵀ + (2 hr·p + m |p|²) E, symmetric: 6 entries.
-        let u = hr + p * (0.5 * m);
-        let d = 2.0 * hr.dot(p) + m * p.norm_squared();
-        let s = |a: usize, b: usize| -(u[a] * p[b] + p[a] * u[b]);
-        let (s01, s02, s12) = (s(0, 1), s(0, 2), s(1, 2));
-        let add = Mat3::new(s(0, 0) + d, s01, s02, s01, s(1, 1) + d, s12, s02, s12, s(2, 2) + d);
+        let hr = rot3(r, &h[i]);
+        let ir = rotate_sym(r, &io[i]);
+        // I' = R I Rᵀ − (u pᵀ + p uᵀ) + d E with u = R h + m p / 2, d = 2 (R h)·p + m |p|².
+        let u = [hr[0] + 0.5 * m * p[0], hr[1] + 0.5 * m * p[1], hr[2] + 0.5 * m * p[2]];
+        let d = 2.0 * (hr[0] * p[0] + hr[1] * p[1] + hr[2] * p[2]) + m * (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+        let s = |a: usize, b: usize| u[a] * p[b] + p[a] * u[b];
+        let par = &mut io[i - 1];
+        par[0] += ir[0] + (d - s(0, 0));
+        par[1] += ir[1] + (d - s(1, 1));
+        par[2] += ir[2] + (d - s(2, 2));
+        par[3] += ir[3] - s(0, 1);
+        par[4] += ir[4] - s(0, 2);
+        par[5] += ir[5] - s(1, 2);
         mass[i - 1] += m;
-        h[i - 1] += hr + p * m;
-        inertia[i - 1] += ir + add;
+        let hp = &mut h[i - 1];
+        hp[0] += hr[0] + p[0] * m;
+        hp[1] += hr[1] + p[1] * m;
+        hp[2] += hr[2] + p[2] * m;
     }
-    let mut a = JMat::identity();
+    // Column i: the wrench Iᶜᵢ Sᵢ in frame i, carried down the chain; A_ki = S_kᵀ (wrench in k).
     for i in 0..n {
+        let hi = &h[i];
         let (mut f, mut mo) = match joints[i].kind {
-            // z × h = (−h.y, h.x, 0)
-            JointKind::Revolute => (Vec3::new(-h[i].y, h[i].x, 0.0), inertia[i].column(2).into_owned()),
-            JointKind::Prismatic => (Vec3::new(0.0, 0.0, mass[i]), Vec3::new(h[i].y, -h[i].x, 0.0)),
+            // Iᶜ z = (z × h, I_O z), z × h = (−h.y, h.x, 0)
+            JointKind::Revolute => ([-hi[1], hi[0], 0.0], [io[i][4], io[i][5], io[i][2]]),
+            JointKind::Prismatic => ([0.0, 0.0, mass[i]], [hi[1], -hi[0], 0.0]),
         };
-        a[(i, i)] = project(joints[i].kind, &f, &mo) + joints[i].armature;
+        a[(i, i)] = project3(joints[i].kind, &f, &mo) + joints[i].armature;
         for k in (0..i).rev() {
-            // Carry the wrench from frame k+1 into frame k.
             let r = &rel_r[k + 1];
-            f = r * f;
-            mo = r * mo + rel_p[k + 1].cross(&f);
-            let v = project(joints[k].kind, &f, &mo);
+            let p = &rel_p[k + 1];
+            let v = if k == 0 {
+                // Only the component the base joint projects on.
+                match joints[0].kind {
+                    JointKind::Revolute => {
+                        let fx = r[(0, 0)] * f[0] + r[(0, 1)] * f[1] + r[(0, 2)] * f[2];
+                        let fy = r[(1, 0)] * f[0] + r[(1, 1)] * f[1] + r[(1, 2)] * f[2];
+                        r[(2, 0)] * mo[0] + r[(2, 1)] * mo[1] + r[(2, 2)] * mo[2] + (p.x * fy - p.y * fx)
+                    }
+                    JointKind::Prismatic => r[(2, 0)] * f[0] + r[(2, 1)] * f[1] + r[(2, 2)] * f[2],
+                }
+            } else {
+                f = rot3(r, &f);
+                let rm = rot3(r, &mo);
+                mo = [rm[0] + (p.y * f[2] - p.z * f[1]), rm[1] + (p.z * f[0] - p.x * f[2]), rm[2] + (p.x * f[1] - p.y * f[0])];
+                project3(joints[k].kind, &f, &mo)
+            };
             a[(k, i)] = v;
             a[(i, k)] = v;
         }
     }
-    a
 }
 
 #[inline(always)]
-fn project(kind: JointKind, f: &Vec3, m: &Vec3) -> f64 {
+fn project3(kind: JointKind, f: &[f64; 3], m: &[f64; 3]) -> f64 {
     match kind {
-        JointKind::Revolute => m.z,
-        JointKind::Prismatic => f.z,
+        JointKind::Revolute => m[2],
+        JointKind::Prismatic => f[2],
     }
 }
 
