@@ -25,96 +25,227 @@ pub enum DynamicsError {
     NonFinite,
 }
 
-/// Relative transforms `ⁱ⁻¹R_i`, `ⁱ⁻¹p_i` of every joint frame at `q` (entries `≥ n` unused).
+/// How the constant rotation `X_i` of a joint placement acts: the common cases of (modified) DH
+/// tables and URDF arms, `Rx(0)` and `Rx(±π/2)`, are signed permutations and cost no flops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum XKind {
+    Identity,
+    /// `Rx(+π/2)`: `(x, y, z) ↦ (x, −z, y)`.
+    RxPos,
+    /// `Rx(−π/2)`: `(x, y, z) ↦ (x, z, −y)`.
+    RxNeg,
+    General,
+}
+
+impl XKind {
+    /// Classifies `x` (entries within `10⁻¹⁵` of 0 or ±1 count as exact: the rounding of
+    /// `cos(π/2)`, far below the kernels' own rounding).
+    #[inline(always)]
+    fn of(x: &Mat3) -> XKind {
+        const TOL: f64 = 1e-15;
+        let col_row0 = (x[(0, 0)] - 1.0).abs() + x[(0, 1)].abs() + x[(0, 2)].abs() + x[(1, 0)].abs() + x[(2, 0)].abs();
+        if !(col_row0 <= TOL) {
+            return XKind::General;
+        }
+        let (a, b, c, d) = (x[(1, 1)], x[(1, 2)], x[(2, 1)], x[(2, 2)]);
+        if a.abs() + d.abs() <= TOL {
+            if (b + 1.0).abs() + (c - 1.0).abs() <= TOL {
+                return XKind::RxPos;
+            }
+            if (b - 1.0).abs() + (c + 1.0).abs() <= TOL {
+                return XKind::RxNeg;
+            }
+        } else if (a - 1.0).abs() + (d - 1.0).abs() + b.abs() + c.abs() <= TOL {
+            return XKind::Identity;
+        }
+        XKind::General
+    }
+}
+
+/// One joint's relative transform `ⁱ⁻¹R_i = X_i Rz(θ_i)`, `ⁱ⁻¹p_i`, kept factored: `(sin θ, cos θ)`
+/// (`(0, 1)` for a prismatic joint), the kind of `X_i` and the translation.
+#[derive(Debug, Clone, Copy)]
+struct Link {
+    x: XKind,
+    s: f64,
+    c: f64,
+    p: [f64; 3],
+    /// `p = 0` (a wrist): every moment-arm term vanishes.
+    p_zero: bool,
+}
+
+/// Relative transforms of every joint frame at `q` (entries `≥ n` unused).
 struct Relative {
-    r: [Mat3; MAX_DOF],
-    p: [Vec3; MAX_DOF],
+    l: [Link; MAX_DOF],
+}
+
+const LINK0: Link = Link { x: XKind::Identity, s: 0.0, c: 1.0, p: [0.0; 3], p_zero: true };
+
+/// Fills `rel` with the relative transforms at `q`.
+#[inline(always)]
+fn relative(model: &Model, q: &JVec, rel: &mut Relative) {
+    // All sines and cosines first (a libm-style call clobbers the vector registers).
+    for (i, j) in model.joints().iter().enumerate() {
+        if j.kind == JointKind::Revolute {
+            let (s, c) = sin_cos(q[i] + j.offset);
+            rel.l[i].s = s;
+            rel.l[i].c = c;
+        }
+    }
+    for (i, j) in model.joints().iter().enumerate() {
+        let l = &mut rel.l[i];
+        let mut p = j.x_pos;
+        if j.kind == JointKind::Prismatic {
+            p += j.x_rot.column(2) * (q[i] + j.offset);
+        }
+        l.x = XKind::of(&j.x_rot);
+        l.p = [p.x, p.y, p.z];
+        l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
+    }
+}
+
+type V3 = [f64; 3];
+
+#[inline(always)]
+fn cross(a: &V3, b: &V3) -> V3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 #[inline(always)]
-fn relative(model: &Model, q: &JVec) -> Relative {
-    let mut rel = Relative { r: [Mat3::identity(); MAX_DOF], p: [Vec3::zeros(); MAX_DOF] };
-    for (i, j) in model.joints().iter().enumerate() {
-        let s = q[i] + j.offset;
-        match j.kind {
-            JointKind::Revolute => {
-                let (sn, cs) = sin_cos(s);
-                rel.r[i] = mul_rz(&j.x_rot, sn, cs);
-                rel.p[i] = j.x_pos;
-            }
-            JointKind::Prismatic => {
-                rel.r[i] = j.x_rot;
-                rel.p[i] = j.x_pos + j.x_rot.column(2) * s;
-            }
+fn add3(a: &V3, b: &V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// `M v` for a general 3×3 `M` (15 flops).
+#[inline(always)]
+fn rot3(r: &Mat3, v: &V3) -> V3 {
+    [
+        r[(0, 0)] * v[0] + r[(0, 1)] * v[1] + r[(0, 2)] * v[2],
+        r[(1, 0)] * v[0] + r[(1, 1)] * v[1] + r[(1, 2)] * v[2],
+        r[(2, 0)] * v[0] + r[(2, 1)] * v[1] + r[(2, 2)] * v[2],
+    ]
+}
+
+/// `Mᵀ v` for a general 3×3 `M`.
+#[inline(always)]
+fn rot3_t(r: &Mat3, v: &V3) -> V3 {
+    [
+        r[(0, 0)] * v[0] + r[(1, 0)] * v[1] + r[(2, 0)] * v[2],
+        r[(0, 1)] * v[0] + r[(1, 1)] * v[1] + r[(2, 1)] * v[2],
+        r[(0, 2)] * v[0] + r[(1, 2)] * v[1] + r[(2, 2)] * v[2],
+    ]
+}
+
+impl Link {
+    /// `R v = X (Rz v)`: 6 flops plus `X` (0 for a signed permutation, 15 otherwise).
+    #[inline(always)]
+    fn rot(&self, x: &Mat3, v: &V3) -> V3 {
+        let (s, c) = (self.s, self.c);
+        let u = [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]];
+        match self.x {
+            XKind::Identity => u,
+            XKind::RxPos => [u[0], -u[2], u[1]],
+            XKind::RxNeg => [u[0], u[2], -u[1]],
+            XKind::General => rot3(x, &u),
         }
     }
-    rel
+
+    /// `Rᵀ v = Rzᵀ (Xᵀ v)`.
+    #[inline(always)]
+    fn rot_t(&self, x: &Mat3, v: &V3) -> V3 {
+        let u = match self.x {
+            XKind::Identity => *v,
+            XKind::RxPos => [v[0], v[2], -v[1]],
+            XKind::RxNeg => [v[0], -v[2], v[1]],
+            XKind::General => rot3_t(x, v),
+        };
+        let (s, c) = (self.s, self.c);
+        [c * u[0] + s * u[1], c * u[1] - s * u[0], u[2]]
+    }
+
+    /// `R S Rᵀ` for a symmetric `S`: `Rz S Rzᵀ` by the double-angle form (21 flops), then `X`.
+    #[inline(always)]
+    fn rot_sym(&self, x: &Mat3, t: &Sym3) -> Sym3 {
+        let [xx, yy, zz, xy, xz, yz] = *t;
+        let (s, c) = (self.s, self.c);
+        let (c2, s2) = (c * c - s * s, 2.0 * s * c);
+        let (a, b) = (0.5 * (xx - yy), 0.5 * (xx + yy));
+        let t = a * c2 - xy * s2;
+        let u = [b + t, b - t, zz, a * s2 + xy * c2, c * xz - s * yz, s * xz + c * yz];
+        let [xx, yy, zz, xy, xz, yz] = u;
+        match self.x {
+            XKind::Identity => u,
+            XKind::RxPos => [xx, zz, yy, -xz, xy, -yz],
+            XKind::RxNeg => [xx, zz, yy, xz, -xy, -yz],
+            XKind::General => rotate_sym(x, &u),
+        }
+    }
 }
 
 fn rnea_impl(model: &Model, q: &JVec, qd: &JVec, qdd: &JVec, gravity: &Vec3) -> JVec {
-    rnea_rel(model, &relative(model, q), qd, qdd, gravity)
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
+    rnea_rel(model, &rel, qd, qdd, gravity)
 }
 
 #[inline(always)]
 fn rnea_rel(model: &Model, rel: &Relative, qd: &JVec, qdd: &JVec, gravity: &Vec3) -> JVec {
-    let n = model.dof();
+    let n = model.dof().min(MAX_DOF);
     let joints = model.joints();
-    let (rel_r, rel_p) = (&rel.r, &rel.p);
-    let mut force = [Vec3::zeros(); MAX_DOF];
-    let mut moment = [Vec3::zeros(); MAX_DOF];
-    let z = Vec3::z();
-    let (mut w, mut wd, mut vd) = (Vec3::zeros(), Vec3::zeros(), -gravity);
+    let mut force = [[0.0; 3]; MAX_DOF];
+    let mut moment = [[0.0; 3]; MAX_DOF];
+    let (mut w, mut wd, mut vd) = ([0.0; 3], [0.0; 3], [-gravity.x, -gravity.y, -gravity.z]);
     for i in 0..n {
         let j = &joints[i];
-        let r = &rel_r[i];
-        let p = &rel_p[i];
-        let vd_new = r.tr_mul(&(vd + wd.cross(p) + w.cross(&w.cross(p))));
-        let w_in = r.tr_mul(&w);
-        let wd_in = r.tr_mul(&wd);
+        let l = &rel.l[i];
+        let xr = &j.x_rot;
+        // v̇ᵢ = Rᵀ(v̇ + ω̇ × p + ω × (ω × p)), ωᵢ = Rᵀω + q̇ z, ω̇ᵢ = Rᵀω̇ + Rᵀω × q̇ z + q̈ z.
+        let t = if l.p_zero { vd } else { add3(&add3(&vd, &cross(&wd, &l.p)), &cross(&w, &cross(&w, &l.p))) };
+        let vd_new = l.rot_t(xr, &t);
+        let w_in = l.rot_t(xr, &w);
+        let wd_in = l.rot_t(xr, &wd);
         match j.kind {
             JointKind::Revolute => {
-                // w_in × (q̇ z) = q̇ (w_in.y, −w_in.x, 0)
-                w = Vec3::new(w_in.x, w_in.y, w_in.z + qd[i]);
-                wd = Vec3::new(wd_in.x + w_in.y * qd[i], wd_in.y - w_in.x * qd[i], wd_in.z + qdd[i]);
+                w = [w_in[0], w_in[1], w_in[2] + qd[i]];
+                wd = [wd_in[0] + w_in[1] * qd[i], wd_in[1] - w_in[0] * qd[i], wd_in[2] + qdd[i]];
                 vd = vd_new;
             }
             JointKind::Prismatic => {
                 w = w_in;
                 wd = wd_in;
-                vd = vd_new + 2.0 * w.cross(&(z * qd[i])) + z * qdd[i];
+                // 2 ω × (q̇ z) + q̈ z
+                vd = [vd_new[0] + 2.0 * w[1] * qd[i], vd_new[1] - 2.0 * w[0] * qd[i], vd_new[2] + qdd[i]];
             }
         }
-        let c = &j.inertia.com;
-        let ac = vd + wd.cross(c) + w.cross(&w.cross(c));
-        force[i] = ac * j.inertia.mass;
-        let i_c = &j.inertia.inertia;
-        moment[i] = i_c * wd + w.cross(&(i_c * w));
+        let b = &j.inertia;
+        let c = [b.com.x, b.com.y, b.com.z];
+        let ac = add3(&add3(&vd, &cross(&wd, &c)), &cross(&w, &cross(&w, &c)));
+        force[i] = [ac[0] * b.mass, ac[1] * b.mass, ac[2] * b.mass];
+        let ic = &b.inertia;
+        moment[i] = add3(&rot3(ic, &wd), &cross(&w, &rot3(ic, &w)));
     }
     let mut tau = JVec::zeros();
-    let (mut f, mut m) = (Vec3::zeros(), Vec3::zeros());
+    // f, m: the wrench of link i+1 on link i, in frame i (moment about frame i's origin).
+    let (mut f, mut m) = ([0.0; 3], [0.0; 3]);
     for i in (0..n).rev() {
         let j = &joints[i];
-        // f, m hold the wrench of link i+1 on link i, already expressed in frame i.
-        let fi = force[i] + f;
-        let mi = moment[i] + m + j.inertia.com.cross(&force[i]) + next_moment_arm(rel_p, i, n).cross(&f);
+        let c = [j.inertia.com.x, j.inertia.com.y, j.inertia.com.z];
+        let fi = add3(&force[i], &f);
+        let mi = add3(&add3(&moment[i], &m), &cross(&c, &force[i]));
         tau[i] = match j.kind {
-            JointKind::Revolute => mi.z,
-            JointKind::Prismatic => fi.z,
+            JointKind::Revolute => mi[2],
+            JointKind::Prismatic => fi[2],
         } + j.armature * qdd[i];
-        let r = &rel_r[i];
-        f = r * fi;
-        m = r * mi;
+        if i > 0 {
+            let l = &rel.l[i];
+            f = l.rot(&j.x_rot, &fi);
+            m = l.rot(&j.x_rot, &mi);
+            if !l.p_zero {
+                m = add3(&m, &cross(&l.p, &f));
+            }
+        }
     }
     tau
-}
-
-#[inline(always)]
-fn next_moment_arm(rel_p: &[Vec3; MAX_DOF], i: usize, n: usize) -> Vec3 {
-    if i + 1 < n {
-        rel_p[i + 1]
-    } else {
-        Vec3::zeros()
-    }
 }
 
 /// Recursive Newton–Euler inverse dynamics: `τ = A(q) q̈ + b(q, q̇) + g(q)` (armature included,
@@ -188,9 +319,16 @@ pub(crate) fn kinematics_and_dynamics_into(
     a: &mut JMat,
     nle: &mut JVec,
 ) {
-    let rel = relative(model, q);
-    kin.fill_from_relative(model.dof(), q, &rel.r, &rel.p);
-    *a = crba_rel(model, &rel);
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
+    let (mut rr, mut rp) = ([Mat3::identity(); MAX_DOF], [Vec3::zeros(); MAX_DOF]);
+    for (i, (l, j)) in rel.l.iter().zip(model.joints()).enumerate() {
+        rr[i] = mul_rz(&j.x_rot, l.s, l.c);
+        rp[i] = Vec3::new(l.p[0], l.p[1], l.p[2]);
+    }
+    kin.fill_from_relative(model.dof(), q, &rr, &rp);
+    *a = JMat::identity();
+    crba_rel_into(model, &rel, a);
     *nle = rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity());
 }
 
@@ -206,7 +344,8 @@ pub(crate) fn kinematics_and_dynamics_into(
 /// assert!((a - crba(&p, &q)).norm() < 1e-14 && (nle - nonlinear_effects(&p, &q, &qd)).norm() < 1e-12);
 /// ```
 pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> (JMat, JVec) {
-    let rel = relative(model, q);
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
     (crba_rel(model, &rel), rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()))
 }
 
@@ -228,7 +367,11 @@ pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> 
 /// assert_eq!(a[(7, 7)], 1.0);
 /// ```
 pub fn crba(model: &Model, q: &JVec) -> JMat {
-    crba_rel(model, &relative(model, q))
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
+    let mut a = JMat::identity();
+    crba_rel_into(model, &rel, &mut a);
+    a
 }
 
 /// Symmetric 3×3 tensor stored as its six distinct entries `[xx, yy, zz, xy, xz, yz]`.
@@ -245,16 +388,6 @@ fn rotate_sym(r: &Mat3, s: &Sym3) -> Sym3 {
     let (t0, t1, t2) = (sv(&r0), sv(&r1), sv(&r2));
     let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     [dot(&r0, &t0), dot(&r1, &t1), dot(&r2, &t2), dot(&r0, &t1), dot(&r0, &t2), dot(&r1, &t2)]
-}
-
-/// `R v` on plain arrays (15 flops).
-#[inline(always)]
-fn rot3(r: &Mat3, v: &[f64; 3]) -> [f64; 3] {
-    [
-        r[(0, 0)] * v[0] + r[(0, 1)] * v[1] + r[(0, 2)] * v[2],
-        r[(1, 0)] * v[0] + r[(1, 1)] * v[1] + r[(1, 2)] * v[2],
-        r[(2, 0)] * v[0] + r[(2, 1)] * v[1] + r[(2, 2)] * v[2],
-    ]
 }
 
 /// Inertia of each body about its joint frame's origin: mass `m`, first moment `h = m c` and
@@ -290,36 +423,36 @@ fn crba_rel(model: &Model, rel: &Relative) -> JMat {
 /// as it is; callers start from the identity).
 #[inline(always)]
 fn crba_rel_into(model: &Model, rel: &Relative, a: &mut JMat) {
-    let n = model.dof();
+    // `n ≤ MAX_DOF` (a model invariant) stated, so that no index below needs a bounds check.
+    let n = model.dof().min(MAX_DOF);
     let joints = model.joints();
-    let (rel_r, rel_p) = (&rel.r, &rel.p);
     let mut mass = [0.0; MAX_DOF];
     let mut h = [[0.0; 3]; MAX_DOF];
     let mut io = [[0.0; 6]; MAX_DOF];
     body_inertias(model, &mut mass, &mut h, &mut io);
     // Composite inertias, tip to base, each in its own joint frame.
     for i in (1..n).rev() {
-        let r = &rel_r[i];
-        let p = [rel_p[i].x, rel_p[i].y, rel_p[i].z];
+        let l = &rel.l[i];
+        let xr = &joints[i].x_rot;
         let m = mass[i];
-        let hr = rot3(r, &h[i]);
-        let ir = rotate_sym(r, &io[i]);
-        // I' = R I Rᵀ − (u pᵀ + p uᵀ) + d E with u = R h + m p / 2, d = 2 (R h)·p + m |p|².
-        let u = [hr[0] + 0.5 * m * p[0], hr[1] + 0.5 * m * p[1], hr[2] + 0.5 * m * p[2]];
-        let d = 2.0 * (hr[0] * p[0] + hr[1] * p[1] + hr[2] * p[2]) + m * (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
-        let s = |a: usize, b: usize| u[a] * p[b] + p[a] * u[b];
+        let hr = l.rot(xr, &h[i]);
+        let mut ir = l.rot_sym(xr, &io[i]);
+        let mut hp = hr;
+        if !l.p_zero {
+            // I' = R I Rᵀ − (u pᵀ + p uᵀ) + d E with u = R h + m p / 2, d = 2 (R h)·p + m |p|².
+            let p = &l.p;
+            let u = [hr[0] + 0.5 * m * p[0], hr[1] + 0.5 * m * p[1], hr[2] + 0.5 * m * p[2]];
+            let d = 2.0 * (hr[0] * p[0] + hr[1] * p[1] + hr[2] * p[2]) + m * (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+            let s = |a: usize, b: usize| u[a] * p[b] + p[a] * u[b];
+            ir = [ir[0] + (d - s(0, 0)), ir[1] + (d - s(1, 1)), ir[2] + (d - s(2, 2)), ir[3] - s(0, 1), ir[4] - s(0, 2), ir[5] - s(1, 2)];
+            hp = [hr[0] + p[0] * m, hr[1] + p[1] * m, hr[2] + p[2] * m];
+        }
         let par = &mut io[i - 1];
-        par[0] += ir[0] + (d - s(0, 0));
-        par[1] += ir[1] + (d - s(1, 1));
-        par[2] += ir[2] + (d - s(2, 2));
-        par[3] += ir[3] - s(0, 1);
-        par[4] += ir[4] - s(0, 2);
-        par[5] += ir[5] - s(1, 2);
+        for k in 0..6 {
+            par[k] += ir[k];
+        }
         mass[i - 1] += m;
-        let hp = &mut h[i - 1];
-        hp[0] += hr[0] + p[0] * m;
-        hp[1] += hr[1] + p[1] * m;
-        hp[2] += hr[2] + p[2] * m;
+        h[i - 1] = add3(&h[i - 1], &hp);
     }
     // Column i: the wrench Iᶜᵢ Sᵢ in frame i, carried down the chain; A_ki = S_kᵀ (wrench in k).
     for i in 0..n {
@@ -330,28 +463,32 @@ fn crba_rel_into(model: &Model, rel: &Relative, a: &mut JMat) {
             JointKind::Prismatic => ([0.0, 0.0, mass[i]], [hi[1], -hi[0], 0.0]),
         };
         a[(i, i)] = project3(joints[i].kind, &f, &mo) + joints[i].armature;
-        for k in (0..i).rev() {
-            let r = &rel_r[k + 1];
-            let p = &rel_p[k + 1];
-            let v = if k == 0 {
-                // Only the component the base joint projects on.
-                match joints[0].kind {
-                    JointKind::Revolute => {
-                        let fx = r[(0, 0)] * f[0] + r[(0, 1)] * f[1] + r[(0, 2)] * f[2];
-                        let fy = r[(1, 0)] * f[0] + r[(1, 1)] * f[1] + r[(1, 2)] * f[2];
-                        r[(2, 0)] * mo[0] + r[(2, 1)] * mo[1] + r[(2, 2)] * mo[2] + (p.x * fy - p.y * fx)
-                    }
-                    JointKind::Prismatic => r[(2, 0)] * f[0] + r[(2, 1)] * f[1] + r[(2, 2)] * f[2],
-                }
-            } else {
-                f = rot3(r, &f);
-                let rm = rot3(r, &mo);
-                mo = [rm[0] + (p.y * f[2] - p.z * f[1]), rm[1] + (p.z * f[0] - p.x * f[2]), rm[2] + (p.x * f[1] - p.y * f[0])];
-                project3(joints[k].kind, &f, &mo)
-            };
+        if i == 0 {
+            continue;
+        }
+        for k in (1..i).rev() {
+            let l = &rel.l[k + 1];
+            let xr = &joints[k + 1].x_rot;
+            f = l.rot(xr, &f);
+            mo = l.rot(xr, &mo);
+            if !l.p_zero {
+                mo = add3(&mo, &cross(&l.p, &f));
+            }
+            let v = project3(joints[k].kind, &f, &mo);
             a[(k, i)] = v;
             a[(i, k)] = v;
         }
+        // Into the base frame only the component joint 1 projects on is needed.
+        let l = &rel.l[1];
+        let xr = &joints[1].x_rot;
+        let f0 = l.rot(xr, &f);
+        let mut m0 = l.rot(xr, &mo);
+        if !l.p_zero {
+            m0 = add3(&m0, &cross(&l.p, &f0));
+        }
+        let v = project3(joints[0].kind, &f0, &m0);
+        a[(0, i)] = v;
+        a[(i, 0)] = v;
     }
 }
 
@@ -378,7 +515,8 @@ fn project3(kind: JointKind, f: &[f64; 3], m: &[f64; 3]) -> f64 {
 /// ```
 pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
     // One set of relative transforms (one sin/cos per joint) serves both passes.
-    let rel = relative(model, q);
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
     let rhs = tau - rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()) - model.friction_torque(qd);
     let qdd = cholesky_solve(crba_rel(model, &rel), model.dof(), rhs).ok_or(DynamicsError::SingularInertia)?;
     if qdd.iter().all(|x| x.is_finite()) {
