@@ -3,7 +3,7 @@
 
 use sroc::dynamics::{forward_dynamics, DynamicsError};
 use sroc::model::{Model, ModelError};
-use sroc::spatial::{JVec, Vec3};
+use sroc::spatial::{JVec, Vec3, MAX_DOF};
 
 /// Numerical integrator of the plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -82,12 +82,19 @@ impl Plant {
     /// step.
     pub fn step(&mut self, tau: &JVec, h: f64) -> Result<JVec, DynamicsError> {
         let m = &self.model;
+        let n = m.dof().min(MAX_DOF);
         let c = &self.coulomb;
+        // Decided once per step, not per evaluation.
+        let coulomb = c.iter().any(|x| *x != 0.0);
         let f = |q: &JVec, qd: &JVec| {
-            if c.iter().all(|x| *x == 0.0) {
-                forward_dynamics(m, q, qd, tau)
+            if coulomb {
+                let mut t = *tau;
+                for i in 0..n {
+                    t[i] -= c[i] * (qd[i] / COULOMB_VELOCITY).tanh();
+                }
+                forward_dynamics(m, q, qd, &t)
             } else {
-                forward_dynamics(m, q, qd, &(tau - c.component_mul(&qd.map(|v| (v / COULOMB_VELOCITY).tanh()))))
+                forward_dynamics(m, q, qd, tau)
             }
         };
         let (q, qd) = (self.q, self.qd);

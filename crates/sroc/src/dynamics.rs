@@ -9,7 +9,6 @@
 //!
 //! All functions are allocation-free and work on fixed-size stack values.
 
-use crate::linalg::cholesky_solve;
 use crate::model::{JointKind, Model};
 use crate::spatial::{mul_rz, sin_cos, JMat, JVec, Mat3, Vec3, MAX_DOF};
 use thiserror::Error;
@@ -517,13 +516,79 @@ pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Resul
     // One set of relative transforms (one sin/cos per joint) serves both passes.
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
-    let rhs = tau - rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()) - model.friction_torque(qd);
-    let qdd = cholesky_solve(crba_rel(model, &rel), model.dof(), rhs).ok_or(DynamicsError::SingularInertia)?;
+    let n = model.dof().min(MAX_DOF);
+    let nle = rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity());
+    let mut rhs = JVec::zeros();
+    for (i, j) in model.joints().iter().enumerate().take(n) {
+        rhs[i] = (tau[i] - nle[i]) - j.viscous * qd[i];
+    }
+    let mut a = JMat::identity();
+    crba_rel_into(model, &rel, &mut a);
+    let qdd = chol_solve(&a, n, &rhs).ok_or(DynamicsError::SingularInertia)?;
     if qdd.iter().all(|x| x.is_finite()) {
         Ok(qdd)
     } else {
         Err(DynamicsError::NonFinite)
     }
+}
+
+/// `A x = b` for the leading `n×n` block of a symmetric positive-definite `A` by Cholesky
+/// (`A = L Lᵀ`, `L_jj = √(A_jj − Σ_{p<j} L_jp²)`, `L_ij = (A_ij − Σ_{p<j} L_ip L_jp) / L_jj`,
+/// then `L y = b`, `Lᵀ x = y`), the same operations in the same order as
+/// [`crate::linalg::cholesky_solve`], with the loops fully unrolled for 6 and 7 joints.
+/// `None` if a pivot is not positive (or NaN). Entries `≥ n` of the result are zero.
+#[inline(always)]
+fn chol_solve(a: &JMat, n: usize, b: &JVec) -> Option<JVec> {
+    match n {
+        6 => chol_solve_n::<6>(a, b),
+        7 => chol_solve_n::<7>(a, b),
+        _ => chol_solve_dyn(a, n.min(MAX_DOF), b),
+    }
+}
+
+#[inline(always)]
+fn chol_solve_n<const N: usize>(a: &JMat, b: &JVec) -> Option<JVec> {
+    chol_solve_dyn(a, N, b)
+}
+
+#[inline(always)]
+fn chol_solve_dyn(a: &JMat, n: usize, b: &JVec) -> Option<JVec> {
+    let mut l = [[0.0; MAX_DOF]; MAX_DOF];
+    let mut x = JVec::zeros();
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for p in 0..j {
+            d -= l[j][p] * l[j][p];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let d = d.sqrt();
+        l[j][j] = d;
+        let inv = 1.0 / d;
+        for i in j + 1..n {
+            let mut v = a[(i, j)];
+            for p in 0..j {
+                v -= l[i][p] * l[j][p];
+            }
+            l[i][j] = v * inv;
+        }
+    }
+    for i in 0..n {
+        let mut v = b[i];
+        for p in 0..i {
+            v -= l[i][p] * x[p];
+        }
+        x[i] = v / l[i][i];
+    }
+    for i in (0..n).rev() {
+        let mut v = x[i];
+        for p in i + 1..n {
+            v -= l[p][i] * x[p];
+        }
+        x[i] = v / l[i][i];
+    }
+    Some(x)
 }
 
 /// Kinetic energy `T = ½ q̇ᵀ A(q) q̇` (J), armature included.
