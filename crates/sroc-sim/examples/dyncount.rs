@@ -27,7 +27,7 @@ impl Lcg {
 
 fn pool(n: usize) -> Vec<[JVec; 3]> {
     let mut rng = Lcg(1);
-    let mut v = |rng: &mut Lcg| {
+    let v = |rng: &mut Lcg| {
         let mut x = JVec::zeros();
         for i in 0..n {
             x[i] = rng.uniform(-3.0, 3.0);
@@ -57,7 +57,7 @@ fn run(model: &sroc::model::Model, states: &[[JVec; 3]], kernel: &str, calls: us
         }),
         "aba" => (0..calls).for_each(|k| {
             let s = black_box(&states[k & (POOL - 1)]);
-            acc += s[0][0]; unimplemented!()
+            acc += black_box(sroc::dynamics::aba(model, &s[0], &s[1], &s[2]).unwrap())[0]
         }),
         "rk4" | "euler" => {
             let integ = if kernel == "rk4" { Integrator::Rk4 } else { Integrator::SemiImplicitEuler };

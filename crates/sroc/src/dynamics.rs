@@ -591,6 +591,288 @@ fn chol_solve_dyn(a: &JMat, n: usize, b: &JVec) -> Option<JVec> {
     Some(x)
 }
 
+/// General 3×3 matrix, row-major (the coupling block of an articulated inertia).
+type M3 = [[f64; 3]; 3];
+
+/// Spatial articulated-body inertia about a frame's origin, blocks in `(ω, v)` order:
+/// `Iᴬ = [J H; Hᵀ M]`, `J`, `M` symmetric. A rigid body has `J = I_O`, `H = [h×]`, `M = m E`.
+#[derive(Clone, Copy)]
+struct ArtInertia {
+    j: Sym3,
+    h: M3,
+    m: Sym3,
+}
+
+/// `(i, k)` entry of a [`Sym3`].
+#[inline(always)]
+fn sym_at(s: &Sym3, i: usize, k: usize) -> f64 {
+    const IDX: [[usize; 3]; 3] = [[0, 3, 4], [3, 1, 5], [4, 5, 2]];
+    s[IDX[i][k]]
+}
+
+impl Link {
+    /// `R H Rᵀ` for a general `H`: `Rz H Rzᵀ` (36 flops), then `X` (free for a signed permutation).
+    #[inline(always)]
+    fn rot_gen(&self, x: &Mat3, h: &M3) -> M3 {
+        let (s, c) = (self.s, self.c);
+        // G = Rz H (rows), K = G Rzᵀ (columns).
+        let g = [
+            [c * h[0][0] - s * h[1][0], c * h[0][1] - s * h[1][1], c * h[0][2] - s * h[1][2]],
+            [s * h[0][0] + c * h[1][0], s * h[0][1] + c * h[1][1], s * h[0][2] + c * h[1][2]],
+            h[2],
+        ];
+        let k = [
+            [c * g[0][0] - s * g[0][1], s * g[0][0] + c * g[0][1], g[0][2]],
+            [c * g[1][0] - s * g[1][1], s * g[1][0] + c * g[1][1], g[1][2]],
+            [c * g[2][0] - s * g[2][1], s * g[2][0] + c * g[2][1], g[2][2]],
+        ];
+        // X K Xᵀ: for Rx(±π/2) the rows of X are (e₀, ∓e₂, ±e₁): entry (a, b) = σₐσ_b K[πₐ][π_b].
+        let perm = |sg: [f64; 3]| {
+            const P: [usize; 3] = [0, 2, 1];
+            let mut o = [[0.0; 3]; 3];
+            for a in 0..3 {
+                for b in 0..3 {
+                    o[a][b] = if sg[a] * sg[b] > 0.0 { k[P[a]][P[b]] } else { -k[P[a]][P[b]] };
+                }
+            }
+            o
+        };
+        match self.x {
+            XKind::Identity => k,
+            XKind::RxPos => perm([1.0, -1.0, 1.0]),
+            XKind::RxNeg => perm([1.0, 1.0, -1.0]),
+            XKind::General => {
+                let xk = |a: usize, b: usize| x[(a, 0)] * k[0][b] + x[(a, 1)] * k[1][b] + x[(a, 2)] * k[2][b];
+                let t = [[xk(0, 0), xk(0, 1), xk(0, 2)], [xk(1, 0), xk(1, 1), xk(1, 2)], [xk(2, 0), xk(2, 1), xk(2, 2)]];
+                let o = |a: usize, b: usize| t[a][0] * x[(b, 0)] + t[a][1] * x[(b, 1)] + t[a][2] * x[(b, 2)];
+                [[o(0, 0), o(0, 1), o(0, 2)], [o(1, 0), o(1, 1), o(1, 2)], [o(2, 0), o(2, 1), o(2, 2)]]
+            }
+        }
+    }
+
+    /// `ᵖX_c* Iᴬ ᶜX_p`: an articulated inertia about this frame's origin re-expressed about the
+    /// parent's. Rotation `J, H, M ↦ R J Rᵀ, R H Rᵀ, R M Rᵀ`, then the shift by `P = [p×]`:
+    /// `M' = M`, `H' = H + P M`, `J' = J − H P − (H P)ᵀ − P M P`.
+    #[inline(always)]
+    fn to_parent(&self, x: &Mat3, ia: &ArtInertia) -> ArtInertia {
+        let j = self.rot_sym(x, &ia.j);
+        let h = self.rot_gen(x, &ia.h);
+        let m = self.rot_sym(x, &ia.m);
+        if self.p_zero {
+            return ArtInertia { j, h, m };
+        }
+        let p = &self.p;
+        // P M (rows: p × column of M... computed entrywise), H P, (P M) P.
+        let mm = |i: usize, k: usize| sym_at(&m, i, k);
+        let pm = |i: usize, k: usize| match i {
+            0 => p[1] * mm(2, k) - p[2] * mm(1, k),
+            1 => p[2] * mm(0, k) - p[0] * mm(2, k),
+            _ => p[0] * mm(1, k) - p[1] * mm(0, k),
+        };
+        let pmm = [[pm(0, 0), pm(0, 1), pm(0, 2)], [pm(1, 0), pm(1, 1), pm(1, 2)], [pm(2, 0), pm(2, 1), pm(2, 2)]];
+        // (A P)_ik = Σ_l A_il P_lk with P = [[0, −pz, py], [pz, 0, −px], [−py, px, 0]].
+        let right_p = |a: &M3, i: usize, k: usize| match k {
+            0 => a[i][1] * p[2] - a[i][2] * p[1],
+            1 => a[i][2] * p[0] - a[i][0] * p[2],
+            _ => a[i][0] * p[1] - a[i][1] * p[0],
+        };
+        let hp = |i: usize, k: usize| right_p(&h, i, k);
+        let pmp = |i: usize, k: usize| right_p(&pmm, i, k);
+        let jn = |i: usize, k: usize| sym_at(&j, i, k) - hp(i, k) - hp(k, i) - pmp(i, k);
+        let j2 = [jn(0, 0), jn(1, 1), jn(2, 2), jn(0, 1), jn(0, 2), jn(1, 2)];
+        let mut h2 = h;
+        for (row, prow) in h2.iter_mut().zip(&pmm) {
+            for (e, pe) in row.iter_mut().zip(prow) {
+                *e += pe;
+            }
+        }
+        ArtInertia { j: j2, h: h2, m }
+    }
+}
+
+/// `Iᴬ (w, v) = (J w + H v, Hᵀ w + M v)`.
+#[inline(always)]
+fn art_mul(ia: &ArtInertia, w: &V3, v: &V3) -> (V3, V3) {
+    let (j, h, m) = (&ia.j, &ia.h, &ia.m);
+    let jw = [
+        j[0] * w[0] + j[3] * w[1] + j[4] * w[2],
+        j[3] * w[0] + j[1] * w[1] + j[5] * w[2],
+        j[4] * w[0] + j[5] * w[1] + j[2] * w[2],
+    ];
+    let mv = [
+        m[0] * v[0] + m[3] * v[1] + m[4] * v[2],
+        m[3] * v[0] + m[1] * v[1] + m[5] * v[2],
+        m[4] * v[0] + m[5] * v[1] + m[2] * v[2],
+    ];
+    let hv = [
+        h[0][0] * v[0] + h[0][1] * v[1] + h[0][2] * v[2],
+        h[1][0] * v[0] + h[1][1] * v[1] + h[1][2] * v[2],
+        h[2][0] * v[0] + h[2][1] * v[1] + h[2][2] * v[2],
+    ];
+    let htw = [
+        h[0][0] * w[0] + h[1][0] * w[1] + h[2][0] * w[2],
+        h[0][1] * w[0] + h[1][1] * w[1] + h[2][1] * w[2],
+        h[0][2] * w[0] + h[1][2] * w[1] + h[2][2] * w[2],
+    ];
+    (add3(&jw, &hv), add3(&htw, &mv))
+}
+
+/// Articulated-body algorithm (Featherstone): forward dynamics
+/// `q̈ = A⁻¹ (τ − b − g − τ_f)` in `O(n)`, the same quantity as [`forward_dynamics`] (armature and
+/// viscous friction `τ_f = B q̇` included) without forming `A`.
+///
+/// In each joint frame, with spatial vectors in `(ω, v)` order, `Sᵢ = (z, 0)` (revolute) or
+/// `(0, z)` (prismatic) and `ⁱX_{i−1}` the motion transform of the relative pose:
+/// 1. tip-ward: `vᵢ = ⁱX_{i−1} v_{i−1} + Sᵢ q̇ᵢ`, `cᵢ = vᵢ × Sᵢ q̇ᵢ`, `Iᴬᵢ = Iᵢ`,
+///    `pᴬᵢ = vᵢ ×* Iᵢ vᵢ`;
+/// 2. base-ward: `Uᵢ = Iᴬᵢ Sᵢ`, `Dᵢ = Sᵢᵀ Uᵢ + G²J_m`, `uᵢ = τᵢ − B q̇ᵢ − Sᵢᵀ pᴬᵢ`, and into the
+///    parent `Iᴬ_{i−1} += X* (Iᴬᵢ − Uᵢ Uᵢᵀ / Dᵢ) X`,
+///    `pᴬ_{i−1} += X* (pᴬᵢ + Iᵃᵢ cᵢ + Uᵢ uᵢ / Dᵢ)`;
+/// 3. tip-ward from `a₀ = (0, −g)`: `a'ᵢ = ⁱX_{i−1} a_{i−1} + cᵢ`, `q̈ᵢ = (uᵢ − Uᵢᵀ a'ᵢ) / Dᵢ`,
+///    `aᵢ = a'ᵢ + Sᵢ q̈ᵢ`.
+///
+/// ```
+/// use sroc::{dynamics::{aba, forward_dynamics}, model::robots};
+/// let puma = robots::puma560();
+/// let q = puma.joint_vector("q", &[0.1, -0.4, 0.2, 0.3, 0.9, -0.5]).unwrap();
+/// let qd = puma.joint_vector("qd", &[0.5, -0.2, 0.1, 0.0, 1.0, 0.3]).unwrap();
+/// let tau = puma.joint_vector("tau", &[1.0, 20.0, -3.0, 0.5, 0.0, 0.1]).unwrap();
+/// let (a, b) = (aba(&puma, &q, &qd, &tau).unwrap(), forward_dynamics(&puma, &q, &qd, &tau).unwrap());
+/// assert!((a - b).norm() <= 1e-12 * b.norm());
+/// ```
+pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+    let n = model.dof().min(MAX_DOF);
+    let joints = model.joints();
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
+    let mut mass = [0.0; MAX_DOF];
+    let mut hb = [[0.0; 3]; MAX_DOF];
+    let mut io = [[0.0; 6]; MAX_DOF];
+    body_inertias(model, &mut mass, &mut hb, &mut io);
+    let zero_ai = ArtInertia { j: [0.0; 6], h: [[0.0; 3]; 3], m: [0.0; 6] };
+    let mut ia = [zero_ai; MAX_DOF];
+    let mut pa = [([0.0; 3], [0.0; 3]); MAX_DOF];
+    let mut cb = [([0.0; 3], [0.0; 3]); MAX_DOF];
+    // Pass 1: velocities, velocity-product accelerations and bias forces.
+    let (mut w, mut v) = ([0.0; 3], [0.0; 3]);
+    for i in 0..n {
+        let l = &rel.l[i];
+        let xr = &joints[i].x_rot;
+        let vp = if l.p_zero { v } else { add3(&v, &cross(&w, &l.p)) };
+        w = l.rot_t(xr, &w);
+        v = l.rot_t(xr, &vp);
+        let qdi = qd[i];
+        match joints[i].kind {
+            JointKind::Revolute => {
+                w[2] += qdi;
+                cb[i] = ([w[1] * qdi, -w[0] * qdi, 0.0], [v[1] * qdi, -v[0] * qdi, 0.0]);
+            }
+            JointKind::Prismatic => {
+                v[2] += qdi;
+                cb[i] = ([0.0; 3], [w[1] * qdi, -w[0] * qdi, 0.0]);
+            }
+        }
+        let (m, h) = (mass[i], &hb[i]);
+        let body = ArtInertia {
+            j: io[i],
+            h: [[0.0, -h[2], h[1]], [h[2], 0.0, -h[0]], [-h[1], h[0], 0.0]],
+            m: [m, m, m, 0.0, 0.0, 0.0],
+        };
+        let (mn, mf) = art_mul(&body, &w, &v);
+        pa[i] = (add3(&cross(&w, &mn), &cross(&v, &mf)), cross(&w, &mf));
+        ia[i] = body;
+    }
+    // Pass 2: articulated inertias and bias forces, tip to base.
+    let mut uu = [([0.0; 3], [0.0; 3]); MAX_DOF];
+    let mut dinv = [0.0; MAX_DOF];
+    let mut ui = [0.0; MAX_DOF];
+    for i in (0..n).rev() {
+        let j = &joints[i];
+        let a = &ia[i];
+        let (un, uf, d, sp) = match j.kind {
+            JointKind::Revolute => ([a.j[4], a.j[5], a.j[2]], [a.h[2][0], a.h[2][1], a.h[2][2]], a.j[2], pa[i].0[2]),
+            JointKind::Prismatic => ([a.h[0][2], a.h[1][2], a.h[2][2]], [a.m[4], a.m[5], a.m[2]], a.m[2], pa[i].1[2]),
+        };
+        let d = d + j.armature;
+        if d.is_nan() || d <= 0.0 {
+            return Err(DynamicsError::SingularInertia);
+        }
+        let di = 1.0 / d;
+        let u = (tau[i] - j.viscous * qd[i]) - sp;
+        uu[i] = (un, uf);
+        dinv[i] = di;
+        ui[i] = u;
+        if i == 0 {
+            break;
+        }
+        // Iᵃ = Iᴬ − U Uᵀ / D, pᵃ = pᴬ + Iᵃ c + U u / D.
+        let (sn, sf) = ([un[0] * di, un[1] * di, un[2] * di], [uf[0] * di, uf[1] * di, uf[2] * di]);
+        let mut r = *a;
+        let sym_sub = |s: &mut Sym3, x: &V3, y: &V3| {
+            s[0] -= x[0] * y[0];
+            s[1] -= x[1] * y[1];
+            s[2] -= x[2] * y[2];
+            s[3] -= x[0] * y[1];
+            s[4] -= x[0] * y[2];
+            s[5] -= x[1] * y[2];
+        };
+        sym_sub(&mut r.j, &sn, &un);
+        sym_sub(&mut r.m, &sf, &uf);
+        for (row, s) in r.h.iter_mut().zip(&sn) {
+            for (e, f) in row.iter_mut().zip(&uf) {
+                *e -= s * f;
+            }
+        }
+        let (cn, cf) = art_mul(&r, &cb[i].0, &cb[i].1);
+        let ud = u * di;
+        let pn = [pa[i].0[0] + cn[0] + un[0] * ud, pa[i].0[1] + cn[1] + un[1] * ud, pa[i].0[2] + cn[2] + un[2] * ud];
+        let pf = [pa[i].1[0] + cf[0] + uf[0] * ud, pa[i].1[1] + cf[1] + uf[1] * ud, pa[i].1[2] + cf[2] + uf[2] * ud];
+        let l = &rel.l[i];
+        let xr = &j.x_rot;
+        let t = l.to_parent(xr, &r);
+        let ff = l.rot(xr, &pf);
+        let mut nn = l.rot(xr, &pn);
+        if !l.p_zero {
+            nn = add3(&nn, &cross(&l.p, &ff));
+        }
+        let par = &mut ia[i - 1];
+        for k in 0..6 {
+            par.j[k] += t.j[k];
+            par.m[k] += t.m[k];
+        }
+        for (row, trow) in par.h.iter_mut().zip(&t.h) {
+            for (e, te) in row.iter_mut().zip(trow) {
+                *e += te;
+            }
+        }
+        pa[i - 1].0 = add3(&pa[i - 1].0, &nn);
+        pa[i - 1].1 = add3(&pa[i - 1].1, &ff);
+    }
+    // Pass 3: accelerations, base to tip.
+    let g = model.gravity();
+    let (mut aw, mut av) = ([0.0; 3], [-g.x, -g.y, -g.z]);
+    let mut qdd = JVec::zeros();
+    for i in 0..n {
+        let l = &rel.l[i];
+        let xr = &joints[i].x_rot;
+        let ap = if l.p_zero { av } else { add3(&av, &cross(&aw, &l.p)) };
+        aw = add3(&l.rot_t(xr, &aw), &cb[i].0);
+        av = add3(&l.rot_t(xr, &ap), &cb[i].1);
+        let (un, uf) = &uu[i];
+        let x = (ui[i] - (un[0] * aw[0] + un[1] * aw[1] + un[2] * aw[2] + uf[0] * av[0] + uf[1] * av[1] + uf[2] * av[2])) * dinv[i];
+        qdd[i] = x;
+        match joints[i].kind {
+            JointKind::Revolute => aw[2] += x,
+            JointKind::Prismatic => av[2] += x,
+        }
+    }
+    if qdd.iter().all(|x| x.is_finite()) {
+        Ok(qdd)
+    } else {
+        Err(DynamicsError::NonFinite)
+    }
+}
+
 /// Kinetic energy `T = ½ q̇ᵀ A(q) q̇` (J), armature included.
 pub fn kinetic_energy(model: &Model, q: &JVec, qd: &JVec) -> f64 {
     0.5 * qd.dot(&(crba(model, q) * qd))
@@ -610,4 +892,93 @@ pub fn potential_energy(model: &Model, q: &JVec) -> f64 {
             -j.inertia.mass * g.dot(&(p + r * j.inertia.com))
         })
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{robots, Drive, JointSpec, ModelBuilder, Placement};
+    use crate::spatial::{iso, rot_x, rot_y, rot_z, Inertia, Iso3};
+
+    /// A 7-joint arm with general joint placements (no Rx(0/±π/2) structure), offsets
+    /// everywhere, one prismatic joint, full inertia tensors, armature and viscous friction.
+    fn general7() -> Model {
+        let mut b = ModelBuilder::new("general7");
+        for i in 0..7 {
+            let k = i as f64;
+            let joint = iso(&(rot_z(0.3 * k - 0.5) * rot_y(0.7 - 0.2 * k) * rot_x(0.4 + 0.1 * k)), &Vec3::new(0.1 + 0.02 * k, -0.05 * k, 0.2 - 0.01 * k));
+            let link = iso(&rot_x(0.2 * k), &Vec3::new(0.01 * k, 0.02, -0.03));
+            let mut j = JointSpec::revolute(crate::model::DhConvention::Modified, crate::model::Dh { a: 0.0, alpha: 0.0, d: 0.0, theta: 0.0 });
+            if i == 3 {
+                j.kind = JointKind::Prismatic;
+            }
+            j.placement = Placement::Transform { joint, link: if i % 2 == 0 { link } else { Iso3::identity() } };
+            j.inertial = Inertia::from_components(2.0 - 0.2 * k, [0.03 * k, -0.02, 0.05], [0.05, 0.04, 0.03, 0.002, -0.001, 0.003]);
+            j.drive = Drive { rotor_inertia: 1e-4 * (k + 1.0), gear_ratio: 50.0 };
+            j.viscous = 0.1 * k;
+            b = b.joint(j);
+        }
+        b.build().unwrap()
+    }
+
+    fn states(n: usize, count: usize) -> Vec<(JVec, JVec, JVec)> {
+        let mut u: u64 = 11;
+        let mut r = || {
+            u = u.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (u >> 11) as f64 / (1u64 << 53) as f64 * 6.0 - 3.0
+        };
+        (0..count)
+            .map(|_| {
+                let (mut q, mut qd, mut t) = (JVec::zeros(), JVec::zeros(), JVec::zeros());
+                for i in 0..n {
+                    (q[i], qd[i], t[i]) = (r(), r(), 10.0 * r());
+                }
+                (q, qd, t)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn aba_matches_crba_and_cholesky() {
+        for m in [robots::puma560(), robots::puma560_std(), robots::planar2(), general7()] {
+            for (q, qd, tau) in states(m.dof(), 500) {
+                let a = aba(&m, &q, &qd, &tau).unwrap();
+                let b = forward_dynamics(&m, &q, &qd, &tau).unwrap();
+                assert!((a - b).norm() <= 1e-12 * b.norm().max(1.0), "{}: {a} vs {b}", m.name());
+            }
+        }
+    }
+
+    #[test]
+    fn factored_kernels_match_the_general_formulas() {
+        // The Rx(±π/2) / identity shortcuts and the general path agree with plain matrix algebra.
+        let m = general7();
+        for (q, qd, qdd) in states(m.dof(), 50) {
+            let a = crba(&m, &q);
+            let tau = rnea(&m, &q, &qd, &qdd);
+            let back = forward_dynamics(&m, &q, &qd, &(tau + m.friction_torque(&qd))).unwrap();
+            assert!((back - qdd).norm() <= 1e-10 * qdd.norm().max(1.0));
+            // T = ½ q̇ᵀ A q̇ against the sum of the links' kinetic energies from FK velocities.
+            let kin = crate::kinematics::forward_kinematics(&m, &q);
+            let mut t = 0.0;
+            let (mut w, mut vo, mut o_prev) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
+            for (i, j) in m.joints().iter().enumerate() {
+                // Velocity of joint frame i's origin and its angular velocity, from the world poses.
+                let (r, o) = kin.joint_frame(i);
+                vo += w.cross(&(o - o_prev));
+                let z = r.column(2).into_owned();
+                match j.kind {
+                    JointKind::Revolute => w += z * qd[i],
+                    JointKind::Prismatic => vo += z * qd[i],
+                }
+                o_prev = o;
+                let b = &j.inertia;
+                let (c, ic) = (r * b.com, r * b.inertia * r.transpose());
+                let vc = vo + w.cross(&c);
+                t += 0.5 * b.mass * vc.norm_squared() + 0.5 * w.dot(&(ic * w)) + 0.5 * j.armature * qd[i] * qd[i];
+            }
+            let ta = 0.5 * qd.dot(&(a * qd));
+            assert!((t - ta).abs() <= 1e-12 * ta.max(1.0), "{t} vs {ta}");
+        }
+    }
 }
