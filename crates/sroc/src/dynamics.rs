@@ -749,8 +749,6 @@ pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, Dynam
     let mut hb = [[0.0; 3]; MAX_DOF];
     let mut io = [[0.0; 6]; MAX_DOF];
     body_inertias(model, &mut mass, &mut hb, &mut io);
-    let zero_ai = ArtInertia { j: [0.0; 6], h: [[0.0; 3]; 3], m: [0.0; 6] };
-    let mut ia = [zero_ai; MAX_DOF];
     let mut pa = [([0.0; 3], [0.0; 3]); MAX_DOF];
     let mut cb = [([0.0; 3], [0.0; 3]); MAX_DOF];
     // Pass 1: velocities, velocity-product accelerations and bias forces.
@@ -772,26 +770,44 @@ pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, Dynam
                 cb[i] = ([0.0; 3], [w[1] * qdi, -w[0] * qdi, 0.0]);
             }
         }
-        let (m, h) = (mass[i], &hb[i]);
-        let body = ArtInertia {
-            j: io[i],
-            h: [[0.0, -h[2], h[1]], [h[2], 0.0, -h[0]], [-h[1], h[0], 0.0]],
-            m: [m, m, m, 0.0, 0.0, 0.0],
-        };
-        let (mn, mf) = art_mul(&body, &w, &v);
+        // Body momentum (n, f) = (I_O ω + h × v, m v − h × ω), bias force v ×* (n, f).
+        let (m, h, t) = (mass[i], &hb[i], &io[i]);
+        let iw = [t[0] * w[0] + t[3] * w[1] + t[4] * w[2], t[3] * w[0] + t[1] * w[1] + t[5] * w[2], t[4] * w[0] + t[5] * w[1] + t[2] * w[2]];
+        let mn = add3(&iw, &cross(h, &v));
+        let hw = cross(h, &w);
+        let mf = [m * v[0] - hw[0], m * v[1] - hw[1], m * v[2] - hw[2]];
         pa[i] = (add3(&cross(&w, &mn), &cross(&v, &mf)), cross(&w, &mf));
-        ia[i] = body;
     }
     // Pass 2: articulated inertias and bias forces, tip to base.
     let mut uu = [([0.0; 3], [0.0; 3]); MAX_DOF];
     let mut dinv = [0.0; MAX_DOF];
     let mut ui = [0.0; MAX_DOF];
+    // The child's articulated inertia and bias force, already in this frame (none at the tip).
+    let mut carry = ArtInertia { j: [0.0; 6], h: [[0.0; 3]; 3], m: [0.0; 6] };
+    let (mut carry_n, mut carry_f) = ([0.0; 3], [0.0; 3]);
     for i in (0..n).rev() {
         let j = &joints[i];
-        let a = &ia[i];
+        let (m, h) = (mass[i], &hb[i]);
+        let mut a = carry;
+        for k in 0..6 {
+            a.j[k] += io[i][k];
+        }
+        a.m[0] += m;
+        a.m[1] += m;
+        a.m[2] += m;
+        // + [h×]
+        a.h[0][1] -= h[2];
+        a.h[0][2] += h[1];
+        a.h[1][0] += h[2];
+        a.h[1][2] -= h[0];
+        a.h[2][0] -= h[1];
+        a.h[2][1] += h[0];
+        let pan = add3(&pa[i].0, &carry_n);
+        let paf = add3(&pa[i].1, &carry_f);
+        let a = &a;
         let (un, uf, d, sp) = match j.kind {
-            JointKind::Revolute => ([a.j[4], a.j[5], a.j[2]], [a.h[2][0], a.h[2][1], a.h[2][2]], a.j[2], pa[i].0[2]),
-            JointKind::Prismatic => ([a.h[0][2], a.h[1][2], a.h[2][2]], [a.m[4], a.m[5], a.m[2]], a.m[2], pa[i].1[2]),
+            JointKind::Revolute => ([a.j[4], a.j[5], a.j[2]], [a.h[2][0], a.h[2][1], a.h[2][2]], a.j[2], pan[2]),
+            JointKind::Prismatic => ([a.h[0][2], a.h[1][2], a.h[2][2]], [a.m[4], a.m[5], a.m[2]], a.m[2], paf[2]),
         };
         let d = d + j.armature;
         if d.is_nan() || d <= 0.0 {
@@ -825,28 +841,16 @@ pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, Dynam
         }
         let (cn, cf) = art_mul(&r, &cb[i].0, &cb[i].1);
         let ud = u * di;
-        let pn = [pa[i].0[0] + cn[0] + un[0] * ud, pa[i].0[1] + cn[1] + un[1] * ud, pa[i].0[2] + cn[2] + un[2] * ud];
-        let pf = [pa[i].1[0] + cf[0] + uf[0] * ud, pa[i].1[1] + cf[1] + uf[1] * ud, pa[i].1[2] + cf[2] + uf[2] * ud];
+        let pn = [pan[0] + cn[0] + un[0] * ud, pan[1] + cn[1] + un[1] * ud, pan[2] + cn[2] + un[2] * ud];
+        let pf = [paf[0] + cf[0] + uf[0] * ud, paf[1] + cf[1] + uf[1] * ud, paf[2] + cf[2] + uf[2] * ud];
         let l = &rel.l[i];
         let xr = &j.x_rot;
-        let t = l.to_parent(xr, &r);
-        let ff = l.rot(xr, &pf);
-        let mut nn = l.rot(xr, &pn);
+        carry = l.to_parent(xr, &r);
+        carry_f = l.rot(xr, &pf);
+        carry_n = l.rot(xr, &pn);
         if !l.p_zero {
-            nn = add3(&nn, &cross(&l.p, &ff));
+            carry_n = add3(&carry_n, &cross(&l.p, &carry_f));
         }
-        let par = &mut ia[i - 1];
-        for k in 0..6 {
-            par.j[k] += t.j[k];
-            par.m[k] += t.m[k];
-        }
-        for (row, trow) in par.h.iter_mut().zip(&t.h) {
-            for (e, te) in row.iter_mut().zip(trow) {
-                *e += te;
-            }
-        }
-        pa[i - 1].0 = add3(&pa[i - 1].0, &nn);
-        pa[i - 1].1 = add3(&pa[i - 1].1, &ff);
     }
     // Pass 3: accelerations, base to tip.
     let g = model.gravity();

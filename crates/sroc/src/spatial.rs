@@ -374,17 +374,6 @@ impl Inertia {
     }
 }
 
-/// `R I Rᵀ` for a symmetric `I`, computing only the six distinct entries of the product (so the
-/// result is exactly symmetric; the CRBA's composite inertias). [`Inertia::transformed`] forms the
-/// full product instead.
-#[inline(always)]
-pub(crate) fn rotate_symmetric(r: &Mat3, i: &Mat3) -> Mat3 {
-    let t = r * i;
-    let e = |a: usize, b: usize| t[(a, 0)] * r[(b, 0)] + t[(a, 1)] * r[(b, 1)] + t[(a, 2)] * r[(b, 2)];
-    let (e01, e02, e12) = (e(0, 1), e(0, 2), e(1, 2));
-    Mat3::new(e(0, 0), e01, e02, e01, e(1, 1), e12, e02, e12, e(2, 2))
-}
-
 /// Splits a 6-vector into its linear and angular parts.
 pub fn split(v: &Vec6) -> (Vec3, Vec3) {
     (v.fixed_rows::<3>(0).into_owned(), v.fixed_rows::<3>(3).into_owned())
