@@ -1,7 +1,7 @@
 //! The simulated robot: forward dynamics of a (possibly perturbed) model, integrated with RK4
 //! or semi-implicit Euler.
 
-use sroc::dynamics::{forward_dynamics, DynamicsError};
+use sroc::dynamics::{forward_dynamics, DynamicsError, ForwardDynamics};
 use sroc::model::{Model, ModelError};
 use sroc::spatial::{JVec, Vec3, MAX_DOF};
 
@@ -79,42 +79,43 @@ pub struct Plant {
 
 impl Plant {
     /// Advances by `h` seconds under constant torque `tau`; returns `q̈` at the start of the
-    /// step.
+    /// step. Semi-implicit Euler makes one forward-dynamics evaluation
+    /// ([`sroc::dynamics::forward_dynamics`]: CRBA + Cholesky), RK4 four, sharing the model's
+    /// constants ([`ForwardDynamics`]). No heap allocation.
     pub fn step(&mut self, tau: &JVec, h: f64) -> Result<JVec, DynamicsError> {
         let m = &self.model;
         let n = m.dof().min(MAX_DOF);
         let c = &self.coulomb;
         // Decided once per step, not per evaluation.
         let coulomb = c.iter().any(|x| *x != 0.0);
-        let f = |q: &JVec, qd: &JVec| {
-            if coulomb {
-                let mut t = *tau;
-                for i in 0..n {
-                    t[i] -= c[i] * (qd[i] / COULOMB_VELOCITY).tanh();
-                }
-                forward_dynamics(m, q, qd, &t)
-            } else {
-                forward_dynamics(m, q, qd, tau)
+        let with_coulomb = |qd: &JVec| {
+            let mut t = *tau;
+            for i in 0..n {
+                t[i] -= c[i] * (qd[i] / COULOMB_VELOCITY).tanh();
             }
+            t
         };
+        if self.integrator == Integrator::SemiImplicitEuler {
+            // One evaluation: gathering the model's constants first would not pay.
+            let (q, qd) = (self.q, self.qd);
+            let a1 = if coulomb { forward_dynamics(m, &q, &qd, &with_coulomb(&qd)) } else { forward_dynamics(m, &q, &qd, tau) }?;
+            self.qd = qd + a1 * h;
+            self.q = q + self.qd * h;
+            return Ok(a1);
+        }
+        // RK4: the model's constants once per step, for all four stages.
+        let fd = ForwardDynamics::new(m);
+        let f = |q: &JVec, qd: &JVec| if coulomb { fd.eval(q, qd, &with_coulomb(qd)) } else { fd.eval(q, qd, tau) };
         let (q, qd) = (self.q, self.qd);
         let a1 = f(&q, &qd)?;
-        match self.integrator {
-            Integrator::SemiImplicitEuler => {
-                self.qd = qd + a1 * h;
-                self.q = q + self.qd * h;
-            }
-            Integrator::Rk4 => {
-                let (q2, v2) = (q + qd * (h / 2.0), qd + a1 * (h / 2.0));
-                let a2 = f(&q2, &v2)?;
-                let (q3, v3) = (q + v2 * (h / 2.0), qd + a2 * (h / 2.0));
-                let a3 = f(&q3, &v3)?;
-                let (q4, v4) = (q + v3 * h, qd + a3 * h);
-                let a4 = f(&q4, &v4)?;
-                self.q = q + (qd + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0);
-                self.qd = qd + (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
-            }
-        }
+        let (q2, v2) = (q + qd * (h / 2.0), qd + a1 * (h / 2.0));
+        let a2 = f(&q2, &v2)?;
+        let (q3, v3) = (q + v2 * (h / 2.0), qd + a2 * (h / 2.0));
+        let a3 = f(&q3, &v3)?;
+        let (q4, v4) = (q + v3 * h, qd + a3 * h);
+        let a4 = f(&q4, &v4)?;
+        self.q = q + (qd + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0);
+        self.qd = qd + (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
         Ok(a1)
     }
 }

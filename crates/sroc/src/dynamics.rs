@@ -74,6 +74,7 @@ struct Link {
 }
 
 /// Relative transforms of every joint frame at `q` (entries `≥ n` unused).
+#[derive(Debug, Clone)]
 struct Relative {
     l: [Link; MAX_DOF],
 }
@@ -83,23 +84,36 @@ const LINK0: Link = Link { x: XKind::Identity, s: 0.0, c: 1.0, p: [0.0; 3], p_ze
 /// Fills `rel` with the relative transforms at `q`.
 #[inline(always)]
 fn relative(model: &Model, q: &JVec, rel: &mut Relative) {
-    // All sines and cosines first (a libm-style call clobbers the vector registers).
-    for (i, j) in model.joints().iter().enumerate() {
-        if j.kind == JointKind::Revolute {
-            let (s, c) = sin_cos(q[i] + j.offset);
-            rel.l[i].s = s;
-            rel.l[i].c = c;
-        }
-    }
-    for (i, j) in model.joints().iter().enumerate() {
-        let l = &mut rel.l[i];
-        let mut p = j.x_pos;
-        if j.kind == JointKind::Prismatic {
-            p += j.x_rot.column(2) * (q[i] + j.offset);
-        }
+    relative_constants(model, rel);
+    relative_angles(model, q, rel);
+}
+
+/// The configuration-independent part of [`relative`]: the kind of each `X_i`, the revolute
+/// joints' translations.
+#[inline(always)]
+fn relative_constants(model: &Model, rel: &mut Relative) {
+    for (l, j) in rel.l.iter_mut().zip(model.joints()) {
+        let p = j.x_pos;
         l.x = XKind::of(&j.x_rot);
         l.p = [p.x, p.y, p.z];
         l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
+    }
+}
+
+/// The configuration-dependent part of [`relative`]: `(sin θ, cos θ)` of the revolute joints,
+/// the prismatic joints' translations.
+#[inline(always)]
+fn relative_angles(model: &Model, q: &JVec, rel: &mut Relative) {
+    for (i, j) in model.joints().iter().enumerate().take(MAX_DOF) {
+        let l = &mut rel.l[i];
+        match j.kind {
+            JointKind::Revolute => (l.s, l.c) = sin_cos(q[i] + j.offset),
+            JointKind::Prismatic => {
+                let p = j.x_pos + j.x_rot.column(2) * (q[i] + j.offset);
+                l.p = [p.x, p.y, p.z];
+                l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
+            }
+        }
     }
 }
 
@@ -327,7 +341,7 @@ pub(crate) fn kinematics_and_dynamics_into(
     }
     kin.fill_from_relative(model.dof(), q, &rr, &rp);
     *a = JMat::identity();
-    crba_rel_into(model, &rel, a);
+    crba_rel_into(model, &rel, Bodies::of(model), a);
     *nle = rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity());
 }
 
@@ -369,7 +383,7 @@ pub fn crba(model: &Model, q: &JVec) -> JMat {
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
     let mut a = JMat::identity();
-    crba_rel_into(model, &rel, &mut a);
+    crba_rel_into(model, &rel, Bodies::of(model), &mut a);
     a
 }
 
@@ -390,45 +404,56 @@ fn rotate_sym(r: &Mat3, s: &Sym3) -> Sym3 {
 }
 
 /// Inertia of each body about its joint frame's origin: mass `m`, first moment `h = m c` and
-/// `I_O = I_c + m(|c|² E − c cᵀ)` (six entries).
-#[inline(always)]
-fn body_inertias(model: &Model, mass: &mut [f64; MAX_DOF], h: &mut [[f64; 3]; MAX_DOF], io: &mut [Sym3; MAX_DOF]) {
-    for (i, j) in model.joints().iter().enumerate() {
-        let b = &j.inertia;
-        let (m, c, ic) = (b.mass, &b.com, &b.inertia);
-        let (cx, cy, cz) = (c.x, c.y, c.z);
-        mass[i] = m;
-        h[i] = [cx * m, cy * m, cz * m];
-        let (xx, yy, zz) = (cx * cx, cy * cy, cz * cz);
-        io[i] = [
-            ic[(0, 0)] + (yy + zz) * m,
-            ic[(1, 1)] + (xx + zz) * m,
-            ic[(2, 2)] + (xx + yy) * m,
-            ic[(0, 1)] - cx * cy * m,
-            ic[(0, 2)] - cx * cz * m,
-            ic[(1, 2)] - cy * cz * m,
-        ];
+/// `I_O = I_c + m(|c|² E − c cᵀ)` (six entries). Model constants.
+#[derive(Debug, Clone, Copy)]
+struct Bodies {
+    mass: [f64; MAX_DOF],
+    h: [[f64; 3]; MAX_DOF],
+    io: [Sym3; MAX_DOF],
+}
+
+impl Bodies {
+    #[inline(always)]
+    fn of(model: &Model) -> Bodies {
+        let joints = model.joints();
+        let body = |i: usize| joints.get(i).map(|j| &j.inertia);
+        let mass = std::array::from_fn(|i| body(i).map_or(0.0, |b| b.mass));
+        let h = std::array::from_fn(|i| body(i).map_or([0.0; 3], |b| [b.com.x * b.mass, b.com.y * b.mass, b.com.z * b.mass]));
+        let io = std::array::from_fn(|i| {
+            body(i).map_or([0.0; 6], |b| {
+                let (m, c, ic) = (b.mass, &b.com, &b.inertia);
+                let (cx, cy, cz) = (c.x, c.y, c.z);
+                let (xx, yy, zz) = (cx * cx, cy * cy, cz * cz);
+                [
+                    ic[(0, 0)] + (yy + zz) * m,
+                    ic[(1, 1)] + (xx + zz) * m,
+                    ic[(2, 2)] + (xx + yy) * m,
+                    ic[(0, 1)] - cx * cy * m,
+                    ic[(0, 2)] - cx * cz * m,
+                    ic[(1, 2)] - cy * cz * m,
+                ]
+            })
+        });
+        Bodies { mass, h, io }
     }
 }
 
 #[inline(always)]
 fn crba_rel(model: &Model, rel: &Relative) -> JMat {
     let mut a = JMat::identity();
-    crba_rel_into(model, rel, &mut a);
+    crba_rel_into(model, rel, Bodies::of(model), &mut a);
     a
 }
 
 /// The CRBA on relative transforms, writing the leading `n×n` block of `a` (the rest is left
 /// as it is; callers start from the identity).
 #[inline(always)]
-fn crba_rel_into(model: &Model, rel: &Relative, a: &mut JMat) {
+fn crba_rel_into(model: &Model, rel: &Relative, bodies: Bodies, a: &mut JMat) {
     // `n ≤ MAX_DOF` (a model invariant) stated, so that no index below needs a bounds check.
     let n = model.dof().min(MAX_DOF);
     let joints = model.joints();
-    let mut mass = [0.0; MAX_DOF];
-    let mut h = [[0.0; 3]; MAX_DOF];
-    let mut io = [[0.0; 6]; MAX_DOF];
-    body_inertias(model, &mut mass, &mut h, &mut io);
+    // Composite inertias, accumulated in place.
+    let Bodies { mut mass, mut h, mut io } = bodies;
     // Composite inertias, tip to base, each in its own joint frame.
     for i in (1..n).rev() {
         let l = &rel.l[i];
@@ -516,19 +541,69 @@ pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Resul
     // One set of relative transforms (one sin/cos per joint) serves both passes.
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
+    forward_dynamics_rel(model, &rel, Bodies::of(model), qd, tau)
+}
+
+#[inline(always)]
+fn forward_dynamics_rel(model: &Model, rel: &Relative, bodies: Bodies, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
     let n = model.dof().min(MAX_DOF);
-    let nle = rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity());
+    let nle = rnea_rel(model, rel, qd, &JVec::zeros(), &model.gravity());
     let mut rhs = JVec::zeros();
     for (i, j) in model.joints().iter().enumerate().take(n) {
         rhs[i] = (tau[i] - nle[i]) - j.viscous * qd[i];
     }
     let mut a = JMat::identity();
-    crba_rel_into(model, &rel, &mut a);
+    crba_rel_into(model, rel, bodies, &mut a);
     let qdd = chol_solve(&a, n, &rhs).ok_or(DynamicsError::SingularInertia)?;
     if qdd.iter().all(|x| x.is_finite()) {
         Ok(qdd)
     } else {
         Err(DynamicsError::NonFinite)
+    }
+}
+
+/// [`forward_dynamics`] for repeated evaluation on one model (an integrator's stages): the
+/// configuration-independent quantities — the structure of each joint placement `X_i` and the
+/// body inertias about the joint origins, `m`, `h = m c`, `I_O = I_c + m(|c|² E − c cᵀ)` — are
+/// gathered once by [`ForwardDynamics::new`], and each [`ForwardDynamics::eval`] computes only
+/// `q̈ = A(q)⁻¹ (τ − b(q, q̇) − g(q) − B q̇)`, with results identical to [`forward_dynamics`].
+///
+/// ```
+/// use sroc::{dynamics::{forward_dynamics, ForwardDynamics}, model::robots};
+/// let puma = robots::puma560();
+/// let fd = ForwardDynamics::new(&puma);
+/// let q = puma.joint_vector("q", &[0.1, -0.4, 0.2, 0.3, 0.9, -0.5]).unwrap();
+/// let qd = puma.joint_vector("qd", &[0.5, -0.2, 0.1, 0.0, 1.0, 0.3]).unwrap();
+/// let tau = puma.joint_vector("tau", &[1.0, 20.0, -3.0, 0.5, 0.0, 0.1]).unwrap();
+/// assert_eq!(fd.eval(&q, &qd, &tau), forward_dynamics(&puma, &q, &qd, &tau));
+/// ```
+#[derive(Debug, Clone)]
+pub struct ForwardDynamics<'a> {
+    model: &'a Model,
+    rel: Relative,
+    bodies: Bodies,
+}
+
+impl<'a> ForwardDynamics<'a> {
+    /// Gathers the model's constants.
+    #[inline]
+    pub fn new(model: &'a Model) -> Self {
+        let mut rel = Relative { l: [LINK0; MAX_DOF] };
+        relative_constants(model, &mut rel);
+        ForwardDynamics { model, rel, bodies: Bodies::of(model) }
+    }
+
+    /// The model this evaluates.
+    pub fn model(&self) -> &'a Model {
+        self.model
+    }
+
+    /// `q̈ = A(q)⁻¹ (τ − b(q, q̇) − g(q) − B q̇)`, as [`forward_dynamics`].
+    #[inline]
+    pub fn eval(&self, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+        let mut rel = Relative { l: self.rel.l };
+        relative_angles(self.model, q, &mut rel);
+        forward_dynamics_rel(self.model, &rel, self.bodies, qd, tau)
     }
 }
 
@@ -745,10 +820,7 @@ pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, Dynam
     let joints = model.joints();
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
-    let mut mass = [0.0; MAX_DOF];
-    let mut hb = [[0.0; 3]; MAX_DOF];
-    let mut io = [[0.0; 6]; MAX_DOF];
-    body_inertias(model, &mut mass, &mut hb, &mut io);
+    let Bodies { mass, h: hb, io } = Bodies::of(model);
     let mut pa = [([0.0; 3], [0.0; 3]); MAX_DOF];
     let mut cb = [([0.0; 3], [0.0; 3]); MAX_DOF];
     // Pass 1: velocities, velocity-product accelerations and bias forces.
