@@ -6,7 +6,7 @@
 //! varying inputs. Run with `cargo bench -p sroc --bench kernels`; see BENCHMARKS.md.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use sroc::dynamics::{crba, forward_dynamics, nonlinear_effects, rnea};
+use sroc::dynamics::{aba, crba, forward_dynamics, nonlinear_effects, rnea, ForwardDynamics};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
 use sroc::model::robots;
 use sroc::JVec;
@@ -74,6 +74,11 @@ fn kernels(c: &mut Criterion) {
     bench!("crba", |k| crba(&m, black_box(&states[k].q)));
     bench!("nonlinear_effects", |k| nonlinear_effects(&m, black_box(&states[k].q), black_box(&states[k].qd)));
     bench!("forward_dynamics", |k| forward_dynamics(&m, black_box(&states[k].q), black_box(&states[k].qd), black_box(&states[k].qdd)));
+    // The articulated-body algorithm, the O(n) alternative to CRBA + Cholesky (same q̈).
+    bench!("aba", |k| aba(&m, black_box(&states[k].q), black_box(&states[k].qd), black_box(&states[k].qdd)));
+    // Forward dynamics with the model's constants gathered once (the plant's RK4 stages).
+    let fd = ForwardDynamics::new(&m);
+    bench!("forward_dynamics_prepared", |k| fd.eval(black_box(&states[k].q), black_box(&states[k].qd), black_box(&states[k].qdd)));
     g.finish();
 }
 

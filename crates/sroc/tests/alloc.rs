@@ -8,7 +8,7 @@
 #![allow(unsafe_code)]
 
 use sroc::control::{by_name, names, JointState, TaskReference};
-use sroc::dynamics::{coriolis_torque, crba, forward_dynamics, gravity_torque, kinetic_energy, nonlinear_effects, potential_energy, rnea};
+use sroc::dynamics::{aba, coriolis_torque, crba, forward_dynamics, gravity_torque, kinetic_energy, nonlinear_effects, potential_energy, rnea, ForwardDynamics};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
 use sroc::model::{robots, Model};
 use sroc::singularity::{classify, measures, region_state};
@@ -105,6 +105,8 @@ fn kernels_do_not_allocate() {
         assert_no_alloc(m, "coriolis_torque", || coriolis_torque(m, black_box(&q), &qd));
         assert_no_alloc(m, "nonlinear_effects", || nonlinear_effects(m, black_box(&q), &qd));
         assert_no_alloc(m, "forward_dynamics", || forward_dynamics(m, black_box(&q), &qd, &tau).unwrap());
+        assert_no_alloc(m, "aba", || aba(m, black_box(&q), &qd, &tau).unwrap());
+        assert_no_alloc(m, "ForwardDynamics", || ForwardDynamics::new(m).eval(black_box(&q), &qd, &tau).unwrap());
         assert_no_alloc(m, "kinetic_energy", || kinetic_energy(m, black_box(&q), &qd));
         assert_no_alloc(m, "potential_energy", || potential_energy(m, black_box(&q)));
     }

@@ -3,7 +3,7 @@
 
 use proptest::prelude::*;
 use sroc::control::{by_name, names, JointState, TaskReference};
-use sroc::dynamics::{crba, forward_dynamics, rnea};
+use sroc::dynamics::{aba, crba, forward_dynamics, rnea};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
 use sroc::model::robots;
 use sroc::singularity::{measures, region_state};
@@ -39,6 +39,9 @@ proptest! {
         prop_assert!(rnea(&p, &q, &qd, &qd).iter().all(|x| x.is_finite()));
         prop_assert!(crba(&p, &q).iter().all(|x| x.is_finite()));
         if let Ok(a) = forward_dynamics(&p, &q, &qd, &qd) {
+            prop_assert!(a.iter().all(|x| x.is_finite()));
+        }
+        if let Ok(a) = aba(&p, &q, &qd, &qd) {
             prop_assert!(a.iter().all(|x| x.is_finite()));
         }
         let m = measures(&p, &kin);
