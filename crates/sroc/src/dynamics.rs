@@ -341,7 +341,7 @@ pub(crate) fn kinematics_and_dynamics_into(
     }
     kin.fill_from_relative(model.dof(), q, &rr, &rp);
     *a = JMat::identity();
-    crba_rel_into(model, &rel, Bodies::of(model), a);
+    crba_rel_into(model, &rel, &Bodies::of(model), a);
     *nle = rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity());
 }
 
@@ -383,7 +383,7 @@ pub fn crba(model: &Model, q: &JVec) -> JMat {
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
     let mut a = JMat::identity();
-    crba_rel_into(model, &rel, Bodies::of(model), &mut a);
+    crba_rel_into(model, &rel, &Bodies::of(model), &mut a);
     a
 }
 
@@ -415,45 +415,47 @@ struct Bodies {
 impl Bodies {
     #[inline(always)]
     fn of(model: &Model) -> Bodies {
-        let joints = model.joints();
-        let body = |i: usize| joints.get(i).map(|j| &j.inertia);
-        let mass = std::array::from_fn(|i| body(i).map_or(0.0, |b| b.mass));
-        let h = std::array::from_fn(|i| body(i).map_or([0.0; 3], |b| [b.com.x * b.mass, b.com.y * b.mass, b.com.z * b.mass]));
-        let io = std::array::from_fn(|i| {
-            body(i).map_or([0.0; 6], |b| {
-                let (m, c, ic) = (b.mass, &b.com, &b.inertia);
-                let (cx, cy, cz) = (c.x, c.y, c.z);
-                let (xx, yy, zz) = (cx * cx, cy * cy, cz * cz);
-                [
-                    ic[(0, 0)] + (yy + zz) * m,
-                    ic[(1, 1)] + (xx + zz) * m,
-                    ic[(2, 2)] + (xx + yy) * m,
-                    ic[(0, 1)] - cx * cy * m,
-                    ic[(0, 2)] - cx * cz * m,
-                    ic[(1, 2)] - cy * cz * m,
-                ]
-            })
-        });
-        Bodies { mass, h, io }
+        let mut b = Bodies { mass: [0.0; MAX_DOF], h: [[0.0; 3]; MAX_DOF], io: [[0.0; 6]; MAX_DOF] };
+        for (i, j) in model.joints().iter().enumerate().take(MAX_DOF) {
+            let bi = &j.inertia;
+            let (m, c, ic) = (bi.mass, &bi.com, &bi.inertia);
+            let (cx, cy, cz) = (c.x, c.y, c.z);
+            b.mass[i] = m;
+            b.h[i] = [cx * m, cy * m, cz * m];
+            let (xx, yy, zz) = (cx * cx, cy * cy, cz * cz);
+            b.io[i] = [
+                ic[(0, 0)] + (yy + zz) * m,
+                ic[(1, 1)] + (xx + zz) * m,
+                ic[(2, 2)] + (xx + yy) * m,
+                ic[(0, 1)] - cx * cy * m,
+                ic[(0, 2)] - cx * cz * m,
+                ic[(1, 2)] - cy * cz * m,
+            ];
+        }
+        b
     }
 }
 
 #[inline(always)]
 fn crba_rel(model: &Model, rel: &Relative) -> JMat {
     let mut a = JMat::identity();
-    crba_rel_into(model, rel, Bodies::of(model), &mut a);
+    crba_rel_into(model, rel, &Bodies::of(model), &mut a);
     a
 }
 
 /// The CRBA on relative transforms, writing the leading `n×n` block of `a` (the rest is left
 /// as it is; callers start from the identity).
 #[inline(always)]
-fn crba_rel_into(model: &Model, rel: &Relative, bodies: Bodies, a: &mut JMat) {
+fn crba_rel_into(model: &Model, rel: &Relative, bodies: &Bodies, a: &mut JMat) {
     // `n ≤ MAX_DOF` (a model invariant) stated, so that no index below needs a bounds check.
     let n = model.dof().min(MAX_DOF);
+    if n == 0 {
+        return;
+    }
     let joints = model.joints();
-    // Composite inertias, accumulated in place.
-    let Bodies { mut mass, mut h, mut io } = bodies;
+    // Composite inertias (each written before it is read; the tip's is its body's).
+    let (mut mass, mut h, mut io) = ([0.0; MAX_DOF], [[0.0; 3]; MAX_DOF], [[0.0; 6]; MAX_DOF]);
+    (mass[n - 1], h[n - 1], io[n - 1]) = (bodies.mass[n - 1], bodies.h[n - 1], bodies.io[n - 1]);
     // Composite inertias, tip to base, each in its own joint frame.
     for i in (1..n).rev() {
         let l = &rel.l[i];
@@ -471,12 +473,10 @@ fn crba_rel_into(model: &Model, rel: &Relative, bodies: Bodies, a: &mut JMat) {
             ir = [ir[0] + (d - s(0, 0)), ir[1] + (d - s(1, 1)), ir[2] + (d - s(2, 2)), ir[3] - s(0, 1), ir[4] - s(0, 2), ir[5] - s(1, 2)];
             hp = [hr[0] + p[0] * m, hr[1] + p[1] * m, hr[2] + p[2] * m];
         }
-        let par = &mut io[i - 1];
-        for k in 0..6 {
-            par[k] += ir[k];
-        }
-        mass[i - 1] += m;
-        h[i - 1] = add3(&h[i - 1], &hp);
+        let body = &bodies.io[i - 1];
+        io[i - 1] = std::array::from_fn(|k| body[k] + ir[k]);
+        mass[i - 1] = bodies.mass[i - 1] + m;
+        h[i - 1] = add3(&bodies.h[i - 1], &hp);
     }
     // Column i: the wrench Iᶜᵢ Sᵢ in frame i, carried down the chain; A_ki = S_kᵀ (wrench in k).
     for i in 0..n {
@@ -541,11 +541,11 @@ pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Resul
     // One set of relative transforms (one sin/cos per joint) serves both passes.
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
-    forward_dynamics_rel(model, &rel, Bodies::of(model), qd, tau)
+    forward_dynamics_rel(model, &rel, &Bodies::of(model), qd, tau)
 }
 
 #[inline(always)]
-fn forward_dynamics_rel(model: &Model, rel: &Relative, bodies: Bodies, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+fn forward_dynamics_rel(model: &Model, rel: &Relative, bodies: &Bodies, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
     let n = model.dof().min(MAX_DOF);
     let nle = rnea_rel(model, rel, qd, &JVec::zeros(), &model.gravity());
     let mut rhs = JVec::zeros();
@@ -603,7 +603,7 @@ impl<'a> ForwardDynamics<'a> {
     pub fn eval(&self, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
         let mut rel = Relative { l: self.rel.l };
         relative_angles(self.model, q, &mut rel);
-        forward_dynamics_rel(self.model, &rel, self.bodies, qd, tau)
+        forward_dynamics_rel(self.model, &rel, &self.bodies, qd, tau)
     }
 }
 
