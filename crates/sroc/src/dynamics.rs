@@ -554,7 +554,7 @@ fn forward_dynamics_rel(model: &Model, rel: &Relative, bodies: &Bodies, qd: &JVe
     }
     let mut a = JMat::identity();
     crba_rel_into(model, rel, bodies, &mut a);
-    let qdd = chol_solve(&a, n, &rhs).ok_or(DynamicsError::SingularInertia)?;
+    let qdd = chol_solve(&mut a, n, &rhs).ok_or(DynamicsError::SingularInertia)?;
     if qdd.iter().all(|x| x.is_finite()) {
         Ok(qdd)
     } else {
@@ -613,7 +613,7 @@ impl<'a> ForwardDynamics<'a> {
 /// [`crate::linalg::cholesky_solve`], with the loops fully unrolled for 6 and 7 joints.
 /// `None` if a pivot is not positive (or NaN). Entries `≥ n` of the result are zero.
 #[inline(always)]
-fn chol_solve(a: &JMat, n: usize, b: &JVec) -> Option<JVec> {
+fn chol_solve(a: &mut JMat, n: usize, b: &JVec) -> Option<JVec> {
     match n {
         6 => chol_solve_n::<6>(a, b),
         7 => chol_solve_n::<7>(a, b),
@@ -622,46 +622,46 @@ fn chol_solve(a: &JMat, n: usize, b: &JVec) -> Option<JVec> {
 }
 
 #[inline(always)]
-fn chol_solve_n<const N: usize>(a: &JMat, b: &JVec) -> Option<JVec> {
+fn chol_solve_n<const N: usize>(a: &mut JMat, b: &JVec) -> Option<JVec> {
     chol_solve_dyn(a, N, b)
 }
 
+/// In place: the lower triangle of `a` becomes `L` (the upper one is left as it was).
 #[inline(always)]
-fn chol_solve_dyn(a: &JMat, n: usize, b: &JVec) -> Option<JVec> {
-    let mut l = [[0.0; MAX_DOF]; MAX_DOF];
+fn chol_solve_dyn(a: &mut JMat, n: usize, b: &JVec) -> Option<JVec> {
     let mut x = JVec::zeros();
     for j in 0..n {
         let mut d = a[(j, j)];
         for p in 0..j {
-            d -= l[j][p] * l[j][p];
+            d -= a[(j, p)] * a[(j, p)];
         }
         if d.is_nan() || d <= 0.0 {
             return None;
         }
         let d = d.sqrt();
-        l[j][j] = d;
+        a[(j, j)] = d;
         let inv = 1.0 / d;
         for i in j + 1..n {
             let mut v = a[(i, j)];
             for p in 0..j {
-                v -= l[i][p] * l[j][p];
+                v -= a[(i, p)] * a[(j, p)];
             }
-            l[i][j] = v * inv;
+            a[(i, j)] = v * inv;
         }
     }
     for i in 0..n {
         let mut v = b[i];
         for p in 0..i {
-            v -= l[i][p] * x[p];
+            v -= a[(i, p)] * x[p];
         }
-        x[i] = v / l[i][i];
+        x[i] = v / a[(i, i)];
     }
     for i in (0..n).rev() {
         let mut v = x[i];
         for p in i + 1..n {
-            v -= l[p][i] * x[p];
+            v -= a[(p, i)] * x[p];
         }
-        x[i] = v / l[i][i];
+        x[i] = v / a[(i, i)];
     }
     Some(x)
 }
