@@ -14,9 +14,9 @@ fn states(n: usize, count: usize) -> Vec<[JVec; 3]> {
         .map(|_| {
             let mut s = [JVec::zeros(); 3];
             for i in 0..n {
-                s[0][i] = r();
-                s[1][i] = r();
-                s[2][i] = 20.0 * r();
+                for (k, v) in s.iter_mut().enumerate() {
+                    v[i] = if k == 2 { 20.0 * r() } else { r() };
+                }
             }
             s
         })

@@ -1,5 +1,12 @@
 //! Rigid-body dynamics: RNEA inverse dynamics, CRBA joint-space inertia, the bias terms
-//! `b(q, q̇)` and `g(q)`, forward dynamics and energies.
+//! `b(q, q̇)` and `g(q)`, forward dynamics (CRBA + Cholesky: [`forward_dynamics`],
+//! [`ForwardDynamics`]; the articulated-body algorithm: [`aba`]) and energies.
+//!
+//! The kernels work in the local joint frames on the factored relative transforms
+//! `ⁱ⁻¹R_i = X_i Rz(θ_i)` (see [`crba`]); loops run to the model's `n`, not to [`MAX_DOF`].
+//! At 6 and 7 joints CRBA + Cholesky is cheaper than the ABA here (callgrind, PUMA 560:
+//! ≈ 6.1 k vs 7.3 k instructions per forward-dynamics evaluation; Panda: 7.5 k vs 8.6 k), so the
+//! plant integrates [`forward_dynamics`].
 //!
 //! Equation of motion (the plant): `A(q) q̈ + b(q, q̇) + g(q) + τ_f(q̇) = τ`, with `A` including
 //! the rotor armature `G² J_m` on its diagonal, `b` the Coriolis/centrifugal torques, `g` the
@@ -371,6 +378,15 @@ pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> 
 /// `h' = R h + m p`, `I' = R I Rᵀ + 2(h_R·p) E − h_R pᵀ − p h_Rᵀ + m(|p|² E − p pᵀ)`.
 /// Then `A_ii = Sᵢᵀ Iᶜᵢ Sᵢ`, and the wrench `Iᶜᵢ Sᵢ` carried down the chain gives `A_ji`.
 ///
+/// Everything stays in the local joint frames, where `Sᵢ = z`: the column wrench of a revolute
+/// joint is read off the composite, `Iᶜᵢ z = (z × h, I_O z)`, no rotation. `R = X_i Rz(θ_i)` is
+/// applied in factored form: `Rz` by its sine and cosine (a symmetric tensor by the double-angle
+/// form, `xx' = (xx+yy)/2 + (xx−yy)/2 cos 2θ − xy sin 2θ`, `xy' = (xx−yy)/2 sin 2θ + xy cos 2θ`,
+/// `xz' = c xz − s yz`, `yz' = s xz + c yz`), and `X_i`, for the `Rx(0)`, `Rx(±π/2)` placements of DH
+/// tables and most URDF arms, as a signed permutation (no flops); the moment-arm terms are skipped
+/// where `p = 0` (wrists). For a 6R PUMA that is ≈ 690 flops (+ 144 for the body inertias about
+/// the joint origins, + 6 sine/cosine pairs).
+///
 /// ```
 /// use sroc::{dynamics::crba, model::robots};
 /// let puma = robots::puma560();
@@ -729,7 +745,7 @@ impl Link {
     /// parent's. Rotation `J, H, M ↦ R J Rᵀ, R H Rᵀ, R M Rᵀ`, then the shift by `P = [p×]`:
     /// `M' = M`, `H' = H + P M`, `J' = J − H P − (H P)ᵀ − P M P`.
     #[inline(always)]
-    fn to_parent(&self, x: &Mat3, ia: &ArtInertia) -> ArtInertia {
+    fn inertia_to_parent(&self, x: &Mat3, ia: &ArtInertia) -> ArtInertia {
         let j = self.rot_sym(x, &ia.j);
         let h = self.rot_gen(x, &ia.h);
         let m = self.rot_sym(x, &ia.m);
@@ -769,16 +785,8 @@ impl Link {
 #[inline(always)]
 fn art_mul(ia: &ArtInertia, w: &V3, v: &V3) -> (V3, V3) {
     let (j, h, m) = (&ia.j, &ia.h, &ia.m);
-    let jw = [
-        j[0] * w[0] + j[3] * w[1] + j[4] * w[2],
-        j[3] * w[0] + j[1] * w[1] + j[5] * w[2],
-        j[4] * w[0] + j[5] * w[1] + j[2] * w[2],
-    ];
-    let mv = [
-        m[0] * v[0] + m[3] * v[1] + m[4] * v[2],
-        m[3] * v[0] + m[1] * v[1] + m[5] * v[2],
-        m[4] * v[0] + m[5] * v[1] + m[2] * v[2],
-    ];
+    let jw = [j[0] * w[0] + j[3] * w[1] + j[4] * w[2], j[3] * w[0] + j[1] * w[1] + j[5] * w[2], j[4] * w[0] + j[5] * w[1] + j[2] * w[2]];
+    let mv = [m[0] * v[0] + m[3] * v[1] + m[4] * v[2], m[3] * v[0] + m[1] * v[1] + m[5] * v[2], m[4] * v[0] + m[5] * v[1] + m[2] * v[2]];
     let hv = [
         h[0][0] * v[0] + h[0][1] * v[1] + h[0][2] * v[2],
         h[1][0] * v[0] + h[1][1] * v[1] + h[1][2] * v[2],
@@ -844,7 +852,8 @@ pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, Dynam
         }
         // Body momentum (n, f) = (I_O ω + h × v, m v − h × ω), bias force v ×* (n, f).
         let (m, h, t) = (mass[i], &hb[i], &io[i]);
-        let iw = [t[0] * w[0] + t[3] * w[1] + t[4] * w[2], t[3] * w[0] + t[1] * w[1] + t[5] * w[2], t[4] * w[0] + t[5] * w[1] + t[2] * w[2]];
+        let iw =
+            [t[0] * w[0] + t[3] * w[1] + t[4] * w[2], t[3] * w[0] + t[1] * w[1] + t[5] * w[2], t[4] * w[0] + t[5] * w[1] + t[2] * w[2]];
         let mn = add3(&iw, &cross(h, &v));
         let hw = cross(h, &w);
         let mf = [m * v[0] - hw[0], m * v[1] - hw[1], m * v[2] - hw[2]];
@@ -861,8 +870,8 @@ pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, Dynam
         let j = &joints[i];
         let (m, h) = (mass[i], &hb[i]);
         let mut a = carry;
-        for k in 0..6 {
-            a.j[k] += io[i][k];
+        for (e, b) in a.j.iter_mut().zip(&io[i]) {
+            *e += b;
         }
         a.m[0] += m;
         a.m[1] += m;
@@ -917,7 +926,7 @@ pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, Dynam
         let pf = [paf[0] + cf[0] + uf[0] * ud, paf[1] + cf[1] + uf[1] * ud, paf[2] + cf[2] + uf[2] * ud];
         let l = &rel.l[i];
         let xr = &j.x_rot;
-        carry = l.to_parent(xr, &r);
+        carry = l.inertia_to_parent(xr, &r);
         carry_f = l.rot(xr, &pf);
         carry_n = l.rot(xr, &pn);
         if !l.p_zero {
@@ -982,9 +991,13 @@ mod tests {
         let mut b = ModelBuilder::new("general7");
         for i in 0..7 {
             let k = i as f64;
-            let joint = iso(&(rot_z(0.3 * k - 0.5) * rot_y(0.7 - 0.2 * k) * rot_x(0.4 + 0.1 * k)), &Vec3::new(0.1 + 0.02 * k, -0.05 * k, 0.2 - 0.01 * k));
+            let joint = iso(
+                &(rot_z(0.3 * k - 0.5) * rot_y(0.7 - 0.2 * k) * rot_x(0.4 + 0.1 * k)),
+                &Vec3::new(0.1 + 0.02 * k, -0.05 * k, 0.2 - 0.01 * k),
+            );
             let link = iso(&rot_x(0.2 * k), &Vec3::new(0.01 * k, 0.02, -0.03));
-            let mut j = JointSpec::revolute(crate::model::DhConvention::Modified, crate::model::Dh { a: 0.0, alpha: 0.0, d: 0.0, theta: 0.0 });
+            let mut j =
+                JointSpec::revolute(crate::model::DhConvention::Modified, crate::model::Dh { a: 0.0, alpha: 0.0, d: 0.0, theta: 0.0 });
             if i == 3 {
                 j.kind = JointKind::Prismatic;
             }

@@ -8,7 +8,10 @@
 #![allow(unsafe_code)]
 
 use sroc::control::{by_name, names, JointState, TaskReference};
-use sroc::dynamics::{aba, coriolis_torque, crba, forward_dynamics, gravity_torque, kinetic_energy, nonlinear_effects, potential_energy, rnea, ForwardDynamics};
+use sroc::dynamics::{
+    aba, coriolis_torque, crba, forward_dynamics, gravity_torque, kinetic_energy, nonlinear_effects, potential_energy, rnea,
+    ForwardDynamics,
+};
 use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
 use sroc::model::{robots, Model};
 use sroc::singularity::{classify, measures, region_state};
