@@ -4,9 +4,11 @@
 //!
 //! The kernels work in the local joint frames on the factored relative transforms
 //! `ⁱ⁻¹R_i = X_i Rz(θ_i)` (see [`crba`]); loops run to the model's `n`, not to [`MAX_DOF`].
-//! At 6 and 7 joints CRBA + Cholesky is cheaper than the ABA here (callgrind, PUMA 560:
-//! ≈ 6.1 k vs 7.3 k instructions per forward-dynamics evaluation; Panda: 7.5 k vs 8.6 k), so the
-//! plant integrates [`forward_dynamics`].
+//! At 6 and 7 joints CRBA + Cholesky takes fewer instructions than the ABA here (callgrind,
+//! PUMA 560: ≈ 6.1 k vs 7.3 k per forward-dynamics evaluation; Panda: 7.5 k vs 8.7 k), while the
+//! ABA's higher IPC makes a lone evaluation 3–9 % faster in wall time; with the model's constants
+//! shared over RK4's four stages ([`ForwardDynamics`]) CRBA + Cholesky is ahead on both counts,
+//! so the plant integrates it.
 //!
 //! Equation of motion (the plant): `A(q) q̈ + b(q, q̇) + g(q) + τ_f(q̇) = τ`, with `A` including
 //! the rotor armature `G² J_m` on its diagonal, `b` the Coriolis/centrifugal torques, `g` the
