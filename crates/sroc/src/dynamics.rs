@@ -397,6 +397,7 @@ pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> 
 /// assert!((a[(0, 0)] - 4.2740).abs() < 1e-4 && (a[(1, 1)] - 6.7967).abs() < 1e-4);
 /// assert_eq!(a[(7, 7)], 1.0);
 /// ```
+#[inline]
 pub fn crba(model: &Model, q: &JVec) -> JMat {
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
@@ -555,6 +556,7 @@ fn project3(kind: JointKind, f: &[f64; 3], m: &[f64; 3]) -> f64 {
 /// let back = forward_dynamics(&puma, &q, &qd, &tau).unwrap();
 /// assert!((back - qdd).norm() < 1e-9);
 /// ```
+#[inline]
 pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
     // One set of relative transforms (one sin/cos per joint) serves both passes.
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
