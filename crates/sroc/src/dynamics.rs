@@ -1,5 +1,14 @@
 //! Rigid-body dynamics: RNEA inverse dynamics, CRBA joint-space inertia, the bias terms
-//! `b(q, q̇)` and `g(q)`, forward dynamics and energies.
+//! `b(q, q̇)` and `g(q)`, forward dynamics (CRBA + Cholesky: [`forward_dynamics`],
+//! [`ForwardDynamics`]; the articulated-body algorithm: [`aba`]) and energies.
+//!
+//! The kernels work in the local joint frames on the factored relative transforms
+//! `ⁱ⁻¹R_i = X_i Rz(θ_i)` (see [`crba`]); loops run to the model's `n`, not to [`MAX_DOF`].
+//! At 6 and 7 joints CRBA + Cholesky takes fewer instructions than the ABA here (callgrind,
+//! PUMA 560: ≈ 6.1 k vs 7.3 k per forward-dynamics evaluation; Panda: 7.5 k vs 8.7 k), while the
+//! ABA's higher IPC makes a lone evaluation 3–9 % faster in wall time; with the model's constants
+//! shared over RK4's four stages ([`ForwardDynamics`]) CRBA + Cholesky is ahead on both counts,
+//! so the plant integrates it.
 //!
 //! Equation of motion (the plant): `A(q) q̈ + b(q, q̇) + g(q) + τ_f(q̇) = τ`, with `A` including
 //! the rotor armature `G² J_m` on its diagonal, `b` the Coriolis/centrifugal torques, `g` the
@@ -9,9 +18,8 @@
 //!
 //! All functions are allocation-free and work on fixed-size stack values.
 
-use crate::linalg::cholesky_solve;
 use crate::model::{JointKind, Model};
-use crate::spatial::{mul_rz, rotate_symmetric, sin_cos, JMat, JVec, Mat3, Vec3, MAX_DOF};
+use crate::spatial::{mul_rz, sin_cos, JMat, JVec, Mat3, Vec3, MAX_DOF};
 use thiserror::Error;
 
 /// Errors from dynamics computations on finite inputs.
@@ -25,96 +33,241 @@ pub enum DynamicsError {
     NonFinite,
 }
 
-/// Relative transforms `ⁱ⁻¹R_i`, `ⁱ⁻¹p_i` of every joint frame at `q` (entries `≥ n` unused).
-struct Relative {
-    r: [Mat3; MAX_DOF],
-    p: [Vec3; MAX_DOF],
+/// How the constant rotation `X_i` of a joint placement acts: the common cases of (modified) DH
+/// tables and URDF arms, `Rx(0)` and `Rx(±π/2)`, are signed permutations and cost no flops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum XKind {
+    Identity,
+    /// `Rx(+π/2)`: `(x, y, z) ↦ (x, −z, y)`.
+    RxPos,
+    /// `Rx(−π/2)`: `(x, y, z) ↦ (x, z, −y)`.
+    RxNeg,
+    General,
 }
 
-#[inline(always)]
-fn relative(model: &Model, q: &JVec) -> Relative {
-    let mut rel = Relative { r: [Mat3::identity(); MAX_DOF], p: [Vec3::zeros(); MAX_DOF] };
-    for (i, j) in model.joints().iter().enumerate() {
-        let s = q[i] + j.offset;
-        match j.kind {
-            JointKind::Revolute => {
-                let (sn, cs) = sin_cos(s);
-                rel.r[i] = mul_rz(&j.x_rot, sn, cs);
-                rel.p[i] = j.x_pos;
+impl XKind {
+    /// Classifies `x` (entries within `10⁻¹⁵` of 0 or ±1 count as exact: the rounding of
+    /// `cos(π/2)`, far below the kernels' own rounding).
+    #[inline(always)]
+    fn of(x: &Mat3) -> XKind {
+        const TOL: f64 = 1e-15;
+        let col_row0 = (x[(0, 0)] - 1.0).abs() + x[(0, 1)].abs() + x[(0, 2)].abs() + x[(1, 0)].abs() + x[(2, 0)].abs();
+        if !(col_row0 <= TOL) {
+            return XKind::General;
+        }
+        let (a, b, c, d) = (x[(1, 1)], x[(1, 2)], x[(2, 1)], x[(2, 2)]);
+        if a.abs() + d.abs() <= TOL {
+            if (b + 1.0).abs() + (c - 1.0).abs() <= TOL {
+                return XKind::RxPos;
             }
+            if (b - 1.0).abs() + (c + 1.0).abs() <= TOL {
+                return XKind::RxNeg;
+            }
+        } else if (a - 1.0).abs() + (d - 1.0).abs() + b.abs() + c.abs() <= TOL {
+            return XKind::Identity;
+        }
+        XKind::General
+    }
+}
+
+/// One joint's relative transform `ⁱ⁻¹R_i = X_i Rz(θ_i)`, `ⁱ⁻¹p_i`, kept factored: `(sin θ, cos θ)`
+/// (`(0, 1)` for a prismatic joint), the kind of `X_i` and the translation.
+#[derive(Debug, Clone, Copy)]
+struct Link {
+    x: XKind,
+    s: f64,
+    c: f64,
+    p: [f64; 3],
+    /// `p = 0` (a wrist): every moment-arm term vanishes.
+    p_zero: bool,
+}
+
+/// Relative transforms of every joint frame at `q` (entries `≥ n` unused).
+#[derive(Debug, Clone)]
+struct Relative {
+    l: [Link; MAX_DOF],
+}
+
+const LINK0: Link = Link { x: XKind::Identity, s: 0.0, c: 1.0, p: [0.0; 3], p_zero: true };
+
+/// Fills `rel` with the relative transforms at `q`.
+#[inline(always)]
+fn relative(model: &Model, q: &JVec, rel: &mut Relative) {
+    relative_constants(model, rel);
+    relative_angles(model, q, rel);
+}
+
+/// The configuration-independent part of [`relative`]: the kind of each `X_i`, the revolute
+/// joints' translations.
+#[inline(always)]
+fn relative_constants(model: &Model, rel: &mut Relative) {
+    for (l, j) in rel.l.iter_mut().zip(model.joints()) {
+        let p = j.x_pos;
+        l.x = XKind::of(&j.x_rot);
+        l.p = [p.x, p.y, p.z];
+        l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
+    }
+}
+
+/// The configuration-dependent part of [`relative`]: `(sin θ, cos θ)` of the revolute joints,
+/// the prismatic joints' translations.
+#[inline(always)]
+fn relative_angles(model: &Model, q: &JVec, rel: &mut Relative) {
+    for (i, j) in model.joints().iter().enumerate().take(MAX_DOF) {
+        let l = &mut rel.l[i];
+        match j.kind {
+            JointKind::Revolute => (l.s, l.c) = sin_cos(q[i] + j.offset),
             JointKind::Prismatic => {
-                rel.r[i] = j.x_rot;
-                rel.p[i] = j.x_pos + j.x_rot.column(2) * s;
+                let p = j.x_pos + j.x_rot.column(2) * (q[i] + j.offset);
+                l.p = [p.x, p.y, p.z];
+                l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
             }
         }
     }
-    rel
+}
+
+type V3 = [f64; 3];
+
+#[inline(always)]
+fn cross(a: &V3, b: &V3) -> V3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+#[inline(always)]
+fn add3(a: &V3, b: &V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// `M v` for a general 3×3 `M` (15 flops).
+#[inline(always)]
+fn rot3(r: &Mat3, v: &V3) -> V3 {
+    [
+        r[(0, 0)] * v[0] + r[(0, 1)] * v[1] + r[(0, 2)] * v[2],
+        r[(1, 0)] * v[0] + r[(1, 1)] * v[1] + r[(1, 2)] * v[2],
+        r[(2, 0)] * v[0] + r[(2, 1)] * v[1] + r[(2, 2)] * v[2],
+    ]
+}
+
+/// `Mᵀ v` for a general 3×3 `M`.
+#[inline(always)]
+fn rot3_t(r: &Mat3, v: &V3) -> V3 {
+    [
+        r[(0, 0)] * v[0] + r[(1, 0)] * v[1] + r[(2, 0)] * v[2],
+        r[(0, 1)] * v[0] + r[(1, 1)] * v[1] + r[(2, 1)] * v[2],
+        r[(0, 2)] * v[0] + r[(1, 2)] * v[1] + r[(2, 2)] * v[2],
+    ]
+}
+
+impl Link {
+    /// `R v = X (Rz v)`: 6 flops plus `X` (0 for a signed permutation, 15 otherwise).
+    #[inline(always)]
+    fn rot(&self, x: &Mat3, v: &V3) -> V3 {
+        let (s, c) = (self.s, self.c);
+        let u = [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]];
+        match self.x {
+            XKind::Identity => u,
+            XKind::RxPos => [u[0], -u[2], u[1]],
+            XKind::RxNeg => [u[0], u[2], -u[1]],
+            XKind::General => rot3(x, &u),
+        }
+    }
+
+    /// `Rᵀ v = Rzᵀ (Xᵀ v)`.
+    #[inline(always)]
+    fn rot_t(&self, x: &Mat3, v: &V3) -> V3 {
+        let u = match self.x {
+            XKind::Identity => *v,
+            XKind::RxPos => [v[0], v[2], -v[1]],
+            XKind::RxNeg => [v[0], -v[2], v[1]],
+            XKind::General => rot3_t(x, v),
+        };
+        let (s, c) = (self.s, self.c);
+        [c * u[0] + s * u[1], c * u[1] - s * u[0], u[2]]
+    }
+
+    /// `R S Rᵀ` for a symmetric `S`: `Rz S Rzᵀ` by the double-angle form (21 flops), then `X`.
+    #[inline(always)]
+    fn rot_sym(&self, x: &Mat3, t: &Sym3) -> Sym3 {
+        let [xx, yy, zz, xy, xz, yz] = *t;
+        let (s, c) = (self.s, self.c);
+        let (c2, s2) = (c * c - s * s, 2.0 * s * c);
+        let (a, b) = (0.5 * (xx - yy), 0.5 * (xx + yy));
+        let t = a * c2 - xy * s2;
+        let u = [b + t, b - t, zz, a * s2 + xy * c2, c * xz - s * yz, s * xz + c * yz];
+        let [xx, yy, zz, xy, xz, yz] = u;
+        match self.x {
+            XKind::Identity => u,
+            XKind::RxPos => [xx, zz, yy, -xz, xy, -yz],
+            XKind::RxNeg => [xx, zz, yy, xz, -xy, -yz],
+            XKind::General => rotate_sym(x, &u),
+        }
+    }
 }
 
 fn rnea_impl(model: &Model, q: &JVec, qd: &JVec, qdd: &JVec, gravity: &Vec3) -> JVec {
-    rnea_rel(model, &relative(model, q), qd, qdd, gravity)
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
+    rnea_rel(model, &rel, qd, qdd, gravity)
 }
 
 #[inline(always)]
 fn rnea_rel(model: &Model, rel: &Relative, qd: &JVec, qdd: &JVec, gravity: &Vec3) -> JVec {
-    let n = model.dof();
+    let n = model.dof().min(MAX_DOF);
     let joints = model.joints();
-    let (rel_r, rel_p) = (&rel.r, &rel.p);
-    let mut force = [Vec3::zeros(); MAX_DOF];
-    let mut moment = [Vec3::zeros(); MAX_DOF];
-    let z = Vec3::z();
-    let (mut w, mut wd, mut vd) = (Vec3::zeros(), Vec3::zeros(), -gravity);
+    let mut force = [[0.0; 3]; MAX_DOF];
+    let mut moment = [[0.0; 3]; MAX_DOF];
+    let (mut w, mut wd, mut vd) = ([0.0; 3], [0.0; 3], [-gravity.x, -gravity.y, -gravity.z]);
     for i in 0..n {
         let j = &joints[i];
-        let r = &rel_r[i];
-        let p = &rel_p[i];
-        let vd_new = r.tr_mul(&(vd + wd.cross(p) + w.cross(&w.cross(p))));
-        let w_in = r.tr_mul(&w);
-        let wd_in = r.tr_mul(&wd);
+        let l = &rel.l[i];
+        let xr = &j.x_rot;
+        // v̇ᵢ = Rᵀ(v̇ + ω̇ × p + ω × (ω × p)), ωᵢ = Rᵀω + q̇ z, ω̇ᵢ = Rᵀω̇ + Rᵀω × q̇ z + q̈ z.
+        let t = if l.p_zero { vd } else { add3(&add3(&vd, &cross(&wd, &l.p)), &cross(&w, &cross(&w, &l.p))) };
+        let vd_new = l.rot_t(xr, &t);
+        let w_in = l.rot_t(xr, &w);
+        let wd_in = l.rot_t(xr, &wd);
         match j.kind {
             JointKind::Revolute => {
-                // w_in × (q̇ z) = q̇ (w_in.y, −w_in.x, 0)
-                w = Vec3::new(w_in.x, w_in.y, w_in.z + qd[i]);
-                wd = Vec3::new(wd_in.x + w_in.y * qd[i], wd_in.y - w_in.x * qd[i], wd_in.z + qdd[i]);
+                w = [w_in[0], w_in[1], w_in[2] + qd[i]];
+                wd = [wd_in[0] + w_in[1] * qd[i], wd_in[1] - w_in[0] * qd[i], wd_in[2] + qdd[i]];
                 vd = vd_new;
             }
             JointKind::Prismatic => {
                 w = w_in;
                 wd = wd_in;
-                vd = vd_new + 2.0 * w.cross(&(z * qd[i])) + z * qdd[i];
+                // 2 ω × (q̇ z) + q̈ z
+                vd = [vd_new[0] + 2.0 * w[1] * qd[i], vd_new[1] - 2.0 * w[0] * qd[i], vd_new[2] + qdd[i]];
             }
         }
-        let c = &j.inertia.com;
-        let ac = vd + wd.cross(c) + w.cross(&w.cross(c));
-        force[i] = ac * j.inertia.mass;
-        let i_c = &j.inertia.inertia;
-        moment[i] = i_c * wd + w.cross(&(i_c * w));
+        let b = &j.inertia;
+        let c = [b.com.x, b.com.y, b.com.z];
+        let ac = add3(&add3(&vd, &cross(&wd, &c)), &cross(&w, &cross(&w, &c)));
+        force[i] = [ac[0] * b.mass, ac[1] * b.mass, ac[2] * b.mass];
+        let ic = &b.inertia;
+        moment[i] = add3(&rot3(ic, &wd), &cross(&w, &rot3(ic, &w)));
     }
     let mut tau = JVec::zeros();
-    let (mut f, mut m) = (Vec3::zeros(), Vec3::zeros());
+    // f, m: the wrench of link i+1 on link i, in frame i (moment about frame i's origin).
+    let (mut f, mut m) = ([0.0; 3], [0.0; 3]);
     for i in (0..n).rev() {
         let j = &joints[i];
-        // f, m hold the wrench of link i+1 on link i, already expressed in frame i.
-        let fi = force[i] + f;
-        let mi = moment[i] + m + j.inertia.com.cross(&force[i]) + next_moment_arm(rel_p, i, n).cross(&f);
+        let c = [j.inertia.com.x, j.inertia.com.y, j.inertia.com.z];
+        let fi = add3(&force[i], &f);
+        let mi = add3(&add3(&moment[i], &m), &cross(&c, &force[i]));
         tau[i] = match j.kind {
-            JointKind::Revolute => mi.z,
-            JointKind::Prismatic => fi.z,
+            JointKind::Revolute => mi[2],
+            JointKind::Prismatic => fi[2],
         } + j.armature * qdd[i];
-        let r = &rel_r[i];
-        f = r * fi;
-        m = r * mi;
+        if i > 0 {
+            let l = &rel.l[i];
+            f = l.rot(&j.x_rot, &fi);
+            m = l.rot(&j.x_rot, &mi);
+            if !l.p_zero {
+                m = add3(&m, &cross(&l.p, &f));
+            }
+        }
     }
     tau
-}
-
-#[inline(always)]
-fn next_moment_arm(rel_p: &[Vec3; MAX_DOF], i: usize, n: usize) -> Vec3 {
-    if i + 1 < n {
-        rel_p[i + 1]
-    } else {
-        Vec3::zeros()
-    }
 }
 
 /// Recursive Newton–Euler inverse dynamics: `τ = A(q) q̈ + b(q, q̇) + g(q)` (armature included,
@@ -188,9 +341,16 @@ pub(crate) fn kinematics_and_dynamics_into(
     a: &mut JMat,
     nle: &mut JVec,
 ) {
-    let rel = relative(model, q);
-    kin.fill_from_relative(model.dof(), q, &rel.r, &rel.p);
-    *a = crba_rel(model, &rel);
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
+    let (mut rr, mut rp) = ([Mat3::identity(); MAX_DOF], [Vec3::zeros(); MAX_DOF]);
+    for (i, (l, j)) in rel.l.iter().zip(model.joints()).enumerate() {
+        rr[i] = mul_rz(&j.x_rot, l.s, l.c);
+        rp[i] = Vec3::new(l.p[0], l.p[1], l.p[2]);
+    }
+    kin.fill_from_relative(model.dof(), q, &rr, &rp);
+    *a = JMat::identity();
+    crba_rel_into(model, &rel, &Bodies::of(model), a);
     *nle = rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity());
 }
 
@@ -206,7 +366,8 @@ pub(crate) fn kinematics_and_dynamics_into(
 /// assert!((a - crba(&p, &q)).norm() < 1e-14 && (nle - nonlinear_effects(&p, &q, &qd)).norm() < 1e-12);
 /// ```
 pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> (JMat, JVec) {
-    let rel = relative(model, q);
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
     (crba_rel(model, &rel), rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()))
 }
 
@@ -219,6 +380,15 @@ pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> 
 /// `h' = R h + m p`, `I' = R I Rᵀ + 2(h_R·p) E − h_R pᵀ − p h_Rᵀ + m(|p|² E − p pᵀ)`.
 /// Then `A_ii = Sᵢᵀ Iᶜᵢ Sᵢ`, and the wrench `Iᶜᵢ Sᵢ` carried down the chain gives `A_ji`.
 ///
+/// Everything stays in the local joint frames, where `Sᵢ = z`: the column wrench of a revolute
+/// joint is read off the composite, `Iᶜᵢ z = (z × h, I_O z)`, no rotation. `R = X_i Rz(θ_i)` is
+/// applied in factored form: `Rz` by its sine and cosine (a symmetric tensor by the double-angle
+/// form, `xx' = (xx+yy)/2 + (xx−yy)/2 cos 2θ − xy sin 2θ`, `xy' = (xx−yy)/2 sin 2θ + xy cos 2θ`,
+/// `xz' = c xz − s yz`, `yz' = s xz + c yz`), and `X_i`, for the `Rx(0)`, `Rx(±π/2)` placements of DH
+/// tables and most URDF arms, as a signed permutation (no flops); the moment-arm terms are skipped
+/// where `p = 0` (wrists). For a 6R PUMA that is ≈ 690 flops (+ 144 for the body inertias about
+/// the joint origins, + 6 sine/cosine pairs).
+///
 /// ```
 /// use sroc::{dynamics::crba, model::robots};
 /// let puma = robots::puma560();
@@ -227,66 +397,149 @@ pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> 
 /// assert!((a[(0, 0)] - 4.2740).abs() < 1e-4 && (a[(1, 1)] - 6.7967).abs() < 1e-4);
 /// assert_eq!(a[(7, 7)], 1.0);
 /// ```
+#[inline]
 pub fn crba(model: &Model, q: &JVec) -> JMat {
-    crba_rel(model, &relative(model, q))
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
+    let mut a = JMat::identity();
+    crba_rel_into(model, &rel, &Bodies::of(model), &mut a);
+    a
+}
+
+/// Symmetric 3×3 tensor stored as its six distinct entries `[xx, yy, zz, xy, xz, yz]`.
+type Sym3 = [f64; 6];
+
+/// `R S Rᵀ` for a symmetric `S` (the six distinct entries only): `tᵦ = S rᵦ`, `E_ab = r_a · tᵦ`
+/// with `r_a` the rows of `R` (45 + 30 flops).
+#[inline(always)]
+fn rotate_sym(r: &Mat3, s: &Sym3) -> Sym3 {
+    let [xx, yy, zz, xy, xz, yz] = *s;
+    let row = |a: usize| [r[(a, 0)], r[(a, 1)], r[(a, 2)]];
+    let (r0, r1, r2) = (row(0), row(1), row(2));
+    let sv = |v: &[f64; 3]| [xx * v[0] + xy * v[1] + xz * v[2], xy * v[0] + yy * v[1] + yz * v[2], xz * v[0] + yz * v[1] + zz * v[2]];
+    let (t0, t1, t2) = (sv(&r0), sv(&r1), sv(&r2));
+    let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    [dot(&r0, &t0), dot(&r1, &t1), dot(&r2, &t2), dot(&r0, &t1), dot(&r0, &t2), dot(&r1, &t2)]
+}
+
+/// Inertia of each body about its joint frame's origin: mass `m`, first moment `h = m c` and
+/// `I_O = I_c + m(|c|² E − c cᵀ)` (six entries). Model constants.
+#[derive(Debug, Clone, Copy)]
+struct Bodies {
+    mass: [f64; MAX_DOF],
+    h: [[f64; 3]; MAX_DOF],
+    io: [Sym3; MAX_DOF],
+}
+
+impl Bodies {
+    #[inline(always)]
+    fn of(model: &Model) -> Bodies {
+        let mut b = Bodies { mass: [0.0; MAX_DOF], h: [[0.0; 3]; MAX_DOF], io: [[0.0; 6]; MAX_DOF] };
+        for (i, j) in model.joints().iter().enumerate().take(MAX_DOF) {
+            let bi = &j.inertia;
+            let (m, c, ic) = (bi.mass, &bi.com, &bi.inertia);
+            let (cx, cy, cz) = (c.x, c.y, c.z);
+            b.mass[i] = m;
+            b.h[i] = [cx * m, cy * m, cz * m];
+            let (xx, yy, zz) = (cx * cx, cy * cy, cz * cz);
+            b.io[i] = [
+                ic[(0, 0)] + (yy + zz) * m,
+                ic[(1, 1)] + (xx + zz) * m,
+                ic[(2, 2)] + (xx + yy) * m,
+                ic[(0, 1)] - cx * cy * m,
+                ic[(0, 2)] - cx * cz * m,
+                ic[(1, 2)] - cy * cz * m,
+            ];
+        }
+        b
+    }
 }
 
 #[inline(always)]
 fn crba_rel(model: &Model, rel: &Relative) -> JMat {
-    let n = model.dof();
-    let joints = model.joints();
-    let (rel_r, rel_p) = (&rel.r, &rel.p);
-    let mut mass = [0.0; MAX_DOF];
-    let mut h = [Vec3::zeros(); MAX_DOF];
-    let mut inertia = [Mat3::zeros(); MAX_DOF];
-    for (i, j) in joints.iter().enumerate() {
-        let body = &j.inertia;
-        mass[i] = body.mass;
-        h[i] = body.com * body.mass;
-        inertia[i] = body.about_origin();
-    }
-    for i in (1..n).rev() {
-        let r = &rel_r[i];
-        let p = &rel_p[i];
-        let m = mass[i];
-        let hr = r * h[i];
-        let ir = rotate_symmetric(r, &inertia[i]);
-        // − hr pᵀ − p hrᵀ − m p pᵀ + (2 hr·p + m |p|²) E, symmetric: 6 entries.
-        let u = hr + p * (0.5 * m);
-        let d = 2.0 * hr.dot(p) + m * p.norm_squared();
-        let s = |a: usize, b: usize| -(u[a] * p[b] + p[a] * u[b]);
-        let (s01, s02, s12) = (s(0, 1), s(0, 2), s(1, 2));
-        let add = Mat3::new(s(0, 0) + d, s01, s02, s01, s(1, 1) + d, s12, s02, s12, s(2, 2) + d);
-        mass[i - 1] += m;
-        h[i - 1] += hr + p * m;
-        inertia[i - 1] += ir + add;
-    }
     let mut a = JMat::identity();
-    for i in 0..n {
-        let (mut f, mut mo) = match joints[i].kind {
-            // z × h = (−h.y, h.x, 0)
-            JointKind::Revolute => (Vec3::new(-h[i].y, h[i].x, 0.0), inertia[i].column(2).into_owned()),
-            JointKind::Prismatic => (Vec3::new(0.0, 0.0, mass[i]), Vec3::new(h[i].y, -h[i].x, 0.0)),
-        };
-        a[(i, i)] = project(joints[i].kind, &f, &mo) + joints[i].armature;
-        for k in (0..i).rev() {
-            // Carry the wrench from frame k+1 into frame k.
-            let r = &rel_r[k + 1];
-            f = r * f;
-            mo = r * mo + rel_p[k + 1].cross(&f);
-            let v = project(joints[k].kind, &f, &mo);
-            a[(k, i)] = v;
-            a[(i, k)] = v;
-        }
-    }
+    crba_rel_into(model, rel, &Bodies::of(model), &mut a);
     a
 }
 
+/// The CRBA on relative transforms, writing the leading `n×n` block of `a` (the rest is left
+/// as it is; callers start from the identity).
 #[inline(always)]
-fn project(kind: JointKind, f: &Vec3, m: &Vec3) -> f64 {
+fn crba_rel_into(model: &Model, rel: &Relative, bodies: &Bodies, a: &mut JMat) {
+    // `n ≤ MAX_DOF` (a model invariant) stated, so that no index below needs a bounds check.
+    let n = model.dof().min(MAX_DOF);
+    if n == 0 {
+        return;
+    }
+    let joints = model.joints();
+    // Composite inertias (each written before it is read; the tip's is its body's).
+    let (mut mass, mut h, mut io) = ([0.0; MAX_DOF], [[0.0; 3]; MAX_DOF], [[0.0; 6]; MAX_DOF]);
+    (mass[n - 1], h[n - 1], io[n - 1]) = (bodies.mass[n - 1], bodies.h[n - 1], bodies.io[n - 1]);
+    // Composite inertias, tip to base, each in its own joint frame.
+    for i in (1..n).rev() {
+        let l = &rel.l[i];
+        let xr = &joints[i].x_rot;
+        let m = mass[i];
+        let hr = l.rot(xr, &h[i]);
+        let mut ir = l.rot_sym(xr, &io[i]);
+        let mut hp = hr;
+        if !l.p_zero {
+            // I' = R I Rᵀ − (u pᵀ + p uᵀ) + d E with u = R h + m p / 2, d = 2 (R h)·p + m |p|².
+            let p = &l.p;
+            let u = [hr[0] + 0.5 * m * p[0], hr[1] + 0.5 * m * p[1], hr[2] + 0.5 * m * p[2]];
+            let d = 2.0 * (hr[0] * p[0] + hr[1] * p[1] + hr[2] * p[2]) + m * (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+            let s = |a: usize, b: usize| u[a] * p[b] + p[a] * u[b];
+            ir = [ir[0] + (d - s(0, 0)), ir[1] + (d - s(1, 1)), ir[2] + (d - s(2, 2)), ir[3] - s(0, 1), ir[4] - s(0, 2), ir[5] - s(1, 2)];
+            hp = [hr[0] + p[0] * m, hr[1] + p[1] * m, hr[2] + p[2] * m];
+        }
+        let body = &bodies.io[i - 1];
+        io[i - 1] = std::array::from_fn(|k| body[k] + ir[k]);
+        mass[i - 1] = bodies.mass[i - 1] + m;
+        h[i - 1] = add3(&bodies.h[i - 1], &hp);
+    }
+    // Column i: the wrench Iᶜᵢ Sᵢ in frame i, carried down the chain; A_ki = S_kᵀ (wrench in k).
+    for i in 0..n {
+        let hi = &h[i];
+        let (mut f, mut mo) = match joints[i].kind {
+            // Iᶜ z = (z × h, I_O z), z × h = (−h.y, h.x, 0)
+            JointKind::Revolute => ([-hi[1], hi[0], 0.0], [io[i][4], io[i][5], io[i][2]]),
+            JointKind::Prismatic => ([0.0, 0.0, mass[i]], [hi[1], -hi[0], 0.0]),
+        };
+        a[(i, i)] = project3(joints[i].kind, &f, &mo) + joints[i].armature;
+        if i == 0 {
+            continue;
+        }
+        for k in (1..i).rev() {
+            let l = &rel.l[k + 1];
+            let xr = &joints[k + 1].x_rot;
+            f = l.rot(xr, &f);
+            mo = l.rot(xr, &mo);
+            if !l.p_zero {
+                mo = add3(&mo, &cross(&l.p, &f));
+            }
+            let v = project3(joints[k].kind, &f, &mo);
+            a[(k, i)] = v;
+            a[(i, k)] = v;
+        }
+        // Into the base frame only the component joint 1 projects on is needed.
+        let l = &rel.l[1];
+        let xr = &joints[1].x_rot;
+        let f0 = l.rot(xr, &f);
+        let mut m0 = l.rot(xr, &mo);
+        if !l.p_zero {
+            m0 = add3(&m0, &cross(&l.p, &f0));
+        }
+        let v = project3(joints[0].kind, &f0, &m0);
+        a[(0, i)] = v;
+        a[(i, 0)] = v;
+    }
+}
+
+#[inline(always)]
+fn project3(kind: JointKind, f: &[f64; 3], m: &[f64; 3]) -> f64 {
     match kind {
-        JointKind::Revolute => m.z,
-        JointKind::Prismatic => f.z,
+        JointKind::Revolute => m[2],
+        JointKind::Prismatic => f[2],
     }
 }
 
@@ -303,11 +556,405 @@ fn project(kind: JointKind, f: &Vec3, m: &Vec3) -> f64 {
 /// let back = forward_dynamics(&puma, &q, &qd, &tau).unwrap();
 /// assert!((back - qdd).norm() < 1e-9);
 /// ```
+#[inline]
 pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
     // One set of relative transforms (one sin/cos per joint) serves both passes.
-    let rel = relative(model, q);
-    let rhs = tau - rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()) - model.friction_torque(qd);
-    let qdd = cholesky_solve(crba_rel(model, &rel), model.dof(), rhs).ok_or(DynamicsError::SingularInertia)?;
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
+    forward_dynamics_rel(model, &rel, &Bodies::of(model), qd, tau)
+}
+
+#[inline(always)]
+fn forward_dynamics_rel(model: &Model, rel: &Relative, bodies: &Bodies, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+    let n = model.dof().min(MAX_DOF);
+    let nle = rnea_rel(model, rel, qd, &JVec::zeros(), &model.gravity());
+    let mut rhs = JVec::zeros();
+    for (i, j) in model.joints().iter().enumerate().take(n) {
+        rhs[i] = (tau[i] - nle[i]) - j.viscous * qd[i];
+    }
+    let mut a = JMat::identity();
+    crba_rel_into(model, rel, bodies, &mut a);
+    let qdd = chol_solve(&mut a, n, &rhs).ok_or(DynamicsError::SingularInertia)?;
+    if qdd.iter().all(|x| x.is_finite()) {
+        Ok(qdd)
+    } else {
+        Err(DynamicsError::NonFinite)
+    }
+}
+
+/// [`forward_dynamics`] for repeated evaluation on one model (an integrator's stages): the
+/// configuration-independent quantities — the structure of each joint placement `X_i` and the
+/// body inertias about the joint origins, `m`, `h = m c`, `I_O = I_c + m(|c|² E − c cᵀ)` — are
+/// gathered once by [`ForwardDynamics::new`], and each [`ForwardDynamics::eval`] computes only
+/// `q̈ = A(q)⁻¹ (τ − b(q, q̇) − g(q) − B q̇)`, with results identical to [`forward_dynamics`].
+///
+/// ```
+/// use sroc::{dynamics::{forward_dynamics, ForwardDynamics}, model::robots};
+/// let puma = robots::puma560();
+/// let fd = ForwardDynamics::new(&puma);
+/// let q = puma.joint_vector("q", &[0.1, -0.4, 0.2, 0.3, 0.9, -0.5]).unwrap();
+/// let qd = puma.joint_vector("qd", &[0.5, -0.2, 0.1, 0.0, 1.0, 0.3]).unwrap();
+/// let tau = puma.joint_vector("tau", &[1.0, 20.0, -3.0, 0.5, 0.0, 0.1]).unwrap();
+/// assert_eq!(fd.eval(&q, &qd, &tau), forward_dynamics(&puma, &q, &qd, &tau));
+/// ```
+#[derive(Debug, Clone)]
+pub struct ForwardDynamics<'a> {
+    model: &'a Model,
+    rel: Relative,
+    bodies: Bodies,
+}
+
+impl<'a> ForwardDynamics<'a> {
+    /// Gathers the model's constants.
+    #[inline]
+    pub fn new(model: &'a Model) -> Self {
+        let mut rel = Relative { l: [LINK0; MAX_DOF] };
+        relative_constants(model, &mut rel);
+        ForwardDynamics { model, rel, bodies: Bodies::of(model) }
+    }
+
+    /// The model this evaluates.
+    pub fn model(&self) -> &'a Model {
+        self.model
+    }
+
+    /// `q̈ = A(q)⁻¹ (τ − b(q, q̇) − g(q) − B q̇)`, as [`forward_dynamics`].
+    #[inline]
+    pub fn eval(&self, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+        let mut rel = Relative { l: self.rel.l };
+        relative_angles(self.model, q, &mut rel);
+        forward_dynamics_rel(self.model, &rel, &self.bodies, qd, tau)
+    }
+}
+
+/// `A x = b` for the leading `n×n` block of a symmetric positive-definite `A` by Cholesky
+/// (`A = L Lᵀ`, `L_jj = √(A_jj − Σ_{p<j} L_jp²)`, `L_ij = (A_ij − Σ_{p<j} L_ip L_jp) / L_jj`,
+/// then `L y = b`, `Lᵀ x = y`), the same operations in the same order as
+/// [`crate::linalg::cholesky_solve`], with the loops fully unrolled for 6 and 7 joints.
+/// `None` if a pivot is not positive (or NaN). Entries `≥ n` of the result are zero.
+#[inline(always)]
+fn chol_solve(a: &mut JMat, n: usize, b: &JVec) -> Option<JVec> {
+    match n {
+        6 => chol_solve_n::<6>(a, b),
+        7 => chol_solve_n::<7>(a, b),
+        _ => chol_solve_dyn(a, n.min(MAX_DOF), b),
+    }
+}
+
+#[inline(always)]
+fn chol_solve_n<const N: usize>(a: &mut JMat, b: &JVec) -> Option<JVec> {
+    chol_solve_dyn(a, N, b)
+}
+
+/// In place: the lower triangle of `a` becomes `L` (the upper one is left as it was).
+#[inline(always)]
+fn chol_solve_dyn(a: &mut JMat, n: usize, b: &JVec) -> Option<JVec> {
+    let mut x = JVec::zeros();
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for p in 0..j {
+            d -= a[(j, p)] * a[(j, p)];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        let inv = 1.0 / d;
+        for i in j + 1..n {
+            let mut v = a[(i, j)];
+            for p in 0..j {
+                v -= a[(i, p)] * a[(j, p)];
+            }
+            a[(i, j)] = v * inv;
+        }
+    }
+    for i in 0..n {
+        let mut v = b[i];
+        for p in 0..i {
+            v -= a[(i, p)] * x[p];
+        }
+        x[i] = v / a[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut v = x[i];
+        for p in i + 1..n {
+            v -= a[(p, i)] * x[p];
+        }
+        x[i] = v / a[(i, i)];
+    }
+    Some(x)
+}
+
+/// General 3×3 matrix, row-major (the coupling block of an articulated inertia).
+type M3 = [[f64; 3]; 3];
+
+/// Spatial articulated-body inertia about a frame's origin, blocks in `(ω, v)` order:
+/// `Iᴬ = [J H; Hᵀ M]`, `J`, `M` symmetric. A rigid body has `J = I_O`, `H = [h×]`, `M = m E`.
+#[derive(Clone, Copy)]
+struct ArtInertia {
+    j: Sym3,
+    h: M3,
+    m: Sym3,
+}
+
+/// `(i, k)` entry of a [`Sym3`].
+#[inline(always)]
+fn sym_at(s: &Sym3, i: usize, k: usize) -> f64 {
+    const IDX: [[usize; 3]; 3] = [[0, 3, 4], [3, 1, 5], [4, 5, 2]];
+    s[IDX[i][k]]
+}
+
+impl Link {
+    /// `R H Rᵀ` for a general `H`: `Rz H Rzᵀ` (36 flops), then `X` (free for a signed permutation).
+    #[inline(always)]
+    fn rot_gen(&self, x: &Mat3, h: &M3) -> M3 {
+        let (s, c) = (self.s, self.c);
+        // G = Rz H (rows), K = G Rzᵀ (columns).
+        let g = [
+            [c * h[0][0] - s * h[1][0], c * h[0][1] - s * h[1][1], c * h[0][2] - s * h[1][2]],
+            [s * h[0][0] + c * h[1][0], s * h[0][1] + c * h[1][1], s * h[0][2] + c * h[1][2]],
+            h[2],
+        ];
+        let k = [
+            [c * g[0][0] - s * g[0][1], s * g[0][0] + c * g[0][1], g[0][2]],
+            [c * g[1][0] - s * g[1][1], s * g[1][0] + c * g[1][1], g[1][2]],
+            [c * g[2][0] - s * g[2][1], s * g[2][0] + c * g[2][1], g[2][2]],
+        ];
+        // X K Xᵀ: for Rx(±π/2) the rows of X are (e₀, ∓e₂, ±e₁): entry (a, b) = σₐσ_b K[πₐ][π_b].
+        let perm = |sg: [f64; 3]| {
+            const P: [usize; 3] = [0, 2, 1];
+            let mut o = [[0.0; 3]; 3];
+            for a in 0..3 {
+                for b in 0..3 {
+                    o[a][b] = if sg[a] * sg[b] > 0.0 { k[P[a]][P[b]] } else { -k[P[a]][P[b]] };
+                }
+            }
+            o
+        };
+        match self.x {
+            XKind::Identity => k,
+            XKind::RxPos => perm([1.0, -1.0, 1.0]),
+            XKind::RxNeg => perm([1.0, 1.0, -1.0]),
+            XKind::General => {
+                let xk = |a: usize, b: usize| x[(a, 0)] * k[0][b] + x[(a, 1)] * k[1][b] + x[(a, 2)] * k[2][b];
+                let t = [[xk(0, 0), xk(0, 1), xk(0, 2)], [xk(1, 0), xk(1, 1), xk(1, 2)], [xk(2, 0), xk(2, 1), xk(2, 2)]];
+                let o = |a: usize, b: usize| t[a][0] * x[(b, 0)] + t[a][1] * x[(b, 1)] + t[a][2] * x[(b, 2)];
+                [[o(0, 0), o(0, 1), o(0, 2)], [o(1, 0), o(1, 1), o(1, 2)], [o(2, 0), o(2, 1), o(2, 2)]]
+            }
+        }
+    }
+
+    /// `ᵖX_c* Iᴬ ᶜX_p`: an articulated inertia about this frame's origin re-expressed about the
+    /// parent's. Rotation `J, H, M ↦ R J Rᵀ, R H Rᵀ, R M Rᵀ`, then the shift by `P = [p×]`:
+    /// `M' = M`, `H' = H + P M`, `J' = J − H P − (H P)ᵀ − P M P`.
+    #[inline(always)]
+    fn inertia_to_parent(&self, x: &Mat3, ia: &ArtInertia) -> ArtInertia {
+        let j = self.rot_sym(x, &ia.j);
+        let h = self.rot_gen(x, &ia.h);
+        let m = self.rot_sym(x, &ia.m);
+        if self.p_zero {
+            return ArtInertia { j, h, m };
+        }
+        let p = &self.p;
+        // P M (rows: p × column of M... computed entrywise), H P, (P M) P.
+        let mm = |i: usize, k: usize| sym_at(&m, i, k);
+        let pm = |i: usize, k: usize| match i {
+            0 => p[1] * mm(2, k) - p[2] * mm(1, k),
+            1 => p[2] * mm(0, k) - p[0] * mm(2, k),
+            _ => p[0] * mm(1, k) - p[1] * mm(0, k),
+        };
+        let pmm = [[pm(0, 0), pm(0, 1), pm(0, 2)], [pm(1, 0), pm(1, 1), pm(1, 2)], [pm(2, 0), pm(2, 1), pm(2, 2)]];
+        // (A P)_ik = Σ_l A_il P_lk with P = [[0, −pz, py], [pz, 0, −px], [−py, px, 0]].
+        let right_p = |a: &M3, i: usize, k: usize| match k {
+            0 => a[i][1] * p[2] - a[i][2] * p[1],
+            1 => a[i][2] * p[0] - a[i][0] * p[2],
+            _ => a[i][0] * p[1] - a[i][1] * p[0],
+        };
+        let hp = |i: usize, k: usize| right_p(&h, i, k);
+        let pmp = |i: usize, k: usize| right_p(&pmm, i, k);
+        let jn = |i: usize, k: usize| sym_at(&j, i, k) - hp(i, k) - hp(k, i) - pmp(i, k);
+        let j2 = [jn(0, 0), jn(1, 1), jn(2, 2), jn(0, 1), jn(0, 2), jn(1, 2)];
+        let mut h2 = h;
+        for (row, prow) in h2.iter_mut().zip(&pmm) {
+            for (e, pe) in row.iter_mut().zip(prow) {
+                *e += pe;
+            }
+        }
+        ArtInertia { j: j2, h: h2, m }
+    }
+}
+
+/// `Iᴬ (w, v) = (J w + H v, Hᵀ w + M v)`.
+#[inline(always)]
+fn art_mul(ia: &ArtInertia, w: &V3, v: &V3) -> (V3, V3) {
+    let (j, h, m) = (&ia.j, &ia.h, &ia.m);
+    let jw = [j[0] * w[0] + j[3] * w[1] + j[4] * w[2], j[3] * w[0] + j[1] * w[1] + j[5] * w[2], j[4] * w[0] + j[5] * w[1] + j[2] * w[2]];
+    let mv = [m[0] * v[0] + m[3] * v[1] + m[4] * v[2], m[3] * v[0] + m[1] * v[1] + m[5] * v[2], m[4] * v[0] + m[5] * v[1] + m[2] * v[2]];
+    let hv = [
+        h[0][0] * v[0] + h[0][1] * v[1] + h[0][2] * v[2],
+        h[1][0] * v[0] + h[1][1] * v[1] + h[1][2] * v[2],
+        h[2][0] * v[0] + h[2][1] * v[1] + h[2][2] * v[2],
+    ];
+    let htw = [
+        h[0][0] * w[0] + h[1][0] * w[1] + h[2][0] * w[2],
+        h[0][1] * w[0] + h[1][1] * w[1] + h[2][1] * w[2],
+        h[0][2] * w[0] + h[1][2] * w[1] + h[2][2] * w[2],
+    ];
+    (add3(&jw, &hv), add3(&htw, &mv))
+}
+
+/// Articulated-body algorithm (Featherstone): forward dynamics
+/// `q̈ = A⁻¹ (τ − b − g − τ_f)` in `O(n)`, the same quantity as [`forward_dynamics`] (armature and
+/// viscous friction `τ_f = B q̇` included) without forming `A`.
+///
+/// In each joint frame, with spatial vectors in `(ω, v)` order, `Sᵢ = (z, 0)` (revolute) or
+/// `(0, z)` (prismatic) and `ⁱX_{i−1}` the motion transform of the relative pose:
+/// 1. tip-ward: `vᵢ = ⁱX_{i−1} v_{i−1} + Sᵢ q̇ᵢ`, `cᵢ = vᵢ × Sᵢ q̇ᵢ`, `Iᴬᵢ = Iᵢ`,
+///    `pᴬᵢ = vᵢ ×* Iᵢ vᵢ`;
+/// 2. base-ward: `Uᵢ = Iᴬᵢ Sᵢ`, `Dᵢ = Sᵢᵀ Uᵢ + G²J_m`, `uᵢ = τᵢ − B q̇ᵢ − Sᵢᵀ pᴬᵢ`, and into the
+///    parent `Iᴬ_{i−1} += X* (Iᴬᵢ − Uᵢ Uᵢᵀ / Dᵢ) X`,
+///    `pᴬ_{i−1} += X* (pᴬᵢ + Iᵃᵢ cᵢ + Uᵢ uᵢ / Dᵢ)`;
+/// 3. tip-ward from `a₀ = (0, −g)`: `a'ᵢ = ⁱX_{i−1} a_{i−1} + cᵢ`, `q̈ᵢ = (uᵢ − Uᵢᵀ a'ᵢ) / Dᵢ`,
+///    `aᵢ = a'ᵢ + Sᵢ q̈ᵢ`.
+///
+/// ```
+/// use sroc::{dynamics::{aba, forward_dynamics}, model::robots};
+/// let puma = robots::puma560();
+/// let q = puma.joint_vector("q", &[0.1, -0.4, 0.2, 0.3, 0.9, -0.5]).unwrap();
+/// let qd = puma.joint_vector("qd", &[0.5, -0.2, 0.1, 0.0, 1.0, 0.3]).unwrap();
+/// let tau = puma.joint_vector("tau", &[1.0, 20.0, -3.0, 0.5, 0.0, 0.1]).unwrap();
+/// let (a, b) = (aba(&puma, &q, &qd, &tau).unwrap(), forward_dynamics(&puma, &q, &qd, &tau).unwrap());
+/// assert!((a - b).norm() <= 1e-12 * b.norm());
+/// ```
+pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+    let n = model.dof().min(MAX_DOF);
+    let joints = model.joints();
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
+    let Bodies { mass, h: hb, io } = Bodies::of(model);
+    let mut pa = [([0.0; 3], [0.0; 3]); MAX_DOF];
+    let mut cb = [([0.0; 3], [0.0; 3]); MAX_DOF];
+    // Pass 1: velocities, velocity-product accelerations and bias forces.
+    let (mut w, mut v) = ([0.0; 3], [0.0; 3]);
+    for i in 0..n {
+        let l = &rel.l[i];
+        let xr = &joints[i].x_rot;
+        let vp = if l.p_zero { v } else { add3(&v, &cross(&w, &l.p)) };
+        w = l.rot_t(xr, &w);
+        v = l.rot_t(xr, &vp);
+        let qdi = qd[i];
+        match joints[i].kind {
+            JointKind::Revolute => {
+                w[2] += qdi;
+                cb[i] = ([w[1] * qdi, -w[0] * qdi, 0.0], [v[1] * qdi, -v[0] * qdi, 0.0]);
+            }
+            JointKind::Prismatic => {
+                v[2] += qdi;
+                cb[i] = ([0.0; 3], [w[1] * qdi, -w[0] * qdi, 0.0]);
+            }
+        }
+        // Body momentum (n, f) = (I_O ω + h × v, m v − h × ω), bias force v ×* (n, f).
+        let (m, h, t) = (mass[i], &hb[i], &io[i]);
+        let iw =
+            [t[0] * w[0] + t[3] * w[1] + t[4] * w[2], t[3] * w[0] + t[1] * w[1] + t[5] * w[2], t[4] * w[0] + t[5] * w[1] + t[2] * w[2]];
+        let mn = add3(&iw, &cross(h, &v));
+        let hw = cross(h, &w);
+        let mf = [m * v[0] - hw[0], m * v[1] - hw[1], m * v[2] - hw[2]];
+        pa[i] = (add3(&cross(&w, &mn), &cross(&v, &mf)), cross(&w, &mf));
+    }
+    // Pass 2: articulated inertias and bias forces, tip to base.
+    let mut uu = [([0.0; 3], [0.0; 3]); MAX_DOF];
+    let mut dinv = [0.0; MAX_DOF];
+    let mut ui = [0.0; MAX_DOF];
+    // The child's articulated inertia and bias force, already in this frame (none at the tip).
+    let mut carry = ArtInertia { j: [0.0; 6], h: [[0.0; 3]; 3], m: [0.0; 6] };
+    let (mut carry_n, mut carry_f) = ([0.0; 3], [0.0; 3]);
+    for i in (0..n).rev() {
+        let j = &joints[i];
+        let (m, h) = (mass[i], &hb[i]);
+        let mut a = carry;
+        for (e, b) in a.j.iter_mut().zip(&io[i]) {
+            *e += b;
+        }
+        a.m[0] += m;
+        a.m[1] += m;
+        a.m[2] += m;
+        // + [h×]
+        a.h[0][1] -= h[2];
+        a.h[0][2] += h[1];
+        a.h[1][0] += h[2];
+        a.h[1][2] -= h[0];
+        a.h[2][0] -= h[1];
+        a.h[2][1] += h[0];
+        let pan = add3(&pa[i].0, &carry_n);
+        let paf = add3(&pa[i].1, &carry_f);
+        let a = &a;
+        let (un, uf, d, sp) = match j.kind {
+            JointKind::Revolute => ([a.j[4], a.j[5], a.j[2]], [a.h[2][0], a.h[2][1], a.h[2][2]], a.j[2], pan[2]),
+            JointKind::Prismatic => ([a.h[0][2], a.h[1][2], a.h[2][2]], [a.m[4], a.m[5], a.m[2]], a.m[2], paf[2]),
+        };
+        let d = d + j.armature;
+        if d.is_nan() || d <= 0.0 {
+            return Err(DynamicsError::SingularInertia);
+        }
+        let di = 1.0 / d;
+        let u = (tau[i] - j.viscous * qd[i]) - sp;
+        uu[i] = (un, uf);
+        dinv[i] = di;
+        ui[i] = u;
+        if i == 0 {
+            break;
+        }
+        // Iᵃ = Iᴬ − U Uᵀ / D, pᵃ = pᴬ + Iᵃ c + U u / D.
+        let (sn, sf) = ([un[0] * di, un[1] * di, un[2] * di], [uf[0] * di, uf[1] * di, uf[2] * di]);
+        let mut r = *a;
+        let sym_sub = |s: &mut Sym3, x: &V3, y: &V3| {
+            s[0] -= x[0] * y[0];
+            s[1] -= x[1] * y[1];
+            s[2] -= x[2] * y[2];
+            s[3] -= x[0] * y[1];
+            s[4] -= x[0] * y[2];
+            s[5] -= x[1] * y[2];
+        };
+        sym_sub(&mut r.j, &sn, &un);
+        sym_sub(&mut r.m, &sf, &uf);
+        for (row, s) in r.h.iter_mut().zip(&sn) {
+            for (e, f) in row.iter_mut().zip(&uf) {
+                *e -= s * f;
+            }
+        }
+        let (cn, cf) = art_mul(&r, &cb[i].0, &cb[i].1);
+        let ud = u * di;
+        let pn = [pan[0] + cn[0] + un[0] * ud, pan[1] + cn[1] + un[1] * ud, pan[2] + cn[2] + un[2] * ud];
+        let pf = [paf[0] + cf[0] + uf[0] * ud, paf[1] + cf[1] + uf[1] * ud, paf[2] + cf[2] + uf[2] * ud];
+        let l = &rel.l[i];
+        let xr = &j.x_rot;
+        carry = l.inertia_to_parent(xr, &r);
+        carry_f = l.rot(xr, &pf);
+        carry_n = l.rot(xr, &pn);
+        if !l.p_zero {
+            carry_n = add3(&carry_n, &cross(&l.p, &carry_f));
+        }
+    }
+    // Pass 3: accelerations, base to tip.
+    let g = model.gravity();
+    let (mut aw, mut av) = ([0.0; 3], [-g.x, -g.y, -g.z]);
+    let mut qdd = JVec::zeros();
+    for i in 0..n {
+        let l = &rel.l[i];
+        let xr = &joints[i].x_rot;
+        let ap = if l.p_zero { av } else { add3(&av, &cross(&aw, &l.p)) };
+        aw = add3(&l.rot_t(xr, &aw), &cb[i].0);
+        av = add3(&l.rot_t(xr, &ap), &cb[i].1);
+        let (un, uf) = &uu[i];
+        let x = (ui[i] - (un[0] * aw[0] + un[1] * aw[1] + un[2] * aw[2] + uf[0] * av[0] + uf[1] * av[1] + uf[2] * av[2])) * dinv[i];
+        qdd[i] = x;
+        match joints[i].kind {
+            JointKind::Revolute => aw[2] += x,
+            JointKind::Prismatic => av[2] += x,
+        }
+    }
     if qdd.iter().all(|x| x.is_finite()) {
         Ok(qdd)
     } else {
@@ -334,4 +981,97 @@ pub fn potential_energy(model: &Model, q: &JVec) -> f64 {
             -j.inertia.mass * g.dot(&(p + r * j.inertia.com))
         })
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{robots, Drive, JointSpec, ModelBuilder, Placement};
+    use crate::spatial::{iso, rot_x, rot_y, rot_z, Inertia, Iso3};
+
+    /// A 7-joint arm with general joint placements (no Rx(0/±π/2) structure), offsets
+    /// everywhere, one prismatic joint, full inertia tensors, armature and viscous friction.
+    fn general7() -> Model {
+        let mut b = ModelBuilder::new("general7");
+        for i in 0..7 {
+            let k = i as f64;
+            let joint = iso(
+                &(rot_z(0.3 * k - 0.5) * rot_y(0.7 - 0.2 * k) * rot_x(0.4 + 0.1 * k)),
+                &Vec3::new(0.1 + 0.02 * k, -0.05 * k, 0.2 - 0.01 * k),
+            );
+            let link = iso(&rot_x(0.2 * k), &Vec3::new(0.01 * k, 0.02, -0.03));
+            let mut j =
+                JointSpec::revolute(crate::model::DhConvention::Modified, crate::model::Dh { a: 0.0, alpha: 0.0, d: 0.0, theta: 0.0 });
+            if i == 3 {
+                j.kind = JointKind::Prismatic;
+            }
+            j.placement = Placement::Transform { joint, link: if i % 2 == 0 { link } else { Iso3::identity() } };
+            j.inertial = Inertia::from_components(2.0 - 0.2 * k, [0.03 * k, -0.02, 0.05], [0.05, 0.04, 0.03, 0.002, -0.001, 0.003]);
+            j.drive = Drive { rotor_inertia: 1e-4 * (k + 1.0), gear_ratio: 50.0 };
+            j.viscous = 0.1 * k;
+            b = b.joint(j);
+        }
+        b.build().unwrap()
+    }
+
+    fn states(n: usize, count: usize) -> Vec<(JVec, JVec, JVec)> {
+        let mut u: u64 = 11;
+        let mut r = || {
+            u = u.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (u >> 11) as f64 / (1u64 << 53) as f64 * 6.0 - 3.0
+        };
+        (0..count)
+            .map(|_| {
+                let (mut q, mut qd, mut t) = (JVec::zeros(), JVec::zeros(), JVec::zeros());
+                for i in 0..n {
+                    (q[i], qd[i], t[i]) = (r(), r(), 10.0 * r());
+                }
+                (q, qd, t)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn aba_matches_crba_and_cholesky() {
+        for m in [robots::puma560(), robots::puma560_std(), robots::planar2(), general7()] {
+            for (q, qd, tau) in states(m.dof(), 500) {
+                let a = aba(&m, &q, &qd, &tau).unwrap();
+                let b = forward_dynamics(&m, &q, &qd, &tau).unwrap();
+                assert!((a - b).norm() <= 1e-12 * b.norm().max(1.0), "{}: {a} vs {b}", m.name());
+            }
+        }
+    }
+
+    #[test]
+    fn factored_kernels_match_the_general_formulas() {
+        // The Rx(±π/2) / identity shortcuts and the general path agree with plain matrix algebra.
+        let m = general7();
+        for (q, qd, qdd) in states(m.dof(), 50) {
+            let a = crba(&m, &q);
+            let tau = rnea(&m, &q, &qd, &qdd);
+            let back = forward_dynamics(&m, &q, &qd, &(tau + m.friction_torque(&qd))).unwrap();
+            assert!((back - qdd).norm() <= 1e-10 * qdd.norm().max(1.0));
+            // T = ½ q̇ᵀ A q̇ against the sum of the links' kinetic energies from FK velocities.
+            let kin = crate::kinematics::forward_kinematics(&m, &q);
+            let mut t = 0.0;
+            let (mut w, mut vo, mut o_prev) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
+            for (i, j) in m.joints().iter().enumerate() {
+                // Velocity of joint frame i's origin and its angular velocity, from the world poses.
+                let (r, o) = kin.joint_frame(i);
+                vo += w.cross(&(o - o_prev));
+                let z = r.column(2).into_owned();
+                match j.kind {
+                    JointKind::Revolute => w += z * qd[i],
+                    JointKind::Prismatic => vo += z * qd[i],
+                }
+                o_prev = o;
+                let b = &j.inertia;
+                let (c, ic) = (r * b.com, r * b.inertia * r.transpose());
+                let vc = vo + w.cross(&c);
+                t += 0.5 * b.mass * vc.norm_squared() + 0.5 * w.dot(&(ic * w)) + 0.5 * j.armature * qd[i] * qd[i];
+            }
+            let ta = 0.5 * qd.dot(&(a * qd));
+            assert!((t - ta).abs() <= 1e-12 * ta.max(1.0), "{t} vs {ta}");
+        }
+    }
 }
