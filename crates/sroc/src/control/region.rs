@@ -16,7 +16,8 @@
 
 use super::task::TickData;
 use super::{Diagnostics, Gains, Transition, WorkspaceLimit, DEFAULT_SIGMA0, MAX_SINGULARITIES};
-use crate::kinematics::Kinematics;
+use crate::inverse_kinematics::{inverse_kinematics_step, IkOptions};
+use crate::kinematics::{forward_kinematics, Kinematics};
 use crate::linalg::{svd, SigmaMinTracker, SmallCholesky, SmallestSingular, Svd};
 use crate::model::{Model, SingularityType};
 use crate::singularity::{direction_base, measure_gradient, measure_value, singular_value_gradient};
@@ -359,11 +360,9 @@ const BRAKE_TIME_CONSTANTS: f64 = 3.0;
 /// excess of the braking distance over the margin's band.
 const BRAKE_COLLAPSE: f64 = 4.0;
 
-/// Ticks between two checks of [`RegionTracker::recheck_sides`] for one singularity.
-pub(crate) const RECHECK_TICKS: u32 = 20;
-/// Damped least-squares steps of that check's solve of the pose ahead.
-pub(crate) const RECHECK_STEPS: usize = 15;
-/// Task error norm below which that solve counts as converged (m and rad).
+/// Ticks between two steps of [`RegionTracker::recheck_sides`]'s solution of the pose ahead.
+pub(crate) const RECHECK_TICKS: u32 = 4;
+/// Task error norm below which that solution counts as converged (m and rad).
 pub(crate) const RECHECK_TOLERANCE: f64 = 1e-6;
 
 /// Fraction of `s0` within which a singularity first met inside its region has no side yet.
@@ -376,9 +375,10 @@ pub(crate) const UNDECIDED_SIDE: f64 = 0.5;
 pub(crate) struct RegionTracker {
     sense: [f64; MAX_SINGULARITIES],
     side: [f64; MAX_SINGULARITIES],
-    /// Ticks until the side of each boundary singularity may be checked against the reference
-    /// again ([`RegionTracker::recheck_sides`]).
-    recheck_in: [u32; MAX_SINGULARITIES],
+    /// Ticks until the next step of [`RegionTracker::recheck_sides`].
+    recheck_in: u32,
+    /// Its continued solution `q*_H` of the pose ahead (while a boundary singularity is near).
+    ahead: Option<JVec>,
 }
 
 impl RegionTracker {
@@ -400,16 +400,18 @@ impl RegionTracker {
     }
 
     /// Re-decides the side of a boundary singularity the arm approaches when the reference crosses
-    /// it: within the slowing band of the workspace limit (`s < s0 (1 + margin)` on the remembered
-    /// side, or closer than the braking distance of the approach), at most every [`RECHECK_TICKS`] ticks, the pose ahead is solved from
-    /// the measured `q` ([`RECHECK_STEPS`] damped least-squares steps). If that converges (error
-    /// below [`RECHECK_TOLERANCE`]) to a configuration on the other side (`s · side <
-    /// −UNDECIDED_SIDE · s0`), the reference is reachable across the locus — the locus touches the
-    /// workspace boundary only tangentially along this path, e.g. a wrist centre sweeping past
-    /// the inner cylinder of the PUMA's head or the UR5's shoulder — and the side becomes the
-    /// other one, so the workspace limit and the type I potential let the arm through instead of
-    /// holding it on the side it came from. A reference beyond the reach has no converging
-    /// solution and keeps the side.
+    /// it. Within the slowing band of the workspace limit (`s < s0 (1 + margin)` on the remembered
+    /// side, or closer than the braking distance of the approach) of any boundary type I
+    /// singularity, the solution `q*_H` of the pose ahead is continued by one damped least-squares
+    /// step every [`RECHECK_TICKS`] ticks (from the measured `q` at first; a bounded cost per
+    /// tick, no iteration to convergence inside one tick). Once `q*_H` solves the pose ahead
+    /// (error below [`RECHECK_TOLERANCE`]) on the other side of singularity `k`
+    /// (`s_k(q*_H) · side < −UNDECIDED_SIDE · s0`), the reference is reachable across the locus —
+    /// the locus touches the workspace boundary only tangentially along this path, e.g. a wrist
+    /// centre sweeping past the inner cylinder of the PUMA's head or the UR5's shoulder — and
+    /// the side becomes the other one, so the workspace limit and the type I potential let the
+    /// arm through instead of holding it on the side it came from. A reference beyond the reach
+    /// has no solution and keeps the side.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn recheck_sides(
         &mut self,
@@ -423,7 +425,7 @@ impl RegionTracker {
     ) {
         let WorkspaceLimit::On { margin } = limit else { return };
         let kv = gains.kv.iter().copied().fold(f64::INFINITY, f64::min).max(1e-9);
-        let mut solution: Option<Option<JVec>> = None;
+        let mut near = [false; MAX_SINGULARITIES];
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
             if !decl.boundary || decl.kind != SingularityType::I || self.side[k] == 0.0 {
                 continue;
@@ -432,35 +434,37 @@ impl RegionTracker {
             // braking distance of the current approach) of the region, or inside it.
             let s = cat.values[k] * self.side[k];
             let s0 = decl.threshold;
-            let mut near = s < s0 * (1.0 + margin);
-            if !near && s < s0 * (1.0 + WATCH_BAND * margin.max(1.0)) {
+            near[k] = s < s0 * (1.0 + margin);
+            if !near[k] && s < s0 * (1.0 + WATCH_BAND * margin.max(1.0)) {
                 let approach = (-(cat.gradient(model, kin, k) * self.side[k]).dot(&state.qd)).max(0.0);
-                near = s < s0 + BRAKE_TIME_CONSTANTS * approach / kv;
+                near[k] = s < s0 + BRAKE_TIME_CONSTANTS * approach / kv;
             }
-            if !near {
-                self.recheck_in[k] = 0;
-                continue;
-            }
-            if self.recheck_in[k] > 0 {
-                self.recheck_in[k] -= 1;
-                continue;
-            }
-            self.recheck_in[k] = RECHECK_TICKS;
-            let sol = *solution.get_or_insert_with(|| {
-                let (p, r) = reference.pose_ahead();
-                let ik = crate::inverse_kinematics::inverse_kinematics(
-                    model,
-                    &state.q,
-                    &p,
-                    &r,
-                    RECHECK_STEPS,
-                    &crate::inverse_kinematics::IkOptions::default(),
-                );
-                (ik.error < RECHECK_TOLERANCE && ik.q.iter().all(|x| x.is_finite())).then_some(ik.q)
-            });
-            let Some(sol) = sol else { continue };
-            let s_ahead = measure_value(model, &crate::kinematics::forward_kinematics(model, &sol), decl) * self.side[k];
-            if s_ahead < -UNDECIDED_SIDE * decl.threshold {
+        }
+        if !near.iter().any(|&n| n) {
+            self.ahead = None;
+            self.recheck_in = 0;
+            return;
+        }
+        if self.recheck_in > 0 {
+            self.recheck_in -= 1;
+            return;
+        }
+        self.recheck_in = RECHECK_TICKS - 1;
+        let seed = self.ahead.unwrap_or(state.q);
+        let (p, r) = reference.pose_ahead();
+        let (next, error) = inverse_kinematics_step(model, &seed, &p, &r, &IkOptions::default());
+        if !next.iter().all(|x| x.is_finite()) {
+            self.ahead = None;
+            return;
+        }
+        self.ahead = Some(next);
+        if !(error < RECHECK_TOLERANCE) {
+            return;
+        }
+        // `seed` solves the pose ahead: on which side of each approached singularity is it?
+        let at = forward_kinematics(model, &seed);
+        for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
+            if near[k] && measure_value(model, &at, decl) * self.side[k] < -UNDECIDED_SIDE * decl.threshold {
                 self.side[k] = -self.side[k];
             }
         }
