@@ -402,8 +402,8 @@ impl RegionTracker {
     /// Re-decides the side of a boundary singularity the arm approaches when the reference crosses
     /// it. Within the slowing band of the workspace limit (`s < s0 (1 + margin)` on the remembered
     /// side, or closer than the braking distance of the approach) of any boundary type I
-    /// singularity, the solution `q*_H` of the pose ahead is continued by one damped least-squares
-    /// step every [`RECHECK_TICKS`] ticks (from the measured `q` at first; a bounded cost per
+    /// singularity, the solution `q*_H` of the pose ahead is continued by two damped least-squares
+    /// steps every [`RECHECK_TICKS`] ticks (from the measured `q` at first; a bounded cost per
     /// tick, no iteration to convergence inside one tick). Once `q*_H` solves the pose ahead
     /// (error below [`RECHECK_TOLERANCE`]) on the other side of singularity `k`
     /// (`s_k(q*_H) · side < −UNDECIDED_SIDE · s0`), the reference is reachable across the locus —
@@ -450,19 +450,22 @@ impl RegionTracker {
             return;
         }
         self.recheck_in = RECHECK_TICKS - 1;
-        let seed = self.ahead.unwrap_or(state.q);
+        // Two steps: the first catches up with the pose ahead (it moved since the last check),
+        // the second measures how well the first's result solves it.
         let (p, r) = reference.pose_ahead();
-        let (next, error) = inverse_kinematics_step(model, &seed, &p, &r, &IkOptions::default());
-        if !next.iter().all(|x| x.is_finite()) {
+        let opts = IkOptions::default();
+        let (q1, _) = inverse_kinematics_step(model, &self.ahead.unwrap_or(state.q), &p, &r, &opts);
+        let (q2, error) = inverse_kinematics_step(model, &q1, &p, &r, &opts);
+        if !q2.iter().all(|x| x.is_finite()) {
             self.ahead = None;
             return;
         }
-        self.ahead = Some(next);
+        self.ahead = Some(q2);
         if !(error < RECHECK_TOLERANCE) {
             return;
         }
-        // `seed` solves the pose ahead: on which side of each approached singularity is it?
-        let at = forward_kinematics(model, &seed);
+        // `q1` solves the pose ahead: on which side of each approached singularity is it?
+        let at = forward_kinematics(model, &q1);
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
             if near[k] && measure_value(model, &at, decl) * self.side[k] < -UNDECIDED_SIDE * decl.threshold {
                 self.side[k] = -self.side[k];
