@@ -37,7 +37,7 @@ def best_of(f, repeats=7):
 
 
 def tick_overhead(sroc_bin):
-    out = json.loads(subprocess.run([str(sroc_bin), "bench", "--robot", "puma560", "--json"], capture_output=True, text=True, check=True).stdout)
+    out = json.loads(subprocess.run([str(sroc_bin), "bench", "--robot", "puma560", "--no-anchors", "--json"], capture_output=True, text=True, check=True).stdout)
     rust = {r["name"]: r["ns_median"] for r in out["results"]} if "results" in out else {r["name"]: r["ns_median"] for r in out["kernels"]}
     robot = sroc.Robot.load("puma560")
     qd = np.full(6, 0.1)
@@ -56,7 +56,7 @@ def tick_overhead(sroc_bin):
                     tick(q, qd, ref)
 
             py_ns = best_of(loop, 5) / calls * 1e9
-            rs_ns = rust[f"tick:{name}:{region}"]
+            rs_ns = rust[f"tick:{name}:{out[region]['label']}"]
             rows.append(dict(controller=name, region=region, python_ns=py_ns, rust_ns=rs_ns, overhead_ns=py_ns - rs_ns))
     # The bare cost of a call with one array in and one out.
     q = np.array(out["outside"]["q"])

@@ -1,80 +1,42 @@
-//! Criterion benchmarks of the core kernels on the built-in PUMA 560 (AKB parameters).
+//! Criterion benchmarks of the core kernels, per joint count: `planar2` (2 joints), `planar3`
+//! (3 joints, the arm of robots/planar3.toml built here), `puma560` (6 joints, AKB parameters);
+//! the Panda (7 joints, a URDF) is in sroc-io's `kernels_panda` bench.
 //!
 //! Each benchmark cycles through a pool of 1024 pseudo-random states (`q`, `q̇`, `q̈`/`τ`
-//! uniform in [-3, 3], a seeded LCG), the same protocol as the Pinocchio anchor
-//! (`tools/anchors/pinocchio_puma560.cpp`), so the branch predictor and caches see
-//! varying inputs. Run with `cargo bench -p sroc --bench kernels`; see BENCHMARKS.md.
+//! uniform in [-3, 3], a seeded LCG), the same protocol as `sroc bench` and the anchors
+//! (`tools/anchors/`), so the branch predictor and caches see varying inputs. Run with
+//! `cargo bench -p sroc --bench kernels` (`-- puma560/` for one robot); see BENCHMARKS.md.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use sroc::dynamics::{crba, forward_dynamics, nonlinear_effects, rnea};
-use sroc::kinematics::{bias_acceleration, forward_kinematics, jacobian, Expressed, Point};
-use sroc::model::robots;
-use sroc::JVec;
-use std::time::Duration;
+mod common;
 
-const POOL: usize = 1024;
+use criterion::{criterion_group, criterion_main, Criterion};
+use sroc::model::{robots, Dh, DhConvention, FrameId, Inertial, JointSpec, Limits, ModelBuilder, TaskAxes};
+use sroc::spatial::Iso3;
 
-/// Minimal 64-bit LCG (Knuth's MMIX constants); the top 53 bits give a uniform f64 in [0, 1).
-struct Lcg(u64);
-
-impl Lcg {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
-
-struct State {
-    q: JVec,
-    qd: JVec,
-    qdd: JVec,
-}
-
-fn pool(n: usize) -> Vec<State> {
-    let mut rng = Lcg(1);
-    let v = |rng: &mut Lcg| {
-        let mut x = JVec::zeros();
-        for i in 0..n {
-            x[i] = rng.uniform(-3.0, 3.0);
-        }
-        x
+/// The planar three-link arm of robots/planar3.toml (links 0.4, 0.3, 0.2 m; 2, 1.5, 0.5 kg),
+/// without its catalog (the kernels do not use it).
+fn planar3() -> sroc::Model {
+    let link = |a: f64, m: f64| {
+        let i = m * a * a / 12.0;
+        JointSpec::revolute(DhConvention::Standard, Dh { a, ..Dh::default() })
+            .with_inertial(Inertial::from_components(m, [-a / 2.0, 0.0, 0.0], [1e-3, i, i, 0.0, 0.0, 0.0]))
+            .with_limits(Limits { torque: 50.0, ..Limits::default() })
     };
-    (0..POOL).map(|_| State { q: v(&mut rng), qd: v(&mut rng), qdd: v(&mut rng) }).collect()
+    ModelBuilder::new("planar3")
+        .joint(link(0.4, 2.0))
+        .joint(link(0.3, 1.5))
+        .joint(link(0.2, 0.5))
+        .gravity([0.0, -9.81, 0.0])
+        .control_point("tip", FrameId::Link(3), Iso3::identity())
+        .task_axes(TaskAxes::PLANAR_XY)
+        .build()
+        .expect("planar3 is valid")
 }
 
 fn kernels(c: &mut Criterion) {
-    let m = robots::puma560();
-    let states = pool(m.dof());
-    let pt = Point::control_point(&m);
-    let kins: Vec<_> = states.iter().map(|s| forward_kinematics(&m, &s.q)).collect();
-
-    let mut g = c.benchmark_group("puma560");
-    g.measurement_time(Duration::from_secs(2)).warm_up_time(Duration::from_millis(500)).sample_size(50);
-
-    macro_rules! bench {
-        ($name:expr, |$k:ident| $body:expr) => {{
-            let mut $k = 0usize;
-            g.bench_function($name, |b| {
-                b.iter(|| {
-                    $k = ($k + 1) & (POOL - 1);
-                    black_box($body)
-                })
-            });
-        }};
-    }
-
-    bench!("forward_kinematics", |k| forward_kinematics(&m, black_box(&states[k].q)));
-    bench!("fk+jacobian", |k| {
-        let kin = forward_kinematics(&m, black_box(&states[k].q));
-        jacobian(&m, &kin, &pt, Expressed::Base)
-    });
-    bench!("jacobian", |k| jacobian(&m, black_box(&kins[k]), &pt, Expressed::Base));
-    bench!("bias_acceleration", |k| bias_acceleration(&m, black_box(&kins[k]), black_box(&states[k].qd), &pt));
-    bench!("rnea", |k| rnea(&m, black_box(&states[k].q), black_box(&states[k].qd), black_box(&states[k].qdd)));
-    bench!("crba", |k| crba(&m, black_box(&states[k].q)));
-    bench!("nonlinear_effects", |k| nonlinear_effects(&m, black_box(&states[k].q), black_box(&states[k].qd)));
-    bench!("forward_dynamics", |k| forward_dynamics(&m, black_box(&states[k].q), black_box(&states[k].qd), black_box(&states[k].qdd)));
-    g.finish();
+    common::kernels(c, "planar2", &robots::planar2());
+    common::kernels(c, "planar3", &planar3());
+    common::kernels(c, "puma560", &robots::puma560());
 }
 
 criterion_group!(benches, kernels);

@@ -77,19 +77,13 @@ pub fn parse(text: &str) -> Result<Report, String> {
             _ => return Err(format!("row '{l}': expected '<item> <min> <median> <max> ns'")),
         }
     }
-    Ok(Report {
-        anchor: anchor.ok_or("no '# anchor <name>' line")?,
-        robot: robot.ok_or("no '# robot <name>' line")?,
-        rows,
-    })
+    Ok(Report { anchor: anchor.ok_or("no '# anchor <name>' line")?, robot: robot.ok_or("no '# robot <name>' line")?, rows })
 }
 
 /// Runs `path` with `args` and parses its output; an error names the anchor.
 pub fn run(path: &Path, args: &[String]) -> Result<Report, CliError> {
-    let out = Command::new(path)
-        .args(args)
-        .output()
-        .map_err(|e| CliError::Input(format!("--anchor {}: cannot run it: {e}", path.display())))?;
+    let out =
+        Command::new(path).args(args).output().map_err(|e| CliError::Input(format!("--anchor {}: cannot run it: {e}", path.display())))?;
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
         return Err(CliError::Other(format!("anchor {} failed ({}): {}", path.display(), out.status, err.trim())));

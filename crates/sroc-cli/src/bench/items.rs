@@ -15,8 +15,18 @@ use std::time::{Duration, Instant};
 
 /// The kernels, in report order. `step_rk4` / `step_euler` are one step of `sroc-sim`'s plant
 /// (4 / 1 forward-dynamics evaluations) of [`STEP`] seconds.
-pub const KERNELS: [&str; 10] =
-    ["fk", "fk+jacobian", "jacobian", "bias_acceleration", "rnea", "crba", "nonlinear_effects", "forward_dynamics", "step_rk4", "step_euler"];
+pub const KERNELS: [&str; 10] = [
+    "fk",
+    "fk+jacobian",
+    "jacobian",
+    "bias_acceleration",
+    "rnea",
+    "crba",
+    "nonlinear_effects",
+    "forward_dynamics",
+    "step_rk4",
+    "step_euler",
+];
 
 /// Plant time step of the `step_*` items (s), as the MuJoCo anchor's `timestep`.
 pub const STEP: f64 = 2e-4;

@@ -29,7 +29,7 @@ pub struct BenchArgs {
     chain: args::ChainArgs,
     /// Wall time per item, seconds, split over the rounds (the whole run takes about the
     /// number of items, ≈ 50 for the PUMA, times this, plus the anchors).
-    #[arg(long, default_value_t = 0.4)]
+    #[arg(long, default_value_t = 0.4, allow_hyphen_values = true)]
     seconds: f64,
     /// Rounds: every item is timed for `seconds / rounds` per round, and the anchors run
     /// before each round and after the last.
@@ -147,7 +147,10 @@ fn validate(a: &BenchArgs) -> Result<(), CliError> {
     }
     for p in &a.anchors {
         if !p.is_file() {
-            return Err(CliError::Input(format!("--anchor {}: no such file (build the anchors with tools/anchors/build-all.sh)", p.display())));
+            return Err(CliError::Input(format!(
+                "--anchor {}: no such file (build the anchors with tools/anchors/build-all.sh)",
+                p.display()
+            )));
         }
     }
     Ok(())
@@ -157,16 +160,22 @@ fn validate(a: &BenchArgs) -> Result<(), CliError> {
 fn only(model: &Model, a: &BenchArgs, name: &str) -> Result<(), CliError> {
     let calls = a.calls.unwrap_or(0);
     let spec = if let Some(rest) = name.strip_prefix("tick:") {
-        let (c, label) = rest.split_once(':').ok_or_else(|| CliError::Input(format!("--only {name}: expected tick:<controller>:<state>")))?;
-        let c = sroc::control::names()
-            .find(|n| *n == c)
-            .ok_or_else(|| CliError::Input(format!("--only {name}: no controller '{c}'")))?;
+        let (c, label) =
+            rest.split_once(':').ok_or_else(|| CliError::Input(format!("--only {name}: expected tick:<controller>:<state>")))?;
+        let c = sroc::control::names().find(|n| *n == c).ok_or_else(|| CliError::Input(format!("--only {name}: no controller '{c}'")))?;
         let q = args::joint_vector(model, "--q", a.q.as_deref().ok_or_else(|| CliError::Input(format!("--only {name}: needs --q")))?)?;
-        Spec { name: name.into(), kind: Kind::Tick, tick: Some((c, BenchState { label: label.into(), q, active: vec![], blend: f64::NAN })) }
+        Spec {
+            name: name.into(),
+            kind: Kind::Tick,
+            tick: Some((c, BenchState { label: label.into(), q, active: vec![], blend: f64::NAN })),
+        }
     } else if items::KERNELS.contains(&name) {
         Spec { name: name.into(), kind: Kind::Kernel, tick: None }
     } else {
-        return Err(CliError::Input(format!("--only: no item '{name}'; kernels: {}, or tick:<controller>:<state>", items::KERNELS.join(", "))));
+        return Err(CliError::Input(format!(
+            "--only: no item '{name}'; kernels: {}, or tick:<controller>:<state>",
+            items::KERNELS.join(", ")
+        )));
     };
     let pool = Pool::new(model);
     let mut run = items::runner(model, &pool, &spec)?;
@@ -203,7 +212,10 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
     let states = items::find_states(&model)?;
     let specs: Vec<Spec> = items::specs(&states)
         .into_iter()
-        .filter(|s| !(a.kernels_only && s.kind == Kind::Tick) && !(a.ticks_only && s.kind == Kind::Kernel))
+        .filter(|s| match s.kind {
+            Kind::Kernel => !a.ticks_only,
+            Kind::Tick => !a.kernels_only,
+        })
         .filter(|s| a.filter.is_empty() || a.filter.iter().any(|f| s.name.contains(f.as_str())))
         .collect();
     if specs.is_empty() {
@@ -379,7 +391,8 @@ fn report(
         a.core.map(|c| format!(", core {c}")).unwrap_or_default()
     );
     for s in states {
-        let extra = if s.active.is_empty() { String::new() } else { format!("  (active: {}; sr-osc blend {:.2})", s.active.join(", "), s.blend) };
+        let extra =
+            if s.active.is_empty() { String::new() } else { format!("  (active: {}; sr-osc blend {:.2})", s.active.join(", "), s.blend) };
         println!("  state {:<24} q = {:?}{extra}", s.label, round3(head(model, s)));
     }
     let irs = |x: Option<f64>| x.map(|v| format!("{v:>9.0}")).unwrap_or_else(|| format!("{:>9}", "-"));
