@@ -151,7 +151,6 @@ pub fn find_states(model: &Model) -> Result<Vec<BenchState>, CliError> {
         }
         candidates.push(q);
     }
-    let mut sr = by_name("sr-osc")?;
     let mut outside = None;
     let mut deep: Vec<Option<BenchState>> = vec![None; names.len()];
     let mut first: Vec<Option<BenchState>> = vec![None; names.len()];
@@ -168,7 +167,8 @@ pub fn find_states(model: &Model) -> Result<Vec<BenchState>, CliError> {
             continue;
         }
         let labels: Vec<String> = active.iter().map(|&k| names[k].clone()).collect();
-        let beta = sr.tick(model, &tick_state(model, &q), &reference(model, &q)).diagnostics.blend;
+        // A fresh controller each time: no memory of the previous candidate.
+        let beta = by_name("sr-osc")?.tick(model, &tick_state(model, &q), &reference(model, &q)).diagnostics.blend;
         let st = |label: String| BenchState { label, q, active: labels.clone(), blend: beta };
         if active.len() >= 2 {
             if double.is_none() {
