@@ -3,7 +3,8 @@
 #   <dir>/pinocchio_puma560   the PUMA 560 (AKB parameters), built joint by joint
 #   <dir>/pinocchio_panda     robots/panda.urdf via pinocchio::urdf::buildModel, fingers locked
 # Installs what it needs: a Python virtual environment <dir>/venv with PyPI's libpinocchio
-# 4.1.0 (the C++ library and headers, and its cmeel dependencies), and Debian's
+# 4.1.0 (the C++ library and headers, and its cmeel dependencies) and cmeel-urdfdom-headers
+# (the URDF parser's headers, which libpinocchio does not pull in), and Debian's
 # libeigen3-dev and g++ (apt-get, when missing; needs root).
 # Usage: tools/anchors/pinocchio.sh [dir]   (default target/anchors; the first build takes a few
 # minutes on 2 cores). PINOCCHIO_VENV=<venv> uses an existing venv with libpinocchio instead.
@@ -22,16 +23,16 @@ if [ ${#apt_need[@]} -gt 0 ]; then
 fi
 venv=${PINOCCHIO_VENV:-$dir/venv}
 if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c 'import cmeel' 2>/dev/null \
-   || [ ! -d "$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix/include/pinocchio" ]; then
+   || [ ! -f "$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix/include/urdfdom_headers/urdf_model/model.h" ]; then
   python3 -m venv "$venv"
-  "$venv/bin/pip" install -q --disable-pip-version-check libpinocchio==4.1.0
+  "$venv/bin/pip" install -q --disable-pip-version-check libpinocchio==4.1.0 cmeel-urdfdom-headers==3.0.0
 fi
 sp=$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix
 flags=(-O3 -march=native -DNDEBUG -std=c++17 -w
   -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30
   -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12
-  -I"$sp/include" -I/usr/include/eigen3 -I"$here")
-libs=(-L"$sp/lib" -lpinocchio_parsers -lpinocchio_default -Wl,-rpath,"$sp/lib")
+  -I"$sp/include" -I"$sp/include/urdfdom_headers" -I"$sp/include/urdfdom" -I/usr/include/eigen3 -I"$here")
+libs=(-L"$sp/lib" -lpinocchio_parsers -lpinocchio_default -lurdfdom_model -Wl,-rpath,"$sp/lib")
 build() {  # name, extra flags…
   local name=$1; shift
   local bin="$dir/$name"
