@@ -52,8 +52,10 @@ enum Command {
     /// sensors (noise, delay, masses, inertias, COM, friction), every controller under the same
     /// draws; writes campaign.json, campaign.md and campaign.png.
     Campaign(campaign::CampaignArgs),
-    /// Times the kernels (fk, jacobian, rnea, crba, forward_dynamics) and one tick of each
-    /// controller inside and outside a singular region; median ns per call.
+    /// Times the kernels (fk, jacobian, rnea, crba, forward dynamics, a plant step) and one tick
+    /// of each controller outside, inside each region, at a double singularity and in a blend
+    /// band: min / median / max ns per call; ratios to the anchors (tools/anchors/) and
+    /// callgrind instruction counts on request.
     Bench(bench::BenchArgs),
     /// Writes a robot in another tool's format: `sroc export mjcf` (MuJoCo).
     Export(export::ExportArgs),

@@ -22,7 +22,8 @@ use std::time::Duration;
 /// Arguments of `sroc bench`.
 #[derive(Args)]
 pub struct BenchArgs {
-    /// Built-in robot name or robot file (default puma560).
+    /// Robot: a built-in name, a shipped robot file by name (panda, ur5, …), a robot file or a
+    /// URDF (with --tip).
     #[arg(long, default_value = "puma560")]
     robot: String,
     #[command(flatten)]
@@ -238,7 +239,8 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
     };
     let mut anchors = Vec::new();
     for p in paths {
-        let info = anchor::run(&p, &["--info".into()])?;
+        // A file that does not speak the protocol is bad input (exit 2).
+        let info = anchor::run(&p, &["--info".into()]).map_err(|e| CliError::Input(format!("--anchor: {e}")))?;
         if info.robot != model.name() {
             return Err(CliError::Input(format!("--anchor {}: it times robot '{}', not '{}'", p.display(), info.robot, model.name())));
         }
