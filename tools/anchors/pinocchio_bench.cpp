@@ -63,7 +63,7 @@ static const char* ROBOT = "panda";
 static const char* FRAME = "panda_hand_tcp";
 static Model build() {
   Model full;
-  urdf::buildModel(URDF_PATH, full);
+  pinocchio::urdf::buildModel(URDF_PATH, full);
   std::vector<JointIndex> lock;
   for (const char* j : {"panda_finger_joint1", "panda_finger_joint2"})
     if (full.existJointName(j)) lock.push_back(full.getJointId(j));
