@@ -360,7 +360,8 @@ fn report(
                     .iter()
                     .filter_map(|i| {
                         let (lo, med, hi) = an.stats(i)?;
-                        Some(json!({"name": i, "ns_min": lo, "ns_median": med, "ns_max": hi, "ir_per_call": an.ir(i)}))
+                        let run_medians: Vec<f64> = an.runs.iter().filter_map(|r| r.rows.iter().find(|x| &x.name == i).map(|x| x.median)).collect();
+                        Some(json!({"name": i, "ns_min": lo, "ns_median": med, "ns_max": hi, "run_medians": run_medians, "ir_per_call": an.ir(i)}))
                     })
                     .collect();
                 json!({"path": an.path.display().to_string(), "anchor": an.anchor, "robot": an.robot, "runs": an.runs.len(), "items": rows})
