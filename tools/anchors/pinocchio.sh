@@ -28,7 +28,10 @@ if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c 'import cmeel' 2>/dev/
   "$venv/bin/pip" install -q --disable-pip-version-check libpinocchio==4.1.0 cmeel-urdfdom-headers==3.0.0
 fi
 sp=$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix
-flags=(-O3 -march=native -DNDEBUG -std=c++17 -w
+# -DEIGEN_MAX_ALIGN_BYTES=16: the PyPI library is built for baseline x86-64 (16-byte Eigen
+# alignment); with -march=native (AVX) Eigen would align to 32 bytes and the layout of Model and
+# Data would no longer match the library's (a crash when the library builds the model).
+flags=(-O3 -march=native -DEIGEN_MAX_ALIGN_BYTES=16 -DNDEBUG -std=c++17 -w
   -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30
   -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12
   -I"$sp/include" -I"$sp/include/urdfdom_headers" -I"$sp/include/urdfdom" -I/usr/include/eigen3 -I"$here")
