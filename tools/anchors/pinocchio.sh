@@ -47,7 +47,11 @@ build() {  # name, extra flags…
   fi
 }
 build pinocchio_puma560 -DROBOT_PUMA560
-build pinocchio_panda -DROBOT_PANDA -DURDF_PATH="\"$repo/robots/panda.urdf\""
+# The URDF parser's code paths depend on the urdfdom headers' version: pass what the library's
+# CMake target (pinocchio::pinocchio_parsers) would.
+build pinocchio_panda -DROBOT_PANDA -DURDF_PATH="\"$repo/robots/panda.urdf\"" -DPINOCCHIO_WITH_URDFDOM \
+  -DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3 -DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0 \
+  -DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0
 "$dir/pinocchio_puma560" --info >/dev/null
 "$dir/pinocchio_panda" --info >/dev/null
 echo "built $dir/pinocchio_puma560 $dir/pinocchio_panda" >&2
