@@ -3,10 +3,12 @@
 //  * -DROBOT_PUMA560: the PUMA 560 with the AKB modified-DH parameters of
 //    sroc::model::robots::puma560(), built joint by joint (no rotor inertia: timing does not
 //    depend on it); frame "wrist" at joint 6's origin (sroc's control point, the wrist centre).
-//  * -DROBOT_PANDA -DURDF_PATH="…/robots/panda.urdf": pinocchio::urdf::buildModel of the
+//  * -DROBOT_PANDA -DPANDA_MODEL='"…/pinocchio_panda_model.hpp"': Pinocchio's buildModel of the
 //    repository's Panda URDF, reduced to the 7 arm joints (the finger joints locked at 0, their
-//    bodies merged into the hand, as sroc's chain ending at panda_hand carries them); frame
-//    "panda_hand_tcp" (sroc's control point of robots/panda.toml).
+//    bodies merged into the hand, as sroc's chain ending at panda_hand carries them), written
+//    out joint by joint by pinocchio_urdf_model.py; frame "panda_hand_tcp" (sroc's control
+//    point of robots/panda.toml). (-DURDF_PATH='"…/panda.urdf"' instead calls the C++ URDF
+//    parser here; with the PyPI library it crashes: see pinocchio_urdf_model.py.)
 // Items: rnea, crba, aba, nle (nonLinearEffects), jacobian (computeJointJacobians +
 // updateFramePlacements + getFrameJacobian LOCAL_WORLD_ALIGNED), osc_tick (a plain
 // operational-space step from Pinocchio + Eigen: CRBA, NLE, Jacobian, LLT, Λ, a full JacobiSVD
@@ -20,7 +22,7 @@
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/model.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
-#ifdef ROBOT_PANDA
+#if defined(ROBOT_PANDA) && !defined(PANDA_MODEL)
 #include <pinocchio/parsers/urdf.hpp>
 #endif
 #include <Eigen/Eigenvalues>
@@ -61,6 +63,11 @@ static Model build() {
 #elif defined(ROBOT_PANDA)
 static const char* ROBOT = "panda";
 static const char* FRAME = "panda_hand_tcp";
+#ifdef PANDA_MODEL
+// build(): Pinocchio's own import of the URDF, written out joint by joint by
+// pinocchio_urdf_model.py (see there why).
+#include PANDA_MODEL
+#else
 static Model build() {
   Model full;
   pinocchio::urdf::buildModel(URDF_PATH, full);
@@ -69,6 +76,7 @@ static Model build() {
     if (full.existJointName(j)) lock.push_back(full.getJointId(j));
   return buildReducedModel(full, lock, neutral(full));
 }
+#endif
 #else
 #error "define ROBOT_PUMA560 or ROBOT_PANDA"
 #endif
