@@ -62,8 +62,9 @@ def per_call_ns(f, args, calls):
 
 def cli_bench(sroc_bin):
     """`sroc bench --json` on the PUMA: the states and the Rust tick figures (another process)."""
-    out = json.loads(subprocess.run([str(sroc_bin), "bench", "--robot", "puma560", "--json"], capture_output=True, text=True, check=True).stdout)
-    return out, {r["name"]: r["ns_median"] for r in out["results"]}
+    out = json.loads(subprocess.run([str(sroc_bin), "bench", "--robot", "puma560", "--no-anchors", "--json"], capture_output=True, text=True, check=True).stdout)
+    rows = out["results"] if "results" in out else out["kernels"]
+    return out, {r["name"]: r["ns_median"] for r in rows}
 
 
 def tick_overhead(states, cli, calls, repeats):
@@ -81,7 +82,7 @@ def tick_overhead(states, cli, calls, repeats):
                 "tick": per_call_ns(ctl.tick, (q, qd, ref), calls),
                 "tick_command": per_call_ns(ctl.tick_command, (q, qd, ref), calls),
             }, repeats)
-            row = dict(controller=name, region=region, cli_rust_ns=cli.get(f"tick:{name}:{region}"))
+            row = dict(controller=name, region=region, cli_rust_ns=cli.get(f"tick:{name}:{states[region].get('label', region)}"))
             for k, (lo, med) in r.items():
                 row[f"{k}_ns_min"], row[f"{k}_ns_median"] = lo, med
             for k in ("tick", "tick_command"):
