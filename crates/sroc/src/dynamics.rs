@@ -35,8 +35,9 @@ pub enum DynamicsError {
 
 /// How the constant rotation `X_i` of a joint placement acts: the common cases of (modified) DH
 /// tables and URDF arms, `Rx(0)` and `Rx(±π/2)`, are signed permutations and cost no flops.
+/// A model constant, classified once by the model builder.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum XKind {
+pub(crate) enum XKind {
     Identity,
     /// `Rx(+π/2)`: `(x, y, z) ↦ (x, −z, y)`.
     RxPos,
@@ -48,7 +49,6 @@ enum XKind {
 impl XKind {
     /// Classifies `x` (entries within `10⁻¹⁵` of 0 or ±1 count as exact: the rounding of
     /// `cos(π/2)`, far below the kernels' own rounding).
-    #[inline(always)]
     fn of(x: &Mat3) -> XKind {
         const TOL: f64 = 1e-15;
         let col_row0 = (x[(0, 0)] - 1.0).abs() + x[(0, 1)].abs() + x[(0, 2)].abs() + x[(1, 0)].abs() + x[(2, 0)].abs();
@@ -72,14 +72,24 @@ impl XKind {
 
 /// One joint's relative transform `ⁱ⁻¹R_i = X_i Rz(θ_i)`, `ⁱ⁻¹p_i`, kept factored: `(sin θ, cos θ)`
 /// (`(0, 1)` for a prismatic joint), the kind of `X_i` and the translation.
-#[derive(Debug, Clone, Copy)]
-struct Link {
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Link {
     x: XKind,
     s: f64,
     c: f64,
     p: [f64; 3],
     /// `p = 0` (a wrist): every moment-arm term vanishes.
     p_zero: bool,
+}
+
+impl Link {
+    /// The configuration-independent part of a joint's relative transform (`θ = 0`; for a
+    /// prismatic joint the translation at `q + offset = 0`), computed once per model by the
+    /// builder ([`crate::model::Joint`]'s `link`).
+    pub(crate) fn constant(x_rot: &Mat3, x_pos: &Vec3) -> Link {
+        let p = [x_pos.x, x_pos.y, x_pos.z];
+        Link { x: XKind::of(x_rot), s: 0.0, c: 1.0, p, p_zero: (p[0] == 0.0) & (p[1] == 0.0) & (p[2] == 0.0) }
+    }
 }
 
 /// Relative transforms of every joint frame at `q` (entries `≥ n` unused).
@@ -90,31 +100,13 @@ struct Relative {
 
 const LINK0: Link = Link { x: XKind::Identity, s: 0.0, c: 1.0, p: [0.0; 3], p_zero: true };
 
-/// Fills `rel` with the relative transforms at `q`.
+/// The relative transforms at `q`: each joint's constant part (the model's) completed by
+/// `(sin θ, cos θ)` of a revolute joint or the translation of a prismatic one.
 #[inline(always)]
-fn relative(model: &Model, q: &JVec, rel: &mut Relative) {
-    relative_constants(model, rel);
-    relative_angles(model, q, rel);
-}
-
-/// The configuration-independent part of [`relative`]: the kind of each `X_i`, the revolute
-/// joints' translations.
-#[inline(always)]
-fn relative_constants(model: &Model, rel: &mut Relative) {
-    for (l, j) in rel.l.iter_mut().zip(model.joints()) {
-        let p = j.x_pos;
-        l.x = XKind::of(&j.x_rot);
-        l.p = [p.x, p.y, p.z];
-        l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
-    }
-}
-
-/// The configuration-dependent part of [`relative`]: `(sin θ, cos θ)` of the revolute joints,
-/// the prismatic joints' translations.
-#[inline(always)]
-fn relative_angles(model: &Model, q: &JVec, rel: &mut Relative) {
-    for (i, j) in model.joints().iter().enumerate().take(MAX_DOF) {
-        let l = &mut rel.l[i];
+fn relative(model: &Model, q: &JVec) -> Relative {
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    for (i, (l, j)) in rel.l.iter_mut().zip(model.joints()).enumerate() {
+        *l = j.link;
         match j.kind {
             JointKind::Revolute => (l.s, l.c) = sin_cos(q[i] + j.offset),
             JointKind::Prismatic => {
@@ -124,6 +116,7 @@ fn relative_angles(model: &Model, q: &JVec, rel: &mut Relative) {
             }
         }
     }
+    rel
 }
 
 type V3 = [f64; 3];
@@ -205,8 +198,7 @@ impl Link {
 }
 
 fn rnea_impl(model: &Model, q: &JVec, qd: &JVec, qdd: &JVec, gravity: &Vec3) -> JVec {
-    let mut rel = Relative { l: [LINK0; MAX_DOF] };
-    relative(model, q, &mut rel);
+    let rel = relative(model, q);
     rnea_rel(model, &rel, qd, qdd, gravity)
 }
 
@@ -341,8 +333,7 @@ pub(crate) fn kinematics_and_dynamics_into(
     a: &mut JMat,
     nle: &mut JVec,
 ) {
-    let mut rel = Relative { l: [LINK0; MAX_DOF] };
-    relative(model, q, &mut rel);
+    let rel = relative(model, q);
     let (mut rr, mut rp) = ([Mat3::identity(); MAX_DOF], [Vec3::zeros(); MAX_DOF]);
     for (i, (l, j)) in rel.l.iter().zip(model.joints()).enumerate() {
         rr[i] = mul_rz(&j.x_rot, l.s, l.c);
@@ -350,7 +341,7 @@ pub(crate) fn kinematics_and_dynamics_into(
     }
     kin.fill_from_relative(model.dof(), q, &rr, &rp);
     *a = JMat::identity();
-    crba_rel_into(model, &rel, &Bodies::of(model), a);
+    crba_rel_into(model, &rel, a);
     *nle = rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity());
 }
 
@@ -366,8 +357,7 @@ pub(crate) fn kinematics_and_dynamics_into(
 /// assert!((a - crba(&p, &q)).norm() < 1e-14 && (nle - nonlinear_effects(&p, &q, &qd)).norm() < 1e-12);
 /// ```
 pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> (JMat, JVec) {
-    let mut rel = Relative { l: [LINK0; MAX_DOF] };
-    relative(model, q, &mut rel);
+    let rel = relative(model, q);
     (crba_rel(model, &rel), rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()))
 }
 
@@ -399,10 +389,9 @@ pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> 
 /// ```
 #[inline]
 pub fn crba(model: &Model, q: &JVec) -> JMat {
-    let mut rel = Relative { l: [LINK0; MAX_DOF] };
-    relative(model, q, &mut rel);
+    let rel = relative(model, q);
     let mut a = JMat::identity();
-    crba_rel_into(model, &rel, &Bodies::of(model), &mut a);
+    crba_rel_into(model, &rel, &mut a);
     a
 }
 
@@ -422,50 +411,47 @@ fn rotate_sym(r: &Mat3, s: &Sym3) -> Sym3 {
     [dot(&r0, &t0), dot(&r1, &t1), dot(&r2, &t2), dot(&r0, &t1), dot(&r0, &t2), dot(&r1, &t2)]
 }
 
-/// Inertia of each body about its joint frame's origin: mass `m`, first moment `h = m c` and
-/// `I_O = I_c + m(|c|² E − c cᵀ)` (six entries). Model constants.
-#[derive(Debug, Clone, Copy)]
-struct Bodies {
-    mass: [f64; MAX_DOF],
-    h: [[f64; 3]; MAX_DOF],
-    io: [Sym3; MAX_DOF],
+/// Inertia of a body about its joint frame's origin: mass `m`, first moment `h = m c` and
+/// `I_O = I_c + m(|c|² E − c cᵀ)` (six entries). A model constant, computed once by the model
+/// builder from the joint-frame inertia ([`crate::model::Joint`]'s `body`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Body {
+    mass: f64,
+    h: [f64; 3],
+    io: Sym3,
 }
 
-impl Bodies {
-    #[inline(always)]
-    fn of(model: &Model) -> Bodies {
-        let mut b = Bodies { mass: [0.0; MAX_DOF], h: [[0.0; 3]; MAX_DOF], io: [[0.0; 6]; MAX_DOF] };
-        for (i, j) in model.joints().iter().enumerate().take(MAX_DOF) {
-            let bi = &j.inertia;
-            let (m, c, ic) = (bi.mass, &bi.com, &bi.inertia);
-            let (cx, cy, cz) = (c.x, c.y, c.z);
-            b.mass[i] = m;
-            b.h[i] = [cx * m, cy * m, cz * m];
-            let (xx, yy, zz) = (cx * cx, cy * cy, cz * cz);
-            b.io[i] = [
+impl Body {
+    pub(crate) fn of(bi: &crate::spatial::Inertia) -> Body {
+        let (m, c, ic) = (bi.mass, &bi.com, &bi.inertia);
+        let (cx, cy, cz) = (c.x, c.y, c.z);
+        let (xx, yy, zz) = (cx * cx, cy * cy, cz * cz);
+        Body {
+            mass: m,
+            h: [cx * m, cy * m, cz * m],
+            io: [
                 ic[(0, 0)] + (yy + zz) * m,
                 ic[(1, 1)] + (xx + zz) * m,
                 ic[(2, 2)] + (xx + yy) * m,
                 ic[(0, 1)] - cx * cy * m,
                 ic[(0, 2)] - cx * cz * m,
                 ic[(1, 2)] - cy * cz * m,
-            ];
+            ],
         }
-        b
     }
 }
 
 #[inline(always)]
 fn crba_rel(model: &Model, rel: &Relative) -> JMat {
     let mut a = JMat::identity();
-    crba_rel_into(model, rel, &Bodies::of(model), &mut a);
+    crba_rel_into(model, rel, &mut a);
     a
 }
 
 /// The CRBA on relative transforms, writing the leading `n×n` block of `a` (the rest is left
 /// as it is; callers start from the identity).
 #[inline(always)]
-fn crba_rel_into(model: &Model, rel: &Relative, bodies: &Bodies, a: &mut JMat) {
+fn crba_rel_into(model: &Model, rel: &Relative, a: &mut JMat) {
     // `n ≤ MAX_DOF` (a model invariant) stated, so that no index below needs a bounds check.
     let n = model.dof().min(MAX_DOF);
     if n == 0 {
@@ -474,7 +460,8 @@ fn crba_rel_into(model: &Model, rel: &Relative, bodies: &Bodies, a: &mut JMat) {
     let joints = model.joints();
     // Composite inertias (each written before it is read; the tip's is its body's).
     let (mut mass, mut h, mut io) = ([0.0; MAX_DOF], [[0.0; 3]; MAX_DOF], [[0.0; 6]; MAX_DOF]);
-    (mass[n - 1], h[n - 1], io[n - 1]) = (bodies.mass[n - 1], bodies.h[n - 1], bodies.io[n - 1]);
+    let tip = &joints[n - 1].body;
+    (mass[n - 1], h[n - 1], io[n - 1]) = (tip.mass, tip.h, tip.io);
     // Composite inertias, tip to base, each in its own joint frame.
     for i in (1..n).rev() {
         let l = &rel.l[i];
@@ -492,10 +479,10 @@ fn crba_rel_into(model: &Model, rel: &Relative, bodies: &Bodies, a: &mut JMat) {
             ir = [ir[0] + (d - s(0, 0)), ir[1] + (d - s(1, 1)), ir[2] + (d - s(2, 2)), ir[3] - s(0, 1), ir[4] - s(0, 2), ir[5] - s(1, 2)];
             hp = [hr[0] + p[0] * m, hr[1] + p[1] * m, hr[2] + p[2] * m];
         }
-        let body = &bodies.io[i - 1];
-        io[i - 1] = std::array::from_fn(|k| body[k] + ir[k]);
-        mass[i - 1] = bodies.mass[i - 1] + m;
-        h[i - 1] = add3(&bodies.h[i - 1], &hp);
+        let body = &joints[i - 1].body;
+        io[i - 1] = std::array::from_fn(|k| body.io[k] + ir[k]);
+        mass[i - 1] = body.mass + m;
+        h[i - 1] = add3(&body.h, &hp);
     }
     // Column i: the wrench Iᶜᵢ Sᵢ in frame i, carried down the chain; A_ki = S_kᵀ (wrench in k).
     for i in 0..n {
@@ -559,13 +546,11 @@ fn project3(kind: JointKind, f: &[f64; 3], m: &[f64; 3]) -> f64 {
 #[inline]
 pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
     // One set of relative transforms (one sin/cos per joint) serves both passes.
-    let mut rel = Relative { l: [LINK0; MAX_DOF] };
-    relative(model, q, &mut rel);
-    forward_dynamics_rel(model, &rel, &Bodies::of(model), qd, tau)
+    forward_dynamics_rel(model, &relative(model, q), qd, tau)
 }
 
 #[inline(always)]
-fn forward_dynamics_rel(model: &Model, rel: &Relative, bodies: &Bodies, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+fn forward_dynamics_rel(model: &Model, rel: &Relative, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
     let n = model.dof().min(MAX_DOF);
     let nle = rnea_rel(model, rel, qd, &JVec::zeros(), &model.gravity());
     let mut rhs = JVec::zeros();
@@ -573,7 +558,7 @@ fn forward_dynamics_rel(model: &Model, rel: &Relative, bodies: &Bodies, qd: &JVe
         rhs[i] = (tau[i] - nle[i]) - j.viscous * qd[i];
     }
     let mut a = JMat::identity();
-    crba_rel_into(model, rel, bodies, &mut a);
+    crba_rel_into(model, rel, &mut a);
     let qdd = chol_solve(&mut a, n, &rhs).ok_or(DynamicsError::SingularInertia)?;
     if qdd.iter().all(|x| x.is_finite()) {
         Ok(qdd)
@@ -582,11 +567,11 @@ fn forward_dynamics_rel(model: &Model, rel: &Relative, bodies: &Bodies, qd: &JVe
     }
 }
 
-/// [`forward_dynamics`] for repeated evaluation on one model (an integrator's stages): the
+/// [`forward_dynamics`] for repeated evaluation on one model (an integrator's stages). The
 /// configuration-independent quantities — the structure of each joint placement `X_i` and the
 /// body inertias about the joint origins, `m`, `h = m c`, `I_O = I_c + m(|c|² E − c cᵀ)` — are
-/// gathered once by [`ForwardDynamics::new`], and each [`ForwardDynamics::eval`] computes only
-/// `q̈ = A(q)⁻¹ (τ − b(q, q̇) − g(q) − B q̇)`, with results identical to [`forward_dynamics`].
+/// model constants, computed once when the [`Model`] is built, so [`ForwardDynamics::eval`] is
+/// exactly [`forward_dynamics`] (kept as the integrators' handle on a model).
 ///
 /// ```
 /// use sroc::{dynamics::{forward_dynamics, ForwardDynamics}, model::robots};
@@ -600,17 +585,13 @@ fn forward_dynamics_rel(model: &Model, rel: &Relative, bodies: &Bodies, qd: &JVe
 #[derive(Debug, Clone)]
 pub struct ForwardDynamics<'a> {
     model: &'a Model,
-    rel: Relative,
-    bodies: Bodies,
 }
 
 impl<'a> ForwardDynamics<'a> {
-    /// Gathers the model's constants.
+    /// A forward-dynamics evaluator on `model` (its constants are the model's own).
     #[inline]
     pub fn new(model: &'a Model) -> Self {
-        let mut rel = Relative { l: [LINK0; MAX_DOF] };
-        relative_constants(model, &mut rel);
-        ForwardDynamics { model, rel, bodies: Bodies::of(model) }
+        ForwardDynamics { model }
     }
 
     /// The model this evaluates.
@@ -621,9 +602,7 @@ impl<'a> ForwardDynamics<'a> {
     /// `q̈ = A(q)⁻¹ (τ − b(q, q̇) − g(q) − B q̇)`, as [`forward_dynamics`].
     #[inline]
     pub fn eval(&self, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
-        let mut rel = Relative { l: self.rel.l };
-        relative_angles(self.model, q, &mut rel);
-        forward_dynamics_rel(self.model, &rel, &self.bodies, qd, tau)
+        forward_dynamics_rel(self.model, &relative(self.model, q), qd, tau)
     }
 }
 
@@ -830,9 +809,7 @@ fn art_mul(ia: &ArtInertia, w: &V3, v: &V3) -> (V3, V3) {
 pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
     let n = model.dof().min(MAX_DOF);
     let joints = model.joints();
-    let mut rel = Relative { l: [LINK0; MAX_DOF] };
-    relative(model, q, &mut rel);
-    let Bodies { mass, h: hb, io } = Bodies::of(model);
+    let rel = relative(model, q);
     let mut pa = [([0.0; 3], [0.0; 3]); MAX_DOF];
     let mut cb = [([0.0; 3], [0.0; 3]); MAX_DOF];
     // Pass 1: velocities, velocity-product accelerations and bias forces.
@@ -855,7 +832,8 @@ pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, Dynam
             }
         }
         // Body momentum (n, f) = (I_O ω + h × v, m v − h × ω), bias force v ×* (n, f).
-        let (m, h, t) = (mass[i], &hb[i], &io[i]);
+        let b = &joints[i].body;
+        let (m, h, t) = (b.mass, &b.h, &b.io);
         let iw =
             [t[0] * w[0] + t[3] * w[1] + t[4] * w[2], t[3] * w[0] + t[1] * w[1] + t[5] * w[2], t[4] * w[0] + t[5] * w[1] + t[2] * w[2]];
         let mn = add3(&iw, &cross(h, &v));
@@ -872,9 +850,9 @@ pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, Dynam
     let (mut carry_n, mut carry_f) = ([0.0; 3], [0.0; 3]);
     for i in (0..n).rev() {
         let j = &joints[i];
-        let (m, h) = (mass[i], &hb[i]);
+        let (m, h) = (j.body.mass, &j.body.h);
         let mut a = carry;
-        for (e, b) in a.j.iter_mut().zip(&io[i]) {
+        for (e, b) in a.j.iter_mut().zip(&j.body.io) {
             *e += b;
         }
         a.m[0] += m;

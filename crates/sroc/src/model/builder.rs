@@ -227,17 +227,20 @@ impl ModelBuilder {
             if let Some(k) = joints.iter().position(|j: &Joint| j.name == name) {
                 return Err(invalid(Field::Joints, format!("unique joint names, got joints {} and {} both named '{name}'", k + 1, i + 1)));
             }
+            let (x_rot, x_pos, inertia) = (rotation(&x), x.translation.vector, inl.transformed(&post));
             joints.push(Joint {
                 name,
                 kind: s.kind,
                 offset,
-                x_rot: rotation(&x),
-                x_pos: x.translation.vector,
+                x_rot,
+                x_pos,
+                link: crate::dynamics::Link::constant(&x_rot, &x_pos),
                 joint_to_link: post,
                 link_rot: rp,
                 link_identity: post.translation.vector == Vec3::zeros() && rp == Mat3::identity(),
                 inertial: *inl,
-                inertia: inl.transformed(&post),
+                inertia,
+                body: crate::dynamics::Body::of(&inertia),
                 drive: s.drive,
                 armature: s.drive.gear_ratio * s.drive.gear_ratio * s.drive.rotor_inertia,
                 viscous: s.viscous,

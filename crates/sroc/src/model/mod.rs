@@ -267,6 +267,11 @@ pub struct Joint {
     pub inertial: Inertial,
     /// The same inertial parameters in the joint frame.
     pub(crate) inertia: Inertia,
+    /// The constant part of the relative transform `X_i` (its kind, translation) for the
+    /// dynamics kernels, derived from `x_rot`, `x_pos` once at build.
+    pub(crate) link: crate::dynamics::Link,
+    /// The body's inertia about the joint origin (`m`, `m c`, `I_O`), derived from `inertia`.
+    pub(crate) body: crate::dynamics::Body,
     /// Drive parameters.
     pub drive: Drive,
     /// Armature `G² J_m` (kg·m² or kg).
@@ -450,6 +455,7 @@ impl Model {
             f(i, &mut inl, &mut b);
             check_link_dynamics(i, &inl, b)?;
             j.inertia = inl.transformed(&j.joint_to_link);
+            j.body = crate::dynamics::Body::of(&j.inertia);
             j.inertial = inl;
             j.viscous = b;
         }
