@@ -80,8 +80,8 @@ pub struct Plant {
 impl Plant {
     /// Advances by `h` seconds under constant torque `tau`; returns `q̈` at the start of the
     /// step. Semi-implicit Euler makes one forward-dynamics evaluation
-    /// ([`sroc::dynamics::forward_dynamics`]: CRBA + Cholesky), RK4 four, sharing the model's
-    /// constants ([`ForwardDynamics`]). No heap allocation.
+    /// ([`sroc::dynamics::forward_dynamics`]: CRBA + Cholesky), RK4 four ([`ForwardDynamics`]).
+    /// No heap allocation.
     pub fn step(&mut self, tau: &JVec, h: f64) -> Result<JVec, DynamicsError> {
         let m = &self.model;
         let n = m.dof().min(MAX_DOF);
@@ -96,14 +96,13 @@ impl Plant {
             t
         };
         if self.integrator == Integrator::SemiImplicitEuler {
-            // One evaluation: gathering the model's constants first would not pay.
             let (q, qd) = (self.q, self.qd);
             let a1 = if coulomb { forward_dynamics(m, &q, &qd, &with_coulomb(&qd)) } else { forward_dynamics(m, &q, &qd, tau) }?;
             self.qd = qd + a1 * h;
             self.q = q + self.qd * h;
             return Ok(a1);
         }
-        // RK4: the model's constants once per step, for all four stages.
+        // RK4: four evaluations.
         let fd = ForwardDynamics::new(m);
         let f = |q: &JVec, qd: &JVec| if coulomb { fd.eval(q, qd, &with_coulomb(qd)) } else { fd.eval(q, qd, tau) };
         let (q, qd) = (self.q, self.qd);

@@ -4,11 +4,12 @@
 //!
 //! The kernels work in the local joint frames on the factored relative transforms
 //! `ⁱ⁻¹R_i = X_i Rz(θ_i)` (see [`crba`]); loops run to the model's `n`, not to [`MAX_DOF`].
+//! The configuration-independent quantities — the kind of each placement `X_i` (a signed
+//! permutation or general) and translation, each body's inertia about its joint origin — are
+//! model constants, computed once by the model builder, not per call.
 //! At 6 and 7 joints CRBA + Cholesky takes fewer instructions than the ABA here (callgrind,
-//! PUMA 560: ≈ 6.1 k vs 7.3 k per forward-dynamics evaluation; Panda: 7.5 k vs 8.7 k), while the
-//! ABA's higher IPC makes a lone evaluation 3–9 % faster in wall time; with the model's constants
-//! shared over RK4's four stages ([`ForwardDynamics`]) CRBA + Cholesky is ahead on both counts,
-//! so the plant integrates it.
+//! PUMA 560: ≈ 5.3 k vs 6.5 k per forward-dynamics evaluation; Panda: 6.7 k vs 7.7 k), so the
+//! plant integrates it.
 //!
 //! Equation of motion (the plant): `A(q) q̈ + b(q, q̇) + g(q) + τ_f(q̇) = τ`, with `A` including
 //! the rotor armature `G² J_m` on its diagonal, `b` the Coriolis/centrifugal torques, `g` the
@@ -104,19 +105,39 @@ const LINK0: Link = Link { x: XKind::Identity, s: 0.0, c: 1.0, p: [0.0; 3], p_ze
 /// `(sin θ, cos θ)` of a revolute joint or the translation of a prismatic one.
 #[inline(always)]
 fn relative(model: &Model, q: &JVec) -> Relative {
-    let mut rel = Relative { l: [LINK0; MAX_DOF] };
-    for (i, (l, j)) in rel.l.iter_mut().zip(model.joints()).enumerate() {
-        *l = j.link;
-        match j.kind {
-            JointKind::Revolute => (l.s, l.c) = sin_cos(q[i] + j.offset),
-            JointKind::Prismatic => {
-                let p = j.x_pos + j.x_rot.column(2) * (q[i] + j.offset);
-                l.p = [p.x, p.y, p.z];
-                l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
-            }
+    // Built in place, each entry written once (an initialised array filled in a loop and then
+    // moved costs two 448-byte copies per call).
+    const _: () = assert!(MAX_DOF == 8);
+    let j = model.joints();
+    Relative {
+        l: [
+            link_at(j, q, 0),
+            link_at(j, q, 1),
+            link_at(j, q, 2),
+            link_at(j, q, 3),
+            link_at(j, q, 4),
+            link_at(j, q, 5),
+            link_at(j, q, 6),
+            link_at(j, q, 7),
+        ],
+    }
+}
+
+/// Joint `i`'s relative transform at `q`: its constant part (the model's) completed by
+/// `(sin θ, cos θ)` (revolute) or the translation `X_p + X_z (q + offset)` (prismatic).
+#[inline(always)]
+fn link_at(joints: &[crate::model::Joint], q: &JVec, i: usize) -> Link {
+    let Some(j) = joints.get(i) else { return LINK0 };
+    let mut l = j.link;
+    match j.kind {
+        JointKind::Revolute => (l.s, l.c) = sin_cos(q[i] + j.offset),
+        JointKind::Prismatic => {
+            let p = j.x_pos + j.x_rot.column(2) * (q[i] + j.offset);
+            l.p = [p.x, p.y, p.z];
+            l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
         }
     }
-    rel
+    l
 }
 
 type V3 = [f64; 3];
@@ -376,8 +397,8 @@ pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> 
 /// form, `xx' = (xx+yy)/2 + (xx−yy)/2 cos 2θ − xy sin 2θ`, `xy' = (xx−yy)/2 sin 2θ + xy cos 2θ`,
 /// `xz' = c xz − s yz`, `yz' = s xz + c yz`), and `X_i`, for the `Rx(0)`, `Rx(±π/2)` placements of DH
 /// tables and most URDF arms, as a signed permutation (no flops); the moment-arm terms are skipped
-/// where `p = 0` (wrists). For a 6R PUMA that is ≈ 690 flops (+ 144 for the body inertias about
-/// the joint origins, + 6 sine/cosine pairs).
+/// where `p = 0` (wrists). For a 6R PUMA that is ≈ 690 flops (+ 6 sine/cosine pairs); the body
+/// inertias about the joint origins are model constants.
 ///
 /// ```
 /// use sroc::{dynamics::crba, model::robots};
