@@ -69,6 +69,19 @@ impl XKind {
         }
         XKind::General
     }
+
+    /// `x` with the entries of a signed permutation snapped to exact 0 and ±1 (the placement the
+    /// model stores, so that every kernel, permutation shortcut or general product, sees the same
+    /// matrix); `x` itself if general.
+    pub(crate) fn snapped(x: &Mat3) -> Mat3 {
+        let (p, m) = (1.0, -1.0);
+        match XKind::of(x) {
+            XKind::Identity => Mat3::identity(),
+            XKind::RxPos => Mat3::new(p, 0.0, 0.0, 0.0, 0.0, m, 0.0, p, 0.0),
+            XKind::RxNeg => Mat3::new(p, 0.0, 0.0, 0.0, 0.0, p, 0.0, m, 0.0),
+            XKind::General => *x,
+        }
+    }
 }
 
 /// One joint's relative transform `ⁱ⁻¹R_i = X_i Rz(θ_i)`, `ⁱ⁻¹p_i`, kept factored: `(sin θ, cos θ)`
@@ -355,12 +368,25 @@ pub(crate) fn kinematics_and_dynamics_into(
     nle: &mut JVec,
 ) {
     let rel = relative(model, q);
-    let (mut rr, mut rp) = ([Mat3::identity(); MAX_DOF], [Vec3::zeros(); MAX_DOF]);
+    // World poses `⁰R_i = ⁰R_{i−1} X_i Rz(θ_i)`, `⁰p_i = ⁰p_{i−1} + ⁰R_{i−1} p_i`: `R X_i` is a
+    // signed permutation of `R`'s columns for the `Rx(0)`, `Rx(±π/2)` placements, and `Rz` acts
+    // on two columns (12 flops), instead of two general 3×3 products per joint.
+    let (rot, pos) = kin.frames_mut(model.dof(), q);
+    let (mut r, mut p) = (Mat3::identity(), Vec3::zeros());
     for (i, (l, j)) in rel.l.iter().zip(model.joints()).enumerate() {
-        rr[i] = mul_rz(&j.x_rot, l.s, l.c);
-        rp[i] = Vec3::new(l.p[0], l.p[1], l.p[2]);
+        if !l.p_zero {
+            p += r * Vec3::new(l.p[0], l.p[1], l.p[2]);
+        }
+        let rx = match l.x {
+            XKind::Identity => r,
+            XKind::RxPos => Mat3::from_columns(&[r.column(0).into_owned(), r.column(2).into_owned(), -r.column(1)]),
+            XKind::RxNeg => Mat3::from_columns(&[r.column(0).into_owned(), -r.column(2), r.column(1).into_owned()]),
+            XKind::General => r * j.x_rot,
+        };
+        r = mul_rz(&rx, l.s, l.c);
+        rot[i] = r;
+        pos[i] = p;
     }
-    kin.fill_from_relative(model.dof(), q, &rr, &rp);
     *a = JMat::identity();
     crba_rel_into(model, &rel, a);
     *nle = rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity());

@@ -89,18 +89,13 @@ impl Kinematics {
         Kinematics { n: 0, q: JVec::zeros(), rot: [Mat3::identity(); MAX_DOF], pos: [Vec3::zeros(); MAX_DOF] }
     }
 
-    /// Builds the world poses from relative joint transforms `ⁱ⁻¹R_i`, `ⁱ⁻¹p_i` (as the dynamics
-    /// compute them), in place, so one pass of sines and cosines serves both.
-    pub(crate) fn fill_from_relative(&mut self, n: usize, q: &JVec, rel_r: &[Mat3; MAX_DOF], rel_p: &[Vec3; MAX_DOF]) {
+    /// Sets the joint count and configuration and gives the world poses of the joint frames to
+    /// fill (entries `≥ n` unused), so the dynamics' relative transforms (one pass of sines and
+    /// cosines) serve both, in place.
+    pub(crate) fn frames_mut(&mut self, n: usize, q: &JVec) -> (&mut [Mat3; MAX_DOF], &mut [Vec3; MAX_DOF]) {
         self.n = n;
         self.q = *q;
-        let (mut r, mut p) = (Mat3::identity(), Vec3::zeros());
-        for i in 0..n {
-            p += r * rel_p[i];
-            r *= rel_r[i];
-            self.rot[i] = r;
-            self.pos[i] = p;
-        }
+        (&mut self.rot, &mut self.pos)
     }
 
     /// Number of joints.

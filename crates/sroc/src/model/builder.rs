@@ -227,7 +227,7 @@ impl ModelBuilder {
             if let Some(k) = joints.iter().position(|j: &Joint| j.name == name) {
                 return Err(invalid(Field::Joints, format!("unique joint names, got joints {} and {} both named '{name}'", k + 1, i + 1)));
             }
-            let (x_rot, x_pos, inertia) = (rotation(&x), x.translation.vector, inl.transformed(&post));
+            let (x_rot, x_pos, inertia) = (crate::dynamics::XKind::snapped(&rotation(&x)), x.translation.vector, inl.transformed(&post));
             joints.push(Joint {
                 name,
                 kind: s.kind,
