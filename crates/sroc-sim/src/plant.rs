@@ -97,14 +97,19 @@ impl Plant {
         };
         if self.integrator == Integrator::SemiImplicitEuler {
             let (q, qd) = (self.q, self.qd);
-            let a1 = if coulomb { forward_dynamics(m, &q, &qd, &with_coulomb(&qd)) } else { forward_dynamics(m, &q, &qd, tau) }?;
+            // One call site (the kernel is inlined: two would double the step's code).
+            let t = if coulomb { with_coulomb(&qd) } else { *tau };
+            let a1 = forward_dynamics(m, &q, &qd, &t)?;
             self.qd = qd + a1 * h;
             self.q = q + self.qd * h;
             return Ok(a1);
         }
         // RK4: four evaluations.
         let fd = ForwardDynamics::new(m);
-        let f = |q: &JVec, qd: &JVec| if coulomb { fd.eval(q, qd, &with_coulomb(qd)) } else { fd.eval(q, qd, tau) };
+        let f = |q: &JVec, qd: &JVec| {
+            let t = if coulomb { with_coulomb(qd) } else { *tau };
+            fd.eval(q, qd, &t)
+        };
         let (q, qd) = (self.q, self.qd);
         let a1 = f(&q, &qd)?;
         let (q2, v2) = (q + qd * (h / 2.0), qd + a1 * (h / 2.0));
