@@ -112,45 +112,24 @@ struct Relative {
     l: [Link; MAX_DOF],
 }
 
-const LINK0: Link = Link { x: XKind::Identity, s: 0.0, c: 1.0, p: [0.0; 3], p_zero: true };
+/// Padding entries (never read); all bits zero, so an array of them is cleared, not copied.
+const LINK0: Link = Link { x: XKind::Identity, s: 0.0, c: 0.0, p: [0.0; 3], p_zero: false };
 
-/// The relative transforms at `q`: each joint's constant part (the model's) completed by
+/// Fills `rel` with the relative transforms at `q`: each joint's constant part (the model's) completed by
 /// `(sin θ, cos θ)` of a revolute joint or the translation of a prismatic one.
 #[inline(always)]
-fn relative(model: &Model, q: &JVec) -> Relative {
-    // Built in place, each entry written once (an initialised array filled in a loop and then
-    // moved costs two 448-byte copies per call).
-    const _: () = assert!(MAX_DOF == 8);
-    let j = model.joints();
-    Relative {
-        l: [
-            link_at(j, q, 0),
-            link_at(j, q, 1),
-            link_at(j, q, 2),
-            link_at(j, q, 3),
-            link_at(j, q, 4),
-            link_at(j, q, 5),
-            link_at(j, q, 6),
-            link_at(j, q, 7),
-        ],
-    }
-}
-
-/// Joint `i`'s relative transform at `q`: its constant part (the model's) completed by
-/// `(sin θ, cos θ)` (revolute) or the translation `X_p + X_z (q + offset)` (prismatic).
-#[inline(always)]
-fn link_at(joints: &[crate::model::Joint], q: &JVec, i: usize) -> Link {
-    let Some(j) = joints.get(i) else { return LINK0 };
-    let mut l = j.link;
-    match j.kind {
-        JointKind::Revolute => (l.s, l.c) = sin_cos(q[i] + j.offset),
-        JointKind::Prismatic => {
-            let p = j.x_pos + j.x_rot.column(2) * (q[i] + j.offset);
-            l.p = [p.x, p.y, p.z];
-            l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
+fn relative(model: &Model, q: &JVec, rel: &mut Relative) {
+    for (i, (l, j)) in rel.l.iter_mut().zip(model.joints()).enumerate() {
+        *l = j.link;
+        match j.kind {
+            JointKind::Revolute => (l.s, l.c) = sin_cos(q[i] + j.offset),
+            JointKind::Prismatic => {
+                let p = j.x_pos + j.x_rot.column(2) * (q[i] + j.offset);
+                l.p = [p.x, p.y, p.z];
+                l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
+            }
         }
     }
-    l
 }
 
 type V3 = [f64; 3];
@@ -232,7 +211,8 @@ impl Link {
 }
 
 fn rnea_impl(model: &Model, q: &JVec, qd: &JVec, qdd: &JVec, gravity: &Vec3) -> JVec {
-    let rel = relative(model, q);
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
     rnea_rel(model, &rel, qd, qdd, gravity)
 }
 
@@ -367,7 +347,8 @@ pub(crate) fn kinematics_and_dynamics_into(
     a: &mut JMat,
     nle: &mut JVec,
 ) {
-    let rel = relative(model, q);
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
     // World poses `⁰R_i = ⁰R_{i−1} X_i Rz(θ_i)`, `⁰p_i = ⁰p_{i−1} + ⁰R_{i−1} p_i`: `R X_i` is a
     // signed permutation of `R`'s columns for the `Rx(0)`, `Rx(±π/2)` placements, and `Rz` acts
     // on two columns (12 flops), instead of two general 3×3 products per joint.
@@ -404,7 +385,8 @@ pub(crate) fn kinematics_and_dynamics_into(
 /// assert!((a - crba(&p, &q)).norm() < 1e-14 && (nle - nonlinear_effects(&p, &q, &qd)).norm() < 1e-12);
 /// ```
 pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> (JMat, JVec) {
-    let rel = relative(model, q);
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
     (crba_rel(model, &rel), rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()))
 }
 
@@ -436,7 +418,8 @@ pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> 
 /// ```
 #[inline]
 pub fn crba(model: &Model, q: &JVec) -> JMat {
-    let rel = relative(model, q);
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
     let mut a = JMat::identity();
     crba_rel_into(model, &rel, &mut a);
     a
@@ -593,7 +576,9 @@ fn project3(kind: JointKind, f: &[f64; 3], m: &[f64; 3]) -> f64 {
 #[inline]
 pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
     // One set of relative transforms (one sin/cos per joint) serves both passes.
-    forward_dynamics_rel(model, &relative(model, q), qd, tau)
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
+    forward_dynamics_rel(model, &rel, qd, tau)
 }
 
 #[inline(always)]
@@ -649,7 +634,9 @@ impl<'a> ForwardDynamics<'a> {
     /// `q̈ = A(q)⁻¹ (τ − b(q, q̇) − g(q) − B q̇)`, as [`forward_dynamics`].
     #[inline]
     pub fn eval(&self, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
-        forward_dynamics_rel(self.model, &relative(self.model, q), qd, tau)
+        let mut rel = Relative { l: [LINK0; MAX_DOF] };
+        relative(self.model, q, &mut rel);
+        forward_dynamics_rel(self.model, &rel, qd, tau)
     }
 }
 
@@ -856,7 +843,8 @@ fn art_mul(ia: &ArtInertia, w: &V3, v: &V3) -> (V3, V3) {
 pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
     let n = model.dof().min(MAX_DOF);
     let joints = model.joints();
-    let rel = relative(model, q);
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
     let mut pa = [([0.0; 3], [0.0; 3]); MAX_DOF];
     let mut cb = [([0.0; 3], [0.0; 3]); MAX_DOF];
     // Pass 1: velocities, velocity-product accelerations and bias forces.
