@@ -8,7 +8,7 @@
 //! permutation or general) and translation, each body's inertia about its joint origin — are
 //! model constants, computed once by the model builder, not per call.
 //! At 6 and 7 joints CRBA + Cholesky takes fewer instructions than the ABA here (callgrind,
-//! PUMA 560: ≈ 5.3 k vs 6.5 k per forward-dynamics evaluation; Panda: 6.7 k vs 7.7 k), so the
+//! PUMA 560: ≈ 5.2 k vs 6.3 k per forward-dynamics evaluation; Panda: 6.5 k vs 7.5 k), so the
 //! plant integrates it.
 //!
 //! Equation of motion (the plant): `A(q) q̈ + b(q, q̇) + g(q) + τ_f(q̇) = τ`, with `A` including
