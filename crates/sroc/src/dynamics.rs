@@ -4,11 +4,12 @@
 //!
 //! The kernels work in the local joint frames on the factored relative transforms
 //! `ⁱ⁻¹R_i = X_i Rz(θ_i)` (see [`crba`]); loops run to the model's `n`, not to [`MAX_DOF`].
+//! The configuration-independent quantities — the kind of each placement `X_i` (a signed
+//! permutation or general) and translation, each body's inertia about its joint origin — are
+//! model constants, computed once by the model builder, not per call.
 //! At 6 and 7 joints CRBA + Cholesky takes fewer instructions than the ABA here (callgrind,
-//! PUMA 560: ≈ 6.1 k vs 7.3 k per forward-dynamics evaluation; Panda: 7.5 k vs 8.7 k), while the
-//! ABA's higher IPC makes a lone evaluation 3–9 % faster in wall time; with the model's constants
-//! shared over RK4's four stages ([`ForwardDynamics`]) CRBA + Cholesky is ahead on both counts,
-//! so the plant integrates it.
+//! PUMA 560: ≈ 5.2 k vs 6.3 k per forward-dynamics evaluation; Panda: 6.5 k vs 7.5 k), so the
+//! plant integrates it.
 //!
 //! Equation of motion (the plant): `A(q) q̈ + b(q, q̇) + g(q) + τ_f(q̇) = τ`, with `A` including
 //! the rotor armature `G² J_m` on its diagonal, `b` the Coriolis/centrifugal torques, `g` the
@@ -35,8 +36,9 @@ pub enum DynamicsError {
 
 /// How the constant rotation `X_i` of a joint placement acts: the common cases of (modified) DH
 /// tables and URDF arms, `Rx(0)` and `Rx(±π/2)`, are signed permutations and cost no flops.
+/// A model constant, classified once by the model builder.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum XKind {
+pub(crate) enum XKind {
     Identity,
     /// `Rx(+π/2)`: `(x, y, z) ↦ (x, −z, y)`.
     RxPos,
@@ -48,7 +50,6 @@ enum XKind {
 impl XKind {
     /// Classifies `x` (entries within `10⁻¹⁵` of 0 or ±1 count as exact: the rounding of
     /// `cos(π/2)`, far below the kernels' own rounding).
-    #[inline(always)]
     fn of(x: &Mat3) -> XKind {
         const TOL: f64 = 1e-15;
         let col_row0 = (x[(0, 0)] - 1.0).abs() + x[(0, 1)].abs() + x[(0, 2)].abs() + x[(1, 0)].abs() + x[(2, 0)].abs();
@@ -68,12 +69,25 @@ impl XKind {
         }
         XKind::General
     }
+
+    /// `x` with the entries of a signed permutation snapped to exact 0 and ±1 (the placement the
+    /// model stores, so that every kernel, permutation shortcut or general product, sees the same
+    /// matrix); `x` itself if general.
+    pub(crate) fn snapped(x: &Mat3) -> Mat3 {
+        let (p, m) = (1.0, -1.0);
+        match XKind::of(x) {
+            XKind::Identity => Mat3::identity(),
+            XKind::RxPos => Mat3::new(p, 0.0, 0.0, 0.0, 0.0, m, 0.0, p, 0.0),
+            XKind::RxNeg => Mat3::new(p, 0.0, 0.0, 0.0, 0.0, p, 0.0, m, 0.0),
+            XKind::General => *x,
+        }
+    }
 }
 
 /// One joint's relative transform `ⁱ⁻¹R_i = X_i Rz(θ_i)`, `ⁱ⁻¹p_i`, kept factored: `(sin θ, cos θ)`
 /// (`(0, 1)` for a prismatic joint), the kind of `X_i` and the translation.
-#[derive(Debug, Clone, Copy)]
-struct Link {
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Link {
     x: XKind,
     s: f64,
     c: f64,
@@ -82,39 +96,31 @@ struct Link {
     p_zero: bool,
 }
 
+impl Link {
+    /// The configuration-independent part of a joint's relative transform (`θ = 0`; for a
+    /// prismatic joint the translation at `q + offset = 0`), computed once per model by the
+    /// builder ([`crate::model::Joint`]'s `link`).
+    pub(crate) fn constant(x_rot: &Mat3, x_pos: &Vec3) -> Link {
+        let p = [x_pos.x, x_pos.y, x_pos.z];
+        Link { x: XKind::of(x_rot), s: 0.0, c: 1.0, p, p_zero: (p[0] == 0.0) & (p[1] == 0.0) & (p[2] == 0.0) }
+    }
+}
+
 /// Relative transforms of every joint frame at `q` (entries `≥ n` unused).
 #[derive(Debug, Clone)]
 struct Relative {
     l: [Link; MAX_DOF],
 }
 
-const LINK0: Link = Link { x: XKind::Identity, s: 0.0, c: 1.0, p: [0.0; 3], p_zero: true };
+/// Padding entries (never read); all bits zero, so an array of them is cleared, not copied.
+const LINK0: Link = Link { x: XKind::Identity, s: 0.0, c: 0.0, p: [0.0; 3], p_zero: false };
 
-/// Fills `rel` with the relative transforms at `q`.
+/// Fills `rel` with the relative transforms at `q`: each joint's constant part (the model's) completed by
+/// `(sin θ, cos θ)` of a revolute joint or the translation of a prismatic one.
 #[inline(always)]
 fn relative(model: &Model, q: &JVec, rel: &mut Relative) {
-    relative_constants(model, rel);
-    relative_angles(model, q, rel);
-}
-
-/// The configuration-independent part of [`relative`]: the kind of each `X_i`, the revolute
-/// joints' translations.
-#[inline(always)]
-fn relative_constants(model: &Model, rel: &mut Relative) {
-    for (l, j) in rel.l.iter_mut().zip(model.joints()) {
-        let p = j.x_pos;
-        l.x = XKind::of(&j.x_rot);
-        l.p = [p.x, p.y, p.z];
-        l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
-    }
-}
-
-/// The configuration-dependent part of [`relative`]: `(sin θ, cos θ)` of the revolute joints,
-/// the prismatic joints' translations.
-#[inline(always)]
-fn relative_angles(model: &Model, q: &JVec, rel: &mut Relative) {
-    for (i, j) in model.joints().iter().enumerate().take(MAX_DOF) {
-        let l = &mut rel.l[i];
+    for (i, (l, j)) in rel.l.iter_mut().zip(model.joints()).enumerate() {
+        *l = j.link;
         match j.kind {
             JointKind::Revolute => (l.s, l.c) = sin_cos(q[i] + j.offset),
             JointKind::Prismatic => {
@@ -343,14 +349,27 @@ pub(crate) fn kinematics_and_dynamics_into(
 ) {
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
-    let (mut rr, mut rp) = ([Mat3::identity(); MAX_DOF], [Vec3::zeros(); MAX_DOF]);
+    // World poses `⁰R_i = ⁰R_{i−1} X_i Rz(θ_i)`, `⁰p_i = ⁰p_{i−1} + ⁰R_{i−1} p_i`: `R X_i` is a
+    // signed permutation of `R`'s columns for the `Rx(0)`, `Rx(±π/2)` placements, and `Rz` acts
+    // on two columns (12 flops), instead of two general 3×3 products per joint.
+    let (rot, pos) = kin.frames_mut(model.dof(), q);
+    let (mut r, mut p) = (Mat3::identity(), Vec3::zeros());
     for (i, (l, j)) in rel.l.iter().zip(model.joints()).enumerate() {
-        rr[i] = mul_rz(&j.x_rot, l.s, l.c);
-        rp[i] = Vec3::new(l.p[0], l.p[1], l.p[2]);
+        if !l.p_zero {
+            p += r * Vec3::new(l.p[0], l.p[1], l.p[2]);
+        }
+        let rx = match l.x {
+            XKind::Identity => r,
+            XKind::RxPos => Mat3::from_columns(&[r.column(0).into_owned(), r.column(2).into_owned(), -r.column(1)]),
+            XKind::RxNeg => Mat3::from_columns(&[r.column(0).into_owned(), -r.column(2), r.column(1).into_owned()]),
+            XKind::General => r * j.x_rot,
+        };
+        r = mul_rz(&rx, l.s, l.c);
+        rot[i] = r;
+        pos[i] = p;
     }
-    kin.fill_from_relative(model.dof(), q, &rr, &rp);
     *a = JMat::identity();
-    crba_rel_into(model, &rel, &Bodies::of(model), a);
+    crba_rel_into(model, &rel, a);
     *nle = rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity());
 }
 
@@ -386,8 +405,8 @@ pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> 
 /// form, `xx' = (xx+yy)/2 + (xx−yy)/2 cos 2θ − xy sin 2θ`, `xy' = (xx−yy)/2 sin 2θ + xy cos 2θ`,
 /// `xz' = c xz − s yz`, `yz' = s xz + c yz`), and `X_i`, for the `Rx(0)`, `Rx(±π/2)` placements of DH
 /// tables and most URDF arms, as a signed permutation (no flops); the moment-arm terms are skipped
-/// where `p = 0` (wrists). For a 6R PUMA that is ≈ 690 flops (+ 144 for the body inertias about
-/// the joint origins, + 6 sine/cosine pairs).
+/// where `p = 0` (wrists). For a 6R PUMA that is ≈ 690 flops (+ 6 sine/cosine pairs); the body
+/// inertias about the joint origins are model constants.
 ///
 /// ```
 /// use sroc::{dynamics::crba, model::robots};
@@ -402,7 +421,7 @@ pub fn crba(model: &Model, q: &JVec) -> JMat {
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
     let mut a = JMat::identity();
-    crba_rel_into(model, &rel, &Bodies::of(model), &mut a);
+    crba_rel_into(model, &rel, &mut a);
     a
 }
 
@@ -422,50 +441,47 @@ fn rotate_sym(r: &Mat3, s: &Sym3) -> Sym3 {
     [dot(&r0, &t0), dot(&r1, &t1), dot(&r2, &t2), dot(&r0, &t1), dot(&r0, &t2), dot(&r1, &t2)]
 }
 
-/// Inertia of each body about its joint frame's origin: mass `m`, first moment `h = m c` and
-/// `I_O = I_c + m(|c|² E − c cᵀ)` (six entries). Model constants.
-#[derive(Debug, Clone, Copy)]
-struct Bodies {
-    mass: [f64; MAX_DOF],
-    h: [[f64; 3]; MAX_DOF],
-    io: [Sym3; MAX_DOF],
+/// Inertia of a body about its joint frame's origin: mass `m`, first moment `h = m c` and
+/// `I_O = I_c + m(|c|² E − c cᵀ)` (six entries). A model constant, computed once by the model
+/// builder from the joint-frame inertia ([`crate::model::Joint`]'s `body`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Body {
+    mass: f64,
+    h: [f64; 3],
+    io: Sym3,
 }
 
-impl Bodies {
-    #[inline(always)]
-    fn of(model: &Model) -> Bodies {
-        let mut b = Bodies { mass: [0.0; MAX_DOF], h: [[0.0; 3]; MAX_DOF], io: [[0.0; 6]; MAX_DOF] };
-        for (i, j) in model.joints().iter().enumerate().take(MAX_DOF) {
-            let bi = &j.inertia;
-            let (m, c, ic) = (bi.mass, &bi.com, &bi.inertia);
-            let (cx, cy, cz) = (c.x, c.y, c.z);
-            b.mass[i] = m;
-            b.h[i] = [cx * m, cy * m, cz * m];
-            let (xx, yy, zz) = (cx * cx, cy * cy, cz * cz);
-            b.io[i] = [
+impl Body {
+    pub(crate) fn of(bi: &crate::spatial::Inertia) -> Body {
+        let (m, c, ic) = (bi.mass, &bi.com, &bi.inertia);
+        let (cx, cy, cz) = (c.x, c.y, c.z);
+        let (xx, yy, zz) = (cx * cx, cy * cy, cz * cz);
+        Body {
+            mass: m,
+            h: [cx * m, cy * m, cz * m],
+            io: [
                 ic[(0, 0)] + (yy + zz) * m,
                 ic[(1, 1)] + (xx + zz) * m,
                 ic[(2, 2)] + (xx + yy) * m,
                 ic[(0, 1)] - cx * cy * m,
                 ic[(0, 2)] - cx * cz * m,
                 ic[(1, 2)] - cy * cz * m,
-            ];
+            ],
         }
-        b
     }
 }
 
 #[inline(always)]
 fn crba_rel(model: &Model, rel: &Relative) -> JMat {
     let mut a = JMat::identity();
-    crba_rel_into(model, rel, &Bodies::of(model), &mut a);
+    crba_rel_into(model, rel, &mut a);
     a
 }
 
 /// The CRBA on relative transforms, writing the leading `n×n` block of `a` (the rest is left
 /// as it is; callers start from the identity).
 #[inline(always)]
-fn crba_rel_into(model: &Model, rel: &Relative, bodies: &Bodies, a: &mut JMat) {
+fn crba_rel_into(model: &Model, rel: &Relative, a: &mut JMat) {
     // `n ≤ MAX_DOF` (a model invariant) stated, so that no index below needs a bounds check.
     let n = model.dof().min(MAX_DOF);
     if n == 0 {
@@ -474,7 +490,8 @@ fn crba_rel_into(model: &Model, rel: &Relative, bodies: &Bodies, a: &mut JMat) {
     let joints = model.joints();
     // Composite inertias (each written before it is read; the tip's is its body's).
     let (mut mass, mut h, mut io) = ([0.0; MAX_DOF], [[0.0; 3]; MAX_DOF], [[0.0; 6]; MAX_DOF]);
-    (mass[n - 1], h[n - 1], io[n - 1]) = (bodies.mass[n - 1], bodies.h[n - 1], bodies.io[n - 1]);
+    let tip = &joints[n - 1].body;
+    (mass[n - 1], h[n - 1], io[n - 1]) = (tip.mass, tip.h, tip.io);
     // Composite inertias, tip to base, each in its own joint frame.
     for i in (1..n).rev() {
         let l = &rel.l[i];
@@ -492,10 +509,10 @@ fn crba_rel_into(model: &Model, rel: &Relative, bodies: &Bodies, a: &mut JMat) {
             ir = [ir[0] + (d - s(0, 0)), ir[1] + (d - s(1, 1)), ir[2] + (d - s(2, 2)), ir[3] - s(0, 1), ir[4] - s(0, 2), ir[5] - s(1, 2)];
             hp = [hr[0] + p[0] * m, hr[1] + p[1] * m, hr[2] + p[2] * m];
         }
-        let body = &bodies.io[i - 1];
-        io[i - 1] = std::array::from_fn(|k| body[k] + ir[k]);
-        mass[i - 1] = bodies.mass[i - 1] + m;
-        h[i - 1] = add3(&bodies.h[i - 1], &hp);
+        let body = &joints[i - 1].body;
+        io[i - 1] = std::array::from_fn(|k| body.io[k] + ir[k]);
+        mass[i - 1] = body.mass + m;
+        h[i - 1] = add3(&body.h, &hp);
     }
     // Column i: the wrench Iᶜᵢ Sᵢ in frame i, carried down the chain; A_ki = S_kᵀ (wrench in k).
     for i in 0..n {
@@ -561,11 +578,11 @@ pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Resul
     // One set of relative transforms (one sin/cos per joint) serves both passes.
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
-    forward_dynamics_rel(model, &rel, &Bodies::of(model), qd, tau)
+    forward_dynamics_rel(model, &rel, qd, tau)
 }
 
 #[inline(always)]
-fn forward_dynamics_rel(model: &Model, rel: &Relative, bodies: &Bodies, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+fn forward_dynamics_rel(model: &Model, rel: &Relative, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
     let n = model.dof().min(MAX_DOF);
     let nle = rnea_rel(model, rel, qd, &JVec::zeros(), &model.gravity());
     let mut rhs = JVec::zeros();
@@ -573,7 +590,7 @@ fn forward_dynamics_rel(model: &Model, rel: &Relative, bodies: &Bodies, qd: &JVe
         rhs[i] = (tau[i] - nle[i]) - j.viscous * qd[i];
     }
     let mut a = JMat::identity();
-    crba_rel_into(model, rel, bodies, &mut a);
+    crba_rel_into(model, rel, &mut a);
     let qdd = chol_solve(&mut a, n, &rhs).ok_or(DynamicsError::SingularInertia)?;
     if qdd.iter().all(|x| x.is_finite()) {
         Ok(qdd)
@@ -582,11 +599,11 @@ fn forward_dynamics_rel(model: &Model, rel: &Relative, bodies: &Bodies, qd: &JVe
     }
 }
 
-/// [`forward_dynamics`] for repeated evaluation on one model (an integrator's stages): the
+/// [`forward_dynamics`] for repeated evaluation on one model (an integrator's stages). The
 /// configuration-independent quantities — the structure of each joint placement `X_i` and the
 /// body inertias about the joint origins, `m`, `h = m c`, `I_O = I_c + m(|c|² E − c cᵀ)` — are
-/// gathered once by [`ForwardDynamics::new`], and each [`ForwardDynamics::eval`] computes only
-/// `q̈ = A(q)⁻¹ (τ − b(q, q̇) − g(q) − B q̇)`, with results identical to [`forward_dynamics`].
+/// model constants, computed once when the [`Model`] is built, so [`ForwardDynamics::eval`] is
+/// exactly [`forward_dynamics`] (kept as the integrators' handle on a model).
 ///
 /// ```
 /// use sroc::{dynamics::{forward_dynamics, ForwardDynamics}, model::robots};
@@ -600,17 +617,13 @@ fn forward_dynamics_rel(model: &Model, rel: &Relative, bodies: &Bodies, qd: &JVe
 #[derive(Debug, Clone)]
 pub struct ForwardDynamics<'a> {
     model: &'a Model,
-    rel: Relative,
-    bodies: Bodies,
 }
 
 impl<'a> ForwardDynamics<'a> {
-    /// Gathers the model's constants.
+    /// A forward-dynamics evaluator on `model` (its constants are the model's own).
     #[inline]
     pub fn new(model: &'a Model) -> Self {
-        let mut rel = Relative { l: [LINK0; MAX_DOF] };
-        relative_constants(model, &mut rel);
-        ForwardDynamics { model, rel, bodies: Bodies::of(model) }
+        ForwardDynamics { model }
     }
 
     /// The model this evaluates.
@@ -621,9 +634,9 @@ impl<'a> ForwardDynamics<'a> {
     /// `q̈ = A(q)⁻¹ (τ − b(q, q̇) − g(q) − B q̇)`, as [`forward_dynamics`].
     #[inline]
     pub fn eval(&self, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
-        let mut rel = Relative { l: self.rel.l };
-        relative_angles(self.model, q, &mut rel);
-        forward_dynamics_rel(self.model, &rel, &self.bodies, qd, tau)
+        let mut rel = Relative { l: [LINK0; MAX_DOF] };
+        relative(self.model, q, &mut rel);
+        forward_dynamics_rel(self.model, &rel, qd, tau)
     }
 }
 
@@ -832,7 +845,6 @@ pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, Dynam
     let joints = model.joints();
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
-    let Bodies { mass, h: hb, io } = Bodies::of(model);
     let mut pa = [([0.0; 3], [0.0; 3]); MAX_DOF];
     let mut cb = [([0.0; 3], [0.0; 3]); MAX_DOF];
     // Pass 1: velocities, velocity-product accelerations and bias forces.
@@ -855,7 +867,8 @@ pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, Dynam
             }
         }
         // Body momentum (n, f) = (I_O ω + h × v, m v − h × ω), bias force v ×* (n, f).
-        let (m, h, t) = (mass[i], &hb[i], &io[i]);
+        let b = &joints[i].body;
+        let (m, h, t) = (b.mass, &b.h, &b.io);
         let iw =
             [t[0] * w[0] + t[3] * w[1] + t[4] * w[2], t[3] * w[0] + t[1] * w[1] + t[5] * w[2], t[4] * w[0] + t[5] * w[1] + t[2] * w[2]];
         let mn = add3(&iw, &cross(h, &v));
@@ -872,9 +885,9 @@ pub fn aba(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, Dynam
     let (mut carry_n, mut carry_f) = ([0.0; 3], [0.0; 3]);
     for i in (0..n).rev() {
         let j = &joints[i];
-        let (m, h) = (mass[i], &hb[i]);
+        let (m, h) = (j.body.mass, &j.body.h);
         let mut a = carry;
-        for (e, b) in a.j.iter_mut().zip(&io[i]) {
+        for (e, b) in a.j.iter_mut().zip(&j.body.io) {
             *e += b;
         }
         a.m[0] += m;
