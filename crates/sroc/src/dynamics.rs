@@ -19,6 +19,7 @@
 //!
 //! All functions are allocation-free and work on fixed-size stack values.
 
+use crate::linalg::cholesky_solve_in_place;
 use crate::model::{JointKind, Model};
 use crate::spatial::{mul_rz, sin_cos, JMat, JVec, Mat3, Vec3, MAX_DOF};
 use thiserror::Error;
@@ -640,63 +641,19 @@ impl<'a> ForwardDynamics<'a> {
     }
 }
 
-/// `A x = b` for the leading `n×n` block of a symmetric positive-definite `A` by Cholesky
-/// (`A = L Lᵀ`, `L_jj = √(A_jj − Σ_{p<j} L_jp²)`, `L_ij = (A_ij − Σ_{p<j} L_ip L_jp) / L_jj`,
-/// then `L y = b`, `Lᵀ x = y`), the same operations in the same order as
-/// [`crate::linalg::cholesky_solve`], with the loops fully unrolled for 6 and 7 joints.
-/// `None` if a pivot is not positive (or NaN). Entries `≥ n` of the result are zero.
+/// `A x = b` for the leading `n×n` block of a symmetric positive-definite `A` by Cholesky, in
+/// place ([`crate::linalg::cholesky_solve_in_place`]), with the loops fully unrolled for 6 and 7
+/// joints. `None` if a pivot is not positive (or NaN). Entries `≥ n` of the result are those of
+/// `b` (the forward dynamics' right-hand sides are zero there).
 #[inline(always)]
 fn chol_solve(a: &mut JMat, n: usize, b: &JVec) -> Option<JVec> {
-    match n {
-        6 => chol_solve_n::<6>(a, b),
-        7 => chol_solve_n::<7>(a, b),
-        _ => chol_solve_dyn(a, n.min(MAX_DOF), b),
-    }
-}
-
-#[inline(always)]
-fn chol_solve_n<const N: usize>(a: &mut JMat, b: &JVec) -> Option<JVec> {
-    chol_solve_dyn(a, N, b)
-}
-
-/// In place: the lower triangle of `a` becomes `L` (the upper one is left as it was).
-#[inline(always)]
-fn chol_solve_dyn(a: &mut JMat, n: usize, b: &JVec) -> Option<JVec> {
-    let mut x = JVec::zeros();
-    for j in 0..n {
-        let mut d = a[(j, j)];
-        for p in 0..j {
-            d -= a[(j, p)] * a[(j, p)];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return None;
-        }
-        let d = d.sqrt();
-        a[(j, j)] = d;
-        let inv = 1.0 / d;
-        for i in j + 1..n {
-            let mut v = a[(i, j)];
-            for p in 0..j {
-                v -= a[(i, p)] * a[(j, p)];
-            }
-            a[(i, j)] = v * inv;
-        }
-    }
-    for i in 0..n {
-        let mut v = b[i];
-        for p in 0..i {
-            v -= a[(i, p)] * x[p];
-        }
-        x[i] = v / a[(i, i)];
-    }
-    for i in (0..n).rev() {
-        let mut v = x[i];
-        for p in i + 1..n {
-            v -= a[(p, i)] * x[p];
-        }
-        x[i] = v / a[(i, i)];
-    }
-    Some(x)
+    let mut x = *b;
+    let ok = match n {
+        6 => cholesky_solve_in_place(a, 6, &mut x),
+        7 => cholesky_solve_in_place(a, 7, &mut x),
+        _ => cholesky_solve_in_place(a, n, &mut x),
+    };
+    ok.then_some(x)
 }
 
 /// General 3×3 matrix, row-major (the coupling block of an articulated inertia).

@@ -359,15 +359,31 @@ impl<const N: usize> SmallCholesky<N> {
 /// ```
 #[inline(always)]
 pub fn cholesky_solve<const N: usize>(mut a: SMatrix<f64, N, N>, k: usize, mut b: SVector<f64, N>) -> Option<SVector<f64, N>> {
+    cholesky_solve_in_place(&mut a, k, &mut b).then_some(b)
+}
+
+/// [`cholesky_solve`] in place: the lower triangle of the leading `k × k` block of `a` becomes
+/// `L` (the upper one is left as it was) and `b` becomes `x`; `false` (with `a`, `b` partly
+/// overwritten) if a pivot is not positive or NaN. Inlined, so that a constant `k` (e.g. the
+/// forward dynamics' 6- and 7-joint paths) unrolls the loops.
+///
+/// ```
+/// use sroc::linalg::cholesky_solve_in_place;
+/// let mut a = nalgebra::Matrix2::new(4.0, 2.0, 2.0, 3.0);
+/// let mut b = nalgebra::Vector2::new(2.0, 1.0);
+/// assert!(cholesky_solve_in_place(&mut a, 2, &mut b));
+/// assert!((b - nalgebra::Vector2::new(0.5, 0.0)).norm() < 1e-15);
+/// ```
+#[inline(always)]
+pub fn cholesky_solve_in_place<const N: usize>(a: &mut SMatrix<f64, N, N>, k: usize, b: &mut SVector<f64, N>) -> bool {
     let n = k.min(N);
-    // The lower triangle of `a` becomes L (the upper one is left as it was).
     for j in 0..n {
         let mut d = a[(j, j)];
         for p in 0..j {
             d -= a[(j, p)] * a[(j, p)];
         }
         if d.is_nan() || d <= 0.0 {
-            return None;
+            return false;
         }
         let d = d.sqrt();
         a[(j, j)] = d;
@@ -394,7 +410,7 @@ pub fn cholesky_solve<const N: usize>(mut a: SMatrix<f64, N, N>, k: usize, mut b
         }
         b[i] = v / a[(i, i)];
     }
-    Some(b)
+    true
 }
 
 /// Relative shifts `η₁` of the first factorisation of [`SigmaMinTracker::track`], tried in turn:
