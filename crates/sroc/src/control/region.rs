@@ -368,6 +368,31 @@ pub(crate) const RECHECK_TOLERANCE: f64 = 1e-6;
 /// Fraction of `s0` within which a singularity first met inside its region has no side yet.
 pub(crate) const UNDECIDED_SIDE: f64 = 0.5;
 
+/// What [`RegionTracker::approach`] finds of a boundary singularity within the watch band.
+#[derive(Debug, Clone, Copy)]
+struct Approach {
+    /// Signed distance `side · s_k`.
+    s: f64,
+    /// The region threshold `s0`.
+    s0: f64,
+    /// The slowing band above `s0`.
+    band: f64,
+    /// The approach speed `−side ∇s_k · q̇` (≥ 0).
+    speed: f64,
+}
+
+impl Approach {
+    /// Whether the workspace limit acts: within the slowing band or inside the region.
+    fn acts(&self) -> bool {
+        self.s < self.s0 + self.band
+    }
+}
+
+/// The slowest task damping `min K_v` (the velocity feedback that brakes an approach).
+fn slowest_kv(gains: &Gains) -> f64 {
+    gains.kv.iter().copied().fold(f64::INFINITY, f64::min).max(1e-9)
+}
+
 /// The state the singularity-robust controllers keep between ticks, one entry per catalog
 /// singularity: the turning sense `σ = ±1` chosen for a type II null motion while it takes part
 /// (0 = undecided), and the side (`±1`) of a boundary singularity the arm came from.
@@ -399,6 +424,35 @@ impl RegionTracker {
         }
     }
 
+    /// The approach of boundary singularity `k` the workspace limit watches: `None` without a
+    /// remembered side (the task may go either way) or beyond the watch band
+    /// (`s ≥ s0 (1 + WATCH_BAND · max(margin, 1))`); else the signed distance `s` from the side the
+    /// arm came from (negative once it has crossed), the approach speed `−side ∇s · q̇ ≥ 0` and the
+    /// slowing band: the margin, or the distance the velocity feedback needs to brake the
+    /// approach (`BRAKE_TIME_CONSTANTS` time constants `1/K_v` of it), if longer.
+    #[allow(clippy::too_many_arguments)]
+    fn approach(
+        &self,
+        model: &Model,
+        kin: &Kinematics,
+        cat: &mut CatalogEval,
+        qd: &JVec,
+        k: usize,
+        margin: f64,
+        kv: f64,
+    ) -> Option<Approach> {
+        let decl = &model.singularities()[k];
+        if !decl.boundary || self.side[k] == 0.0 {
+            return None;
+        }
+        let (s, s0) = (cat.values[k] * self.side[k], decl.threshold);
+        if s >= s0 + WATCH_BAND * margin.max(1.0) * s0 {
+            return None;
+        }
+        let speed = (-(cat.gradient(model, kin, k) * self.side[k]).dot(qd)).max(0.0);
+        Some(Approach { s, s0, band: (margin * s0).max(BRAKE_TIME_CONSTANTS * speed / kv).max(1e-12), speed })
+    }
+
     /// Re-decides the side of a boundary singularity the arm approaches when the reference crosses
     /// it. Within the slowing band of the workspace limit (`s < s0 (1 + margin)` on the remembered
     /// side, or closer than the braking distance of the approach) of any boundary type I
@@ -424,20 +478,12 @@ impl RegionTracker {
         limit: WorkspaceLimit,
     ) {
         let WorkspaceLimit::On { margin } = limit else { return };
-        let kv = gains.kv.iter().copied().fold(f64::INFINITY, f64::min).max(1e-9);
+        let kv = slowest_kv(gains);
         let mut near = [false; MAX_SINGULARITIES];
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
-            if !decl.boundary || decl.kind != SingularityType::I || self.side[k] == 0.0 {
-                continue;
-            }
-            // Only where the workspace limit acts: within its slowing band (the margin's, or the
-            // braking distance of the current approach) of the region, or inside it.
-            let s = cat.values[k] * self.side[k];
-            let s0 = decl.threshold;
-            near[k] = s < s0 * (1.0 + margin);
-            if !near[k] && s < s0 * (1.0 + WATCH_BAND * margin.max(1.0)) {
-                let approach = (-(cat.gradient(model, kin, k) * self.side[k]).dot(&state.qd)).max(0.0);
-                near[k] = s < s0 + BRAKE_TIME_CONSTANTS * approach / kv;
+            // Only where the workspace limit acts: within its slowing band, or inside the region.
+            if decl.kind == SingularityType::I {
+                near[k] = self.approach(model, kin, cat, &state.qd, k, margin, kv).is_some_and(|a| a.acts());
             }
         }
         if !near.iter().any(|&n| n) {
@@ -543,28 +589,14 @@ impl RegionTracker {
         cat: &mut CatalogEval,
     ) {
         let WorkspaceLimit::On { margin } = limit else { return };
-        let kv = gains.kv.iter().copied().fold(f64::INFINITY, f64::min).max(1e-9);
-        for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
-            if !decl.boundary {
+        let kv = slowest_kv(gains);
+        for k in 0..model.singularities().len().min(MAX_SINGULARITIES) {
+            let Some(Approach { s, s0, band, speed: approach }) =
+                self.approach(model, &td.kin, cat, qd, k, margin, kv).filter(|a| a.acts())
+            else {
                 continue;
-            }
-            if self.side[k] == 0.0 {
-                continue; // no side yet: the task may go either way
-            }
-            // Signed distance on the side the arm came from (negative once it has crossed).
-            let s = cat.values[k] * self.side[k];
-            let s0 = decl.threshold;
-            if s >= s0 + WATCH_BAND * margin.max(1.0) * s0 {
-                continue;
-            }
+            };
             let grad = cat.gradient(model, &td.kin, k) * self.side[k];
-            // The slowing band: the margin, or the distance the velocity feedback needs to brake
-            // the current approach (`BRAKE_TIME_CONSTANTS` time constants `1/K_v` of it), if longer.
-            let approach = (-grad.dot(qd)).max(0.0);
-            let band = (margin * s0).max(BRAKE_TIME_CONSTANTS * approach / kv).max(1e-12);
-            if s >= s0 + band {
-                continue;
-            }
             let u6 = cat.direction(model, &td.kin, k);
             let u = td.pack(&u6);
             if u.norm() < 1e-9 {
