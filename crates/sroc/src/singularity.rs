@@ -245,6 +245,25 @@ pub fn singular_value_gradient(model: &Model, kin: &Kinematics, u: &Vec6, v: &JV
     g
 }
 
+/// Value of a declared factor `s_k(q)` at a configuration: [`measure_value`] without the forward
+/// kinematics where the factor is a function of one joint.
+///
+/// ```
+/// use sroc::singularity::{measure_value, measure_value_at};
+/// let puma = sroc::model::robots::puma560();
+/// let q = puma.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 0.1, -0.4]).unwrap();
+/// let kin = sroc::kinematics::forward_kinematics(&puma, &q);
+/// for d in puma.singularities() {
+///     assert!((measure_value_at(&puma, &q, d) - measure_value(&puma, &kin, d)).abs() < 1e-15);
+/// }
+/// ```
+pub fn measure_value_at(model: &Model, q: &JVec, d: &SingularityDecl) -> f64 {
+    match d.measure {
+        Measure::JointSine { joint, offset, scale } => scale * (q[joint] + offset).sin(),
+        _ => measure_value(model, &forward_kinematics(model, q), d),
+    }
+}
+
 /// Value of a declared factor `s_k(q)`.
 pub fn measure_value(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> f64 {
     match d.measure {

@@ -32,12 +32,25 @@
 //!    of the visit: the arm passes the singular region on the branch of the pose ahead, taking
 //!    the error along the lost direction instead of a flip it cannot make.
 //!
+//! 4. **Crossing near, not through, the singularity.** When the current pose's solution (from
+//!    `q*_H`, step 3) lies on the arm's side of the locus and `q*_H` on the other (the measure
+//!    `s(q)` of the singularity has opposite signs), the reference passes the locus within the
+//!    horizon without reaching it: that solution is the one that swings to the other branch
+//!    faster than the arm can, and following it first only turns the null motion the wrong way.
+//!    The target becomes `q* = q_c + f (q*_H − q_c)`, `f = (1 − |s| / |s_c|)^p`
+//!    ([`CROSSING_POWER`]), with `q_c`, `s_c` the configuration and the measure when the crossing
+//!    was seen, without feed-forward: the null motion, which moves the task along the removed
+//!    direction in proportion to `|s|`, is concentrated where the arm nears the locus; from the
+//!    locus on, the target is `q*_H`. (On the UR5 wrist crossing of `scenarios/`, the reference
+//!    passes 0.0046 rad from `q5 = 0`: the peak orientation error falls from 8.4 to 4.6 mrad.)
+//!
 //! The null motion then tracks the target within the null space of the collapsed task:
 //! `τ₀ = A (q̈* + k_B (q* − q) + D_B (q̇* − q̇))`, projected by `N_Cᵀ` and scaled into the torque
 //! headroom by the controller.
 
 use crate::inverse_kinematics::{inverse_kinematics, inverse_kinematics_step, inverse_kinematics_track, IkOptions};
-use crate::model::Model;
+use crate::model::{Model, SingularityDecl};
+use crate::singularity::measure_value_at;
 use crate::spatial::{JVec, Mat3, Vec3, Vec6};
 
 /// Offset of the two decision seeds along the null motion (rad of joint-space distance).
@@ -48,11 +61,23 @@ pub const SYMMETRY_MARGIN: f64 = 0.05;
 /// velocity limit, that the target's feed-forward may demand before the target jumps to the
 /// branch ahead.
 pub const FEASIBLE_FRACTION: f64 = 0.5;
+/// Exponent of the crossing schedule `f = (1 − |s| / |s_c|)^p` (module docs, 4): 2 puts three
+/// quarters of the null motion in the half of the approach nearest the locus.
+pub const CROSSING_POWER: i32 = 2;
 /// Inverse-kinematics steps of the decision and of the first target, per solve.
 const DECISION_STEPS: usize = 30;
 /// Pull `μ` of each tracking step toward `q*_H` (it selects, where the current pose's
 /// solutions form a continuum, the one nearest the branch ahead).
 const TRACKING_BIAS: f64 = 0.2;
+
+/// The target while the arm approaches a locus the reference passes near (module docs, 4):
+/// `q* = q_c + f (q*_H − q_c)`, `f = (1 − |s| / |s_c|)²`, with `q_c`, `s_c` the configuration and
+/// the measure when the crossing was seen.
+fn crossing_target(seen: &(JVec, f64), s_now: f64, q_ahead: &JVec) -> BranchTarget {
+    let (q_seen, s_seen) = seen;
+    let f = (1.0 - (s_now.abs() / s_seen.abs()).min(1.0)).powi(CROSSING_POWER);
+    BranchTarget { q: q_seen + (q_ahead - q_seen) * f, qd: JVec::zeros(), qdd: JVec::zeros() }
+}
 
 /// What the null motion tracks: a configuration with its velocity and acceleration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -74,6 +99,15 @@ pub(crate) struct Goal<'a> {
     pub(crate) ahead: (Vec3, Mat3),
 }
 
+/// The singularity whose branch is tracked, with its measure `s(q)` at the measured state: the
+/// side of its locus the arm is on (a measure that does not change sign, such as `σ_min`, never
+/// tells a side).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Side<'a> {
+    pub(crate) decl: &'a SingularityDecl,
+    pub(crate) now: f64,
+}
+
 /// The committed branch (none while no type II singularity takes part).
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct BranchTracker {
@@ -83,6 +117,9 @@ pub(crate) struct BranchTracker {
     now: Option<JVec>,
     /// Whether the target jumped to `q*_H` in this visit.
     jumped: bool,
+    /// A crossing ahead: the configuration and the measure when it was seen, until the arm
+    /// reaches the locus.
+    crossing: Option<(JVec, f64)>,
 }
 
 impl BranchTracker {
@@ -95,7 +132,15 @@ impl BranchTracker {
     /// positive push on the associated joint; `accel_available` the acceleration each joint can
     /// reach within the torque headroom. `None` if the null motion is degenerate or the solves
     /// fail (the controller then applies no branch term).
-    pub(crate) fn update(&mut self, model: &Model, q: &JVec, goal: &Goal, null_dir: &JVec, accel_available: &JVec) -> Option<BranchTarget> {
+    pub(crate) fn update(
+        &mut self,
+        model: &Model,
+        q: &JVec,
+        goal: &Goal,
+        null_dir: &JVec,
+        accel_available: &JVec,
+        side: Option<Side>,
+    ) -> Option<BranchTarget> {
         let opts = IkOptions::default();
         let (pa, ra) = (&goal.ahead.0, &goal.ahead.1);
         let q_ahead = match self.ahead {
@@ -107,6 +152,13 @@ impl BranchTracker {
             return None;
         }
         self.ahead = Some(q_ahead);
+        if let (Some(seen), Some(side)) = (self.crossing, side) {
+            if side.now * seen.1 > 0.0 {
+                return Some(crossing_target(&seen, side.now, &q_ahead));
+            }
+            // The arm reached the locus: the branch ahead from here on.
+            self.crossing = None;
+        }
         if !self.jumped {
             // One pass at the committed solution: the tracking step toward the current pose and
             // the differential kinematics there (from the decision: solved from `q*_H` first).
@@ -114,6 +166,22 @@ impl BranchTracker {
                 Some(t) => t,
                 None => inverse_kinematics(model, &q_ahead, goal.position, goal.rotation, DECISION_STEPS, &opts).q,
             };
+            if let Some(side) = side {
+                // The current pose's solution lies across the locus from the solution ahead
+                // (and the arm with it): the reference passes near the singularity, not through
+                // it, and that solution is the one that swings to the other branch faster than
+                // the arm can. The target goes to the branch ahead instead, the null motion's
+                // share concentrated where the arm reaches the locus (see `crossing_target`).
+                let s_of = |q: &JVec| measure_value_at(model, q, side.decl);
+                let s_ahead = s_of(&q_ahead);
+                if s_ahead * side.now < 0.0 && s_ahead * s_of(&start) < 0.0 {
+                    self.jumped = true;
+                    self.now = None;
+                    let seen = (*q, side.now);
+                    self.crossing = Some(seen);
+                    return Some(crossing_target(&seen, side.now, &q_ahead));
+                }
+            }
             let t = inverse_kinematics_track(
                 model,
                 &start,

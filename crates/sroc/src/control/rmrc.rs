@@ -8,13 +8,14 @@
 //! * `dls-rmrc`: damped least squares, `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ*` (Nakamura–Hanafusa, Wampler).
 
 use super::bound::{bound, Limit};
-use super::branch::{BranchTracker, Goal};
+use super::branch::{BranchTracker, Goal, Side};
 use super::potential::potential_gradient;
 use super::region::{lost_directions, tracked_svd, CatalogEval, RegionTracker, TrackedSvd};
 use super::task::{base_diagnostics, finite_or, health_of, retained_basis, tick_data, velocity_output, TickData};
 use super::{Controller, Escape, JointState, NullMotion, OptionsError, Output, RmrcOptions, TaskReference, DEFAULT_SIGMA0};
 use crate::linalg::{SigmaMinTracker, SmallCholesky};
 use crate::model::{Model, SingularityType};
+use crate::singularity::measure_value;
 use crate::spatial::{JVec, Mat6, Vec6};
 
 /// `sr-rmrc`: resolved-rate control with the region logic of `sr-osc`:
@@ -176,14 +177,14 @@ impl Controller for SrRmrc {
                 let sol = rmrc_solve(&td, &s_all, r_all, 0.0, &Vec6::zeros(), &push);
                 sol.ok.then_some(sol.null)
             };
-            let mut branch_part: Option<(f64, JVec)> = None;
+            let mut branch_part: Option<(f64, JVec, usize)> = None;
             for l in lost.as_slice() {
                 let Some(k) = l.catalog else { continue };
                 let w = 1.0 - l.beta;
                 let decl = &model.singularities()[k];
                 if decl.kind == SingularityType::II && matches!(o.escape, Escape::Branch { .. }) {
-                    if branch_part.map_or(true, |(wb, _)| w > wb) {
-                        branch_part = null_push(decl.associated_joint).map(|n| (w, n));
+                    if branch_part.map_or(true, |(wb, _, _)| w > wb) {
+                        branch_part = null_push(decl.associated_joint).map(|n| (w, n, k));
                     }
                     continue;
                 }
@@ -192,7 +193,7 @@ impl Controller for SrRmrc {
                 v0 -= potential_gradient(model, &td, k, &mut cat, &l.dir_base, gain, sense) * w;
             }
             match (branch_part, o.escape) {
-                (Some((w, null_dir)), Escape::Branch { gain: kb, .. }) => {
+                (Some((w, null_dir, k)), Escape::Branch { gain: kb, .. }) => {
                     let goal = Goal {
                         position: &reference.position,
                         rotation: &reference.rotation,
@@ -203,7 +204,9 @@ impl Controller for SrRmrc {
                     // A velocity-commanded arm: no torque bound to respect, but its joint servos
                     // follow at most SERVO_ACCELERATION.
                     let available = JVec::repeat(SERVO_ACCELERATION);
-                    if let Some(t) = self.branch.update(model, &state.q, &goal, &null_dir, &available) {
+                    let decl = &model.singularities()[k];
+                    let side = Some(Side { decl, now: measure_value(model, &td.kin, decl) });
+                    if let Some(t) = self.branch.update(model, &state.q, &goal, &null_dir, &available, side) {
                         // Ramp from the last commanded escape velocity, so that the joint
                         // servo behind the command is never asked for a step.
                         let mut step = (t.qd + (t.q - state.q) * kb) * w - self.escape_velocity;

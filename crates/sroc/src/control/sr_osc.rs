@@ -19,7 +19,7 @@
 //! acceleration bounds scale the result last.
 
 use super::bound::{bound, Limit};
-use super::branch::{solve_ahead, BranchTracker, Goal};
+use super::branch::{solve_ahead, BranchTracker, Goal, Side};
 use super::joint_space::{acceleration_bounds, fit_between, limit_accel, LimitHandling, PostureTracker};
 use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
 use super::region::{apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, CatalogEval, RegionTracker};
@@ -159,7 +159,7 @@ impl Controller for SrOsc {
                 let mut grad = JVec::zeros();
                 let mut wmax = 0.0f64;
                 // The type II direction taking the largest part: its weight and null motion.
-                let mut branch_part: Option<(f64, JVec)> = None;
+                let mut branch_part: Option<(f64, JVec, Option<usize>)> = None;
                 let null_push = |joint: usize| -> Option<JVec> {
                     if !os_all.ok {
                         return None;
@@ -173,8 +173,8 @@ impl Controller for SrOsc {
                     let Some(k) = l.catalog else { continue };
                     let decl = &model.singularities()[k];
                     if decl.kind == SingularityType::II && branch_escape {
-                        if branch_part.map_or(true, |(wb, _)| w > wb) {
-                            branch_part = null_push(decl.associated_joint).map(|n| (w, n));
+                        if branch_part.map_or(true, |(wb, _, _)| w > wb) {
+                            branch_part = null_push(decl.associated_joint).map(|n| (w, n, Some(k)));
                         }
                         continue;
                     }
@@ -200,8 +200,8 @@ impl Controller for SrOsc {
                     let w = 1.0 - region_weight(o.transition, sm.sigma, sigma0);
                     if w > 0.0 {
                         if branch_escape && svd_type(sm) == SingularityType::II {
-                            if branch_part.map_or(true, |(wb, _)| w > wb) {
-                                branch_part = Some((w, sm.v));
+                            if branch_part.map_or(true, |(wb, _, _)| w > wb) {
+                                branch_part = Some((w, sm.v, None));
                             }
                         } else {
                             wmax = wmax.max(w);
@@ -213,7 +213,7 @@ impl Controller for SrOsc {
                 }
                 let mut accel = -(grad + state.qd * (damping * wmax));
                 match (branch_part, o.escape) {
-                    (Some((w, null_dir)), Escape::Branch { gain: kb, damping: db, .. }) => {
+                    (Some((w, null_dir, k)), Escape::Branch { gain: kb, damping: db, .. }) => {
                         let goal = Goal {
                             position: &reference.position,
                             rotation: &reference.rotation,
@@ -225,7 +225,11 @@ impl Controller for SrOsc {
                         for (i, j) in model.joints().iter().enumerate() {
                             available[i] = o.headroom * j.limits.torque / td.a[(i, i)];
                         }
-                        if let Some(t) = branch.update(model, &state.q, &goal, &null_dir, &available) {
+                        let side = k.map(|k| {
+                            let decl = &model.singularities()[k];
+                            Side { decl, now: measure_value(model, &td.kin, decl) }
+                        });
+                        if let Some(t) = branch.update(model, &state.q, &goal, &null_dir, &available, side) {
                             accel += (t.qdd + (t.q - state.q) * kb + (t.qd - state.qd) * db) * w;
                         }
                     }
