@@ -324,6 +324,24 @@ fn ur5_wrist_crossing_on_the_discovered_catalog() {
     campaign(&sc, N);
 }
 
+/// `ur5-shoulder-crossing` on the discovered catalog: the reference sweeps the wrist past the
+/// shoulder's inner cylinder tangentially, so it stays within reach while the arm crosses the
+/// boundary locus, and the type I escape potential is off while the side re-check solves the
+/// pose ahead (`sr_osc.rs`): before, it pushed q1 off the reference (0.41 mm). Measured:
+/// sr-osc 0.0041 mm, osc-dls 0.0065 mm, sr-osc on SVD regions 0.24 mm. **Shortfall**: the
+/// issue's ≥ 10× over osc-dls is not met (0.64×): osc-dls has almost nothing to damp here.
+/// Asserted: sr-osc's peak position error at most osc-dls's and ≤ 1/20 of the SVD regions'.
+#[test]
+fn ur5_shoulder_crossing_on_the_discovered_catalog() {
+    let mut sc = scenario("ur5-shoulder-crossing");
+    let (_, svd) = run(&sc, "sr-osc", false);
+    sc.robot = "../robots/ur5-discovered.toml".into();
+    let a = against_dls(&sc);
+    assert!(a.position <= 1.0, "{}", a.position);
+    assert!(a.sr.max_position_error_m <= svd.max_position_error_m / 20.0, "{} {}", a.sr.max_position_error_m, svd.max_position_error_m);
+    campaign(&sc, N);
+}
+
 // ---------------------------------------------------------------------------------------------
 // The paper's experiment as the paper ran it.
 

@@ -404,6 +404,8 @@ pub(crate) struct RegionTracker {
     recheck_in: u32,
     /// Its continued solution `q*_H` of the pose ahead (while a boundary singularity is near).
     ahead: Option<JVec>,
+    /// Whether the last check solved the pose ahead (the reference stays within reach).
+    ahead_solved: bool,
 }
 
 impl RegionTracker {
@@ -488,6 +490,7 @@ impl RegionTracker {
         }
         if !near.iter().any(|&n| n) {
             self.ahead = None;
+            self.ahead_solved = false;
             self.recheck_in = 0;
             return;
         }
@@ -504,10 +507,12 @@ impl RegionTracker {
         let (q2, error) = inverse_kinematics_step(model, &q1, &p, &r, &opts);
         if !q2.iter().all(|x| x.is_finite()) {
             self.ahead = None;
+            self.ahead_solved = false;
             return;
         }
         self.ahead = Some(q2);
-        if !(error < RECHECK_TOLERANCE) {
+        self.ahead_solved = error < RECHECK_TOLERANCE;
+        if !self.ahead_solved {
             return;
         }
         // `q1` solves the pose ahead: on which side of each approached singularity is it?
@@ -517,6 +522,12 @@ impl RegionTracker {
                 self.side[k] = -self.side[k];
             }
         }
+    }
+
+    /// Whether the last [`RegionTracker::recheck_sides`] solved the pose ahead: while a boundary
+    /// singularity is near, the reference stays within reach.
+    pub(crate) fn ahead_within_reach(&self) -> bool {
+        self.ahead_solved
     }
 
     /// Whether the side of singularity `k` is still undecided.

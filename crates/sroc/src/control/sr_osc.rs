@@ -178,6 +178,12 @@ impl Controller for SrOsc {
                         }
                         continue;
                     }
+                    if decl.kind == SingularityType::I && decl.boundary && region.ahead_within_reach() {
+                        // The reference stays within reach across a boundary singularity (a
+                        // tangential pass): the task carries the arm through, and an escape
+                        // would only push it off the reference.
+                        continue;
+                    }
                     wmax = wmax.max(w);
                     if decl.kind == SingularityType::I && region.side_undecided(k) {
                         // Met on the manifold itself: the side comes from the reference ahead.
