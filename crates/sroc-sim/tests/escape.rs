@@ -324,6 +324,32 @@ fn ur5_wrist_crossing_on_the_discovered_catalog() {
     campaign(&sc, N);
 }
 
+/// The same crossing with the wrist region widened from s0 = 0.0718 to 0.1: the region is
+/// entered so early that the pose ahead is still on the arm's side, and its solution there is the
+/// one that swings q4 by π. Before the re-decision (`control/branch.rs`, 2) the arm followed it
+/// round the long way (164 mrad); measured now 4.73 mrad, 0.001 mm. Asserted: within 1.5× the
+/// nominal threshold's peak orientation error.
+#[test]
+fn ur5_wrist_crossing_with_a_wide_region_redecides_the_branch() {
+    let mut sc = scenario("ur5-wrist-crossing");
+    sc.robot = "../robots/ur5-discovered.toml".into();
+    let nominal = run(&sc, "sr-osc", false).1;
+    let mut sim = sc.build(Some("sr-osc")).unwrap();
+    let mut cat = sim.model.singularities().to_vec();
+    let wrist = cat.iter_mut().find(|d| d.name == "wrist").unwrap();
+    assert!((wrist.threshold - 0.0718).abs() < 1e-12);
+    wrist.threshold = 0.1;
+    sim.model = sim.model.with_catalog(cat).unwrap();
+    let (_, wide) = simulate(&mut sim).unwrap();
+    println!(
+        "wide region: {} rad, {} m; nominal {} rad",
+        wide.max_orientation_error_rad, wide.max_position_error_m, nominal.max_orientation_error_rad
+    );
+    assert!(!wide.diverged && wide.saturated_fraction == 0.0);
+    assert!(wide.max_orientation_error_rad <= 1.5 * nominal.max_orientation_error_rad, "{}", wide.max_orientation_error_rad);
+    assert!(wide.max_position_error_m <= 1e-4);
+}
+
 /// `ur5-shoulder-crossing` on the discovered catalog: the reference sweeps the wrist past the
 /// shoulder's inner cylinder tangentially, so it stays within reach while the arm crosses the
 /// boundary locus, and the type I escape potential is off while the side re-check solves the

@@ -18,7 +18,10 @@
 //!    positive sense `q*_H₊` is taken, so that the choice never depends on noise.
 //! 2. **Commitment** (hysteresis): `q*_H` is moved one damped least-squares step toward the new
 //!    previewed pose every tick, so it stays on its branch until no type II singularity takes part
-//!    any more.
+//!    any more, unless it gets out of reach: where some joint of `q*_H` is farther from the
+//!    measured `q` than [`FEASIBLE_FRACTION`] of its velocity limit times the horizon (the
+//!    branch ahead itself swings, as when a region entered early sees only the near side of a
+//!    crossing that misses the singular pose), the decision is taken again from the measured `q`.
 //! 3. **Target.** `q*`, the solution of the *current* reference pose reached from `q*_H` at the
 //!    decision and then continued from tick to tick, with its velocity and acceleration from the
 //!    differential kinematics, `q̇* = J⁺ ẋ_d`, `q̈* = J⁺ (ẍ_d − J̇ q̇*)` at `q*` (damped,
@@ -97,6 +100,8 @@ pub(crate) struct Goal<'a> {
     pub(crate) twist: &'a Vec6,
     pub(crate) accel: &'a Vec6,
     pub(crate) ahead: (Vec3, Mat3),
+    /// How far ahead `ahead` is (s).
+    pub(crate) horizon: f64,
 }
 
 /// The singularity whose branch is tracked, with its measure `s(q)` at the measured state: the
@@ -143,10 +148,24 @@ impl BranchTracker {
     ) -> Option<BranchTarget> {
         let opts = IkOptions::default();
         let (pa, ra) = (&goal.ahead.0, &goal.ahead.1);
-        let q_ahead = match self.ahead {
+        let mut q_ahead = match self.ahead {
             Some(t) => inverse_kinematics_step(model, &t, pa, ra, &opts).0,
             None => decide(model, q, pa, ra, null_dir, &opts)?,
         };
+        if self.ahead.is_some() && self.crossing.is_none() {
+            // Re-decision (module docs, 2): the continued solution ahead is out of reach within
+            // the horizon.
+            let reachable = model
+                .joints()
+                .iter()
+                .enumerate()
+                .all(|(i, j)| (q_ahead[i] - q[i]).abs() <= FEASIBLE_FRACTION * j.limits.velocity * goal.horizon);
+            if !reachable {
+                q_ahead = decide(model, q, pa, ra, null_dir, &opts)?;
+                self.now = None;
+                self.jumped = false;
+            }
+        }
         if !q_ahead.iter().all(|x| x.is_finite()) {
             self.reset();
             return None;

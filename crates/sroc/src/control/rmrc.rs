@@ -200,6 +200,7 @@ impl Controller for SrRmrc {
                         twist: &reference.twist,
                         accel: &reference.accel,
                         ahead: reference.pose_ahead(),
+                        horizon: reference.preview.as_ref().map_or(0.0, |p| p.horizon),
                     };
                     // A velocity-commanded arm: no torque bound to respect, but its joint servos
                     // follow at most SERVO_ACCELERATION.

@@ -226,6 +226,7 @@ impl Controller for SrOsc {
                             twist: &reference.twist,
                             accel: &reference.accel,
                             ahead: reference.pose_ahead(),
+                            horizon: reference.preview.as_ref().map_or(0.0, |p| p.horizon),
                         };
                         let mut available = JVec::zeros();
                         for (i, j) in model.joints().iter().enumerate() {

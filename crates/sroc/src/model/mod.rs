@@ -462,6 +462,24 @@ impl Model {
         Ok(out)
     }
 
+    /// A copy with another singularity catalog (validated as at build: names, thresholds,
+    /// frames, joints, measures and directions), e.g. to tune a region's threshold `s0_k`.
+    ///
+    /// ```
+    /// let p = sroc::model::robots::puma560();
+    /// let mut cat = p.singularities().to_vec();
+    /// cat[2].threshold *= 2.0; // a wider wrist region
+    /// let wide = p.with_catalog(cat).unwrap();
+    /// assert_eq!(wide.singularities()[2].threshold, 2.0 * p.singularities()[2].threshold);
+    /// let mut bad = p.singularities().to_vec();
+    /// bad[0].threshold = -1.0;
+    /// assert!(p.with_catalog(bad).unwrap_err().to_string().contains("threshold"));
+    /// ```
+    pub fn with_catalog(&self, singularities: Vec<SingularityDecl>) -> Result<Model, ModelError> {
+        catalog::validate(&singularities, self.dof())?;
+        Ok(Model { singularities, ..self.clone() })
+    }
+
     /// A copy with another gravity vector (base frame, m/s²).
     ///
     /// ```
