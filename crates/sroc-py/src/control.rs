@@ -45,7 +45,7 @@ fn options_error(e: control::OptionsError) -> PyErr {
 
 /// Every key of [`ControllerSpec`] but `name`, with what it means. The exhaustive destructuring
 /// in [`spec_keys`] makes a new `ControllerSpec` field a compile error here until it is listed.
-const KEYS: [(&str, &str); 26] = [
+const KEYS: [(&str, &str); 29] = [
     ("kp", "task stiffness K_p (1/s²), one value or six [x y z rx ry rz]"),
     ("kv", "task damping K_v (1/s), one value or six"),
     ("null_motion", "\"on\" / \"off\": null-space motion inside a region"),
@@ -71,6 +71,9 @@ const KEYS: [(&str, &str); 26] = [
     ("posture_q", "a fixed posture, one value per joint"),
     ("posture_gain", "posture stiffness k_P (1/s²)"),
     ("posture_damping", "posture damping D_P (1/s)"),
+    ("observer", "\"off\" / \"momentum\": disturbance observer and compensation (torque controllers)"),
+    ("observer_gain", "observer bandwidth K_O (1/s)"),
+    ("observer_period", "control period the observer integrates over (s), default 0.001"),
     ("name", "controller name (given by the class)"),
 ];
 
@@ -103,6 +106,9 @@ fn spec_keys(s: ControllerSpec) {
         posture_q: _,
         posture_gain: _,
         posture_damping: _,
+        observer: _,
+        observer_gain: _,
+        observer_period: _,
     } = s;
 }
 
@@ -158,6 +164,9 @@ pub fn spec(name: &str, options: Option<&Bound<'_, PyDict>>) -> PyResult<Control
             }
             "posture_gain" => s.posture_gain = Some(num()?),
             "posture_damping" => s.posture_damping = Some(num()?),
+            "observer" => s.observer = Some(text()?),
+            "observer_gain" => s.observer_gain = Some(num()?),
+            "observer_period" => s.observer_period = Some(num()?),
             _ => return Err(OptionsError::new_err(format!("unknown option '{key}'; known: {}", known_keys()))),
         }
     }
@@ -298,6 +307,16 @@ pub fn controller_options(name: &str) -> PyResult<Vec<(&'static str, String, &'s
             for (k, _) in &KEYS[..KEYS.len() - 1] {
                 out.push((k, "(controller default)".into()));
             }
+        }
+    }
+    if matches!(name, "osc" | "osc-dls" | "sr-osc" | "sr-osc-svd") {
+        match s.observer().map_err(options_error)? {
+            control::Observer::Momentum(o) => {
+                out.push(("observer", "\"momentum\"".into()));
+                out.push(("observer_gain", format!("{}", o.gain)));
+                out.push(("observer_period", format!("{}", o.period)));
+            }
+            control::Observer::Off => out.push(("observer", "\"off\"".into())),
         }
     }
     Ok(out.into_iter().map(|(k, v)| (k, v, KEYS.iter().find(|x| x.0 == k).map_or("", |x| x.1))).collect())
@@ -445,10 +464,16 @@ impl Controller {
             ("damping", &s.damping),
             ("workspace_limit", &s.workspace_limit),
             ("escape", &s.escape),
+            ("limits", &s.limits),
+            ("posture", &s.posture),
+            ("observer", &s.observer),
         ] {
             if let Some(v) = v {
                 d.set_item(k, v)?;
             }
+        }
+        if let Some(v) = &s.posture_q {
+            d.set_item("posture_q", v.clone())?;
         }
         for (k, v) in [
             ("null_gain", s.null_gain),
@@ -462,6 +487,12 @@ impl Controller {
             ("escape_damping", s.escape_damping),
             ("preview", s.preview),
             ("headroom", s.headroom),
+            ("limit_gain", s.limit_gain),
+            ("limit_damping", s.limit_damping),
+            ("posture_gain", s.posture_gain),
+            ("posture_damping", s.posture_damping),
+            ("observer_gain", s.observer_gain),
+            ("observer_period", s.observer_period),
         ] {
             if let Some(v) = v {
                 d.set_item(k, v)?;
@@ -665,6 +696,12 @@ impl Diagnostics {
     #[getter]
     fn null_command<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         out_jvec(py, &self.d.null_command, self.model.dof())
+    }
+    /// The disturbance torque (N·m) the momentum observer estimates and the command compensates
+    /// (zeros unless the controller was built with ``observer="momentum"``).
+    #[getter]
+    fn disturbance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out_jvec(py, &self.d.disturbance, self.model.dof())
     }
     /// Condition number estimate of the matrix the controller inverts.
     #[getter]

@@ -181,6 +181,24 @@ def test_tick_at_wrist_lock():
     assert dv.kind == "velocity" and np.allclose(v, 0)
 
 
+def test_observer_estimates_what_the_model_misses():
+    # The momentum observer (observer="momentum") on an arm held at rest on its reference: the
+    # command is b + g, the momentum stays 0 and so does the estimate; without it, the field is 0.
+    r = sroc.Robot.load("puma560")
+    q = np.array([0.3, -0.5, 0.4, 0.7, 1.1, -0.4])
+    ref = sroc.TaskReference.hold(r, q)
+    c = sroc.SrOsc(r, observer="momentum", observer_gain=200.0, observer_period=0.001)
+    assert c.options["observer"] == "momentum"
+    for _ in range(3):
+        tau, d = c.tick(q, np.zeros(6), ref)
+    assert d.disturbance.shape == (6,) and np.all(np.isfinite(d.disturbance))
+    close(d.disturbance, np.zeros(6), 1e-9)
+    _, d0 = sroc.SrOsc(r).tick(q, np.zeros(6), ref)
+    assert np.all(d0.disturbance == 0)
+    with pytest.raises(sroc.OptionsError, match="observer_gain"):
+        sroc.OscDls(r, observer="momentum", observer_gain=5000.0)
+
+
 def test_task_reference_and_preview():
     r = sroc.Robot.load("puma560")
     T = r.fk(r.pose("qr"))

@@ -360,6 +360,10 @@ impl Scenario {
         if let Some(name) = name_override {
             spec.name = name.to_string();
         }
+        // The observer integrates over the scenario's control period unless told otherwise.
+        if spec.observer.as_deref() == Some("momentum") {
+            spec.observer_period.get_or_insert(self.rates.control_dt);
+        }
         control::from_spec(&spec).map_err(|e| match e {
             OptionsError::UnknownController { .. } => {
                 self.invalid(if name_override.is_some() { "--controller" } else { "controller.name" }, e.expected())

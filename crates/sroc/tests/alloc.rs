@@ -7,7 +7,7 @@
 // A `GlobalAlloc` implementation is unsafe by definition; it only forwards to `System`.
 #![allow(unsafe_code)]
 
-use sroc::control::{by_name, names, JointState, TaskReference};
+use sroc::control::{by_name, from_spec, names, ControllerSpec, JointState, TaskReference};
 use sroc::dynamics::{
     aba, coriolis_torque, crba, forward_dynamics, gravity_torque, kinetic_energy, nonlinear_effects, potential_energy, rnea,
     ForwardDynamics,
@@ -137,10 +137,14 @@ fn control_ticks_and_identification_do_not_allocate() {
         let d = &m.singularities()[0];
         assert_eq!(allocations(|| classify(m, &st.q, d, 1e-9)), 0, "classify");
         for name in names() {
-            let mut c = by_name(name).unwrap();
-            // Two ticks: the first may set controller state; neither may allocate.
-            assert_eq!(allocations(|| c.tick(m, &st, &r)), 0, "{name} at {q:?}");
-            assert_eq!(allocations(|| c.tick(m, &st, &r)), 0, "{name} at {q:?}");
+            let plain = by_name(name).unwrap();
+            let observed =
+                from_spec(&ControllerSpec { name: name.into(), observer: Some("momentum".into()), ..Default::default() }).unwrap();
+            for mut c in [plain, observed] {
+                // Two ticks: the first may set controller state; neither may allocate.
+                assert_eq!(allocations(|| c.tick(m, &st, &r)), 0, "{name} at {q:?}");
+                assert_eq!(allocations(|| c.tick(m, &st, &r)), 0, "{name} at {q:?}");
+            }
         }
     }
 }

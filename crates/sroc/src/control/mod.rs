@@ -67,6 +67,7 @@
 mod bound;
 mod branch;
 mod joint_space;
+mod observer;
 mod options;
 mod osc;
 mod osc_dls;
@@ -79,6 +80,7 @@ mod sr_osc;
 mod task;
 
 pub use joint_space::{JointObjectives, LimitHandling, Posture, LIMIT_HORIZON};
+pub use observer::{MomentumObserver, Observer, ObserverOptions};
 pub use options::{
     Damping, DirectionSource, Escape, Gains, NullMotion, OptionsError, OscDlsOptions, OscOptions, RmrcOptions, SrOscOptions, Transition,
     WorkspaceLimit, DEFAULT_SIGMA0,
@@ -224,6 +226,9 @@ pub struct Diagnostics {
     pub position_error: Vec3,
     /// Orientation error `δΦ` (eq. 25).
     pub orientation_error: Vec3,
+    /// The disturbance torque `r ≈ τ_d` the momentum observer estimates and the command
+    /// compensates (N·m; zero without it: see [`Observer`]).
+    pub disturbance: JVec,
     /// Health.
     pub health: Health,
 }

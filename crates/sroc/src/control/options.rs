@@ -339,12 +339,15 @@ impl WorkspaceLimit {
 pub struct OscOptions {
     /// Task gains.
     pub gains: Gains,
+    /// Disturbance observer (default off).
+    pub observer: super::Observer,
 }
 
 impl OscOptions {
     /// Checks every option.
     pub fn validate(&self) -> Result<(), OptionsError> {
-        self.gains.validate()
+        self.gains.validate()?;
+        self.observer.validate()
     }
 }
 
@@ -355,13 +358,16 @@ pub struct OscDlsOptions {
     pub gains: Gains,
     /// Damping schedule (default adaptive, `λ_max = 0.05`, `ε = 0.05`).
     pub damping: Damping,
+    /// Disturbance observer (default off).
+    pub observer: super::Observer,
 }
 
 impl OscDlsOptions {
     /// Checks every option.
     pub fn validate(&self) -> Result<(), OptionsError> {
         self.gains.validate()?;
-        self.damping.validate()
+        self.damping.validate()?;
+        self.observer.validate()
     }
 }
 
@@ -386,6 +392,8 @@ pub struct SrOscOptions {
     /// Joint limits and the posture of a redundant arm (default: limits honoured, posture held
     /// from the first tick).
     pub joint: super::JointObjectives,
+    /// Disturbance observer (default off).
+    pub observer: super::Observer,
 }
 
 impl Default for SrOscOptions {
@@ -399,6 +407,7 @@ impl Default for SrOscOptions {
             escape: Escape::default(),
             headroom: 0.9,
             joint: super::JointObjectives::default(),
+            observer: super::Observer::Off,
         }
     }
 }
@@ -418,6 +427,7 @@ impl SrOscOptions {
         self.source.validate()?;
         self.workspace_limit.validate()?;
         self.escape.validate()?;
+        self.observer.validate()?;
         if !(self.headroom > 0.0 && self.headroom <= 1.0) {
             return Err(invalid("headroom", format!("0 < headroom ≤ 1, got {}", self.headroom)));
         }

@@ -2,13 +2,14 @@
 //!
 //! `τ = Jᵀ Λ (ẍ* − J̇ q̇) + b + g`,  `Λ = (J A⁻¹ Jᵀ)⁻¹`,
 //!
-//! and the tick it shares with `osc-dls` (`Λ = (J A⁻¹ Jᵀ + λ² I)⁻¹`, [`super::OscDls`]).
+//! and the tick it shares with `osc-dls` (`Λ = (J A⁻¹ Jᵀ + λ² I)⁻¹`, [`super::OscDls`]); with the
+//! momentum observer ([`super::Observer`]) `b + g` is `b + g − r`.
 
 use super::bound::{bound, Limit};
 use super::task::{
     base_diagnostics, factor_a, finite_or, health_of, operational_space, retained_basis, task_torque, tick_data, torque_output,
 };
-use super::{Controller, Damping, Gains, Health, JointState, OptionsError, OscOptions, Output, TaskReference};
+use super::{Controller, Damping, Gains, Health, JointState, MomentumObserver, Observer, OptionsError, OscOptions, Output, TaskReference};
 use crate::linalg::SigmaMinTracker;
 use crate::model::Model;
 use crate::spatial::JVec;
@@ -29,13 +30,14 @@ use crate::spatial::JVec;
 pub struct Osc {
     /// Options.
     pub options: OscOptions,
+    observer: MomentumObserver,
 }
 
 impl Osc {
     /// A controller with the given options, validated.
     pub fn new(options: OscOptions) -> Result<Self, OptionsError> {
         options.validate()?;
-        Ok(Osc { options })
+        Ok(Osc { options, observer: MomentumObserver::default() })
     }
 }
 
@@ -44,7 +46,8 @@ impl Controller for Osc {
         "osc"
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
-        full_task_tick(model, state, reference, &self.options.gains, None)
+        let o = self.options;
+        full_task_tick(model, state, reference, &o.gains, None, (&mut self.observer, o.observer))
     }
 }
 
@@ -57,10 +60,17 @@ pub(crate) fn full_task_tick(
     reference: &TaskReference,
     gains: &Gains,
     damping: Option<(&Damping, &mut SigmaMinTracker)>,
+    (observer, kind): (&mut MomentumObserver, Observer),
 ) -> Output {
-    let td = tick_data(model, state, reference, gains);
-    let mut d = base_diagnostics(&td);
-    let Some(chol) = factor_a(&td, model.dof()) else {
+    let mut td = tick_data(model, state, reference, gains);
+    let c = observer.correct(kind, &mut td, &state.qd);
+    let out = full_task_command(model, &td, damping);
+    observer.finish(c, model, out)
+}
+
+fn full_task_command(model: &Model, td: &super::TickData, damping: Option<(&Damping, &mut SigmaMinTracker)>) -> Output {
+    let mut d = base_diagnostics(td);
+    let Some(chol) = factor_a(td, model.dof()) else {
         d.health = Health::Singular;
         return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
     };
@@ -73,11 +83,11 @@ pub(crate) fn full_task_tick(
         }
     };
     let (s, r) = retained_basis(td.task.m, &[]);
-    let os = operational_space(&td, &chol, &s, r, lambda_sq);
+    let os = operational_space(td, &chol, &s, r, lambda_sq);
     d.condition = os.condition;
     d.health = health_of(os.ok, os.condition);
     let (task, bias) = if os.ok {
-        let t = task_torque(&td, &os);
+        let t = task_torque(td, &os);
         (t.accel, t.bias)
     } else {
         (JVec::zeros(), JVec::zeros())

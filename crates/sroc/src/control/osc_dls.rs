@@ -11,7 +11,7 @@
 //! rounding, about a sixth of the cost of the SVD).
 
 use super::osc::full_task_tick;
-use super::{Controller, JointState, OptionsError, OscDlsOptions, Output, TaskReference};
+use super::{Controller, JointState, MomentumObserver, OptionsError, OscDlsOptions, Output, TaskReference};
 use crate::linalg::SigmaMinTracker;
 use crate::model::Model;
 
@@ -33,17 +33,20 @@ pub struct OscDls {
     /// Options.
     pub options: OscDlsOptions,
     sigma_min: SigmaMinTracker,
+    observer: MomentumObserver,
 }
 
 impl OscDls {
     /// A controller with the given options, validated.
     pub fn new(options: OscDlsOptions) -> Result<Self, OptionsError> {
         options.validate()?;
-        Ok(OscDls { options, sigma_min: SigmaMinTracker::default() })
+        Ok(OscDls { options, sigma_min: SigmaMinTracker::default(), observer: MomentumObserver::default() })
     }
-    /// Forgets the warm start of `σ_min`: the next tick computes it by a full SVD.
+    /// Forgets the warm start of `σ_min` (the next tick computes it by a full SVD) and the
+    /// observer's estimate.
     pub fn reset(&mut self) {
         self.sigma_min.reset();
+        self.observer.reset();
     }
 }
 
@@ -52,6 +55,7 @@ impl Controller for OscDls {
         "osc-dls"
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
-        full_task_tick(model, state, reference, &self.options.gains, Some((&self.options.damping, &mut self.sigma_min)))
+        let o = self.options;
+        full_task_tick(model, state, reference, &o.gains, Some((&o.damping, &mut self.sigma_min)), (&mut self.observer, o.observer))
     }
 }

@@ -4,8 +4,8 @@
 
 use super::options::{invalid, non_negative};
 use super::{
-    Damping, DirectionSource, Escape, Gains, NullMotion, OptionsError, OscDlsOptions, OscOptions, RmrcOptions, SrOscOptions, Transition,
-    WorkspaceLimit, DEFAULT_SIGMA0,
+    Damping, DirectionSource, Escape, Gains, NullMotion, Observer, ObserverOptions, OptionsError, OscDlsOptions, OscOptions, RmrcOptions,
+    SrOscOptions, Transition, WorkspaceLimit, DEFAULT_SIGMA0,
 };
 use crate::spatial::Vec6;
 
@@ -49,6 +49,7 @@ impl PerAxis {
 /// | `headroom` | `sr-osc`, `sr-osc-svd` | fraction of the torque limits the null torque may fill |
 /// | `limits`, `limit_gain`, `limit_damping` | `sr-osc`, `sr-osc-svd` | `"on"` / `"off"`, `k_L`, `D_L` ([`super::LimitHandling`]) |
 /// | `posture`, `posture_q`, `posture_gain`, `posture_damping` | `sr-osc`, `sr-osc-svd` (redundant arms) | `"hold"` / `"centre"` / `"off"` or a configuration, `k_P`, `D_P` ([`super::Posture`]) |
+/// | `observer`, `observer_gain`, `observer_period` | torque controllers | `"off"` / `"momentum"`, `K_O` (1/s), control period (s) ([`Observer`]) |
 ///
 /// ```
 /// use sroc::control::{from_spec, ControllerSpec};
@@ -113,6 +114,12 @@ pub struct ControllerSpec {
     pub posture_gain: Option<f64>,
     /// `D_P` of the posture.
     pub posture_damping: Option<f64>,
+    /// `off` / `momentum`: disturbance observer around a torque controller ([`Observer`]).
+    pub observer: Option<String>,
+    /// `K_O` of the momentum observer (1/s).
+    pub observer_gain: Option<f64>,
+    /// The control period the observer integrates over (s; a scenario fills in its own).
+    pub observer_period: Option<f64>,
 }
 
 fn choice<'a>(key: &'static str, given: Option<&'a str>, default: &'a str, allowed: [&str; 2]) -> Result<&'a str, OptionsError> {
@@ -137,6 +144,7 @@ impl ControllerSpec {
         self.escape(Escape::default())?;
         self.headroom(SrOscOptions::default().headroom)?;
         self.joint_objectives(super::JointObjectives::default())?;
+        self.observer()?;
         Ok(())
     }
     /// `escape`, `escape_gain`, `escape_damping`, `preview` over `default`.
@@ -299,16 +307,26 @@ impl ControllerSpec {
         v.validate()?;
         Ok(v)
     }
+    /// The disturbance observer ([`Observer`]; off unless `observer = "momentum"`).
+    pub fn observer(&self) -> Result<Observer, OptionsError> {
+        let d = ObserverOptions::default();
+        let o = ObserverOptions { gain: self.observer_gain.unwrap_or(d.gain), period: self.observer_period.unwrap_or(d.period) };
+        o.validate()?;
+        Ok(match choice("observer", self.observer.as_deref(), "off", ["off", "momentum"])? {
+            "momentum" => Observer::Momentum(o),
+            _ => Observer::Off,
+        })
+    }
     /// The options of `osc`.
     pub fn osc_options(&self) -> Result<OscOptions, OptionsError> {
-        let o = OscOptions { gains: self.gains()? };
+        let o = OscOptions { gains: self.gains()?, observer: self.observer()? };
         o.validate()?;
         Ok(o)
     }
     /// The options of `osc-dls`.
     pub fn osc_dls_options(&self) -> Result<OscDlsOptions, OptionsError> {
         let d = OscDlsOptions::default();
-        let o = OscDlsOptions { gains: self.gains()?, damping: self.damping(d.damping)? };
+        let o = OscDlsOptions { gains: self.gains()?, damping: self.damping(d.damping)?, observer: self.observer()? };
         o.validate()?;
         Ok(o)
     }
@@ -329,6 +347,7 @@ impl ControllerSpec {
             escape: self.escape(d.escape)?,
             headroom: self.headroom(d.headroom)?,
             joint: self.joint_objectives(d.joint)?,
+            observer: self.observer()?,
         };
         o.validate()?;
         Ok(o)

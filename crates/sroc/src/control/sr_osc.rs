@@ -14,7 +14,8 @@
 //! [`Escape::Angle`]) are those of the module docs; the branch term (type II under
 //! [`Escape::Branch`], weight `w_B` the largest `1 − β_k` of the type II directions) is that of
 //! `control/branch.rs`; `q̈_L` (joint-limit potential) and `q̈_P` (posture of a redundant arm)
-//! those of `control/joint_space.rs`. The software workspace limit clips the reference at
+//! those of `control/joint_space.rs`. With the momentum observer (`control/observer.rs`) `b + g`
+//! is `b + g − r` throughout. The software workspace limit clips the reference at
 //! boundary singularities first; the command bound (`control/bound.rs`) and the joint-limit
 //! acceleration bounds scale the result last.
 
@@ -27,7 +28,10 @@ use super::task::{
     base_diagnostics, factor_a, finite_or, health_of, operational_space_conditioned, retained_basis, task_torque, torque_output,
     OperationalSpace, TickData,
 };
-use super::{Controller, DirectionSource, Escape, Health, JointState, NullMotion, OptionsError, Output, SrOscOptions, TaskReference};
+use super::{
+    Controller, DirectionSource, Escape, Health, JointState, MomentumObserver, NullMotion, OptionsError, Output, SrOscOptions,
+    TaskReference,
+};
 use crate::kinematics::forward_kinematics;
 use crate::linalg::SigmaMinTracker;
 use crate::model::{Model, SingularityType};
@@ -63,6 +67,8 @@ pub struct SrOsc {
     os_all: OperationalSpace,
     /// SVD source: the warm start of `σ_min` (cost only, not the command; see `SigmaMinTracker`).
     sigma_min: SigmaMinTracker,
+    /// The momentum observer's estimate (with [`super::Observer::Momentum`]).
+    observer: MomentumObserver,
 }
 
 impl SrOsc {
@@ -76,6 +82,7 @@ impl SrOsc {
             ws: TickData::default(),
             os_all: OperationalSpace::default(),
             sigma_min: SigmaMinTracker::default(),
+            observer: MomentumObserver::default(),
         }
     }
     /// A controller with the given options, validated.
@@ -109,9 +116,18 @@ impl Controller for SrOsc {
         }
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
+        self.ws.fill(model, state, reference, &self.options.gains);
+        let c = self.observer.correct(self.options.observer, &mut self.ws, &state.qd);
+        let out = self.filled_tick(model, state, reference);
+        self.observer.finish(c, model, out)
+    }
+}
+
+impl SrOsc {
+    /// The tick on the workspace's dynamics (filled, and corrected by the observer).
+    fn filled_tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
         let SrOsc { region, branch, posture, ws: td, os_all, sigma_min, .. } = self;
-        td.fill(model, state, reference, &o.gains);
         let mut cat = CatalogEval::new(model, &td.kin);
         region.update_sides(model, &cat, o.workspace_limit);
         region.recheck_sides(model, &td.kin, state, reference, &o.gains, &mut cat, o.workspace_limit);

@@ -448,6 +448,7 @@ pub(crate) fn base_diagnostics(td: &TickData) -> Diagnostics {
         limit_braking: false,
         position_error: td.error.fixed_rows::<3>(0).into_owned(),
         orientation_error: td.error.fixed_rows::<3>(3).into_owned(),
+        disturbance: JVec::zeros(),
         health: Health::Ok,
     }
 }

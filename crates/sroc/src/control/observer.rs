@@ -1,0 +1,185 @@
+//! `observer = "momentum"`: a generalized-momentum disturbance observer in the torque
+//! controllers (De Luca & Mattone, ICRA 2003; De Luca, Albu-Schäffer, Haddadin & Hirzinger,
+//! IROS 2006), and the compensation of what it observes.
+//!
+//! With `p = A(q) q̇` the generalized momentum and `τ_d` whatever the model does not explain
+//! (its mass, inertia and centre-of-mass errors, friction, a payload), the arm obeys
+//! `A q̈ + b + g = τ + τ_d`, and since `Ȧ = C + Cᵀ`,
+//!
+//! `ṗ = τ + Ȧ q̇ − (b + g) + τ_d`.
+//!
+//! The observer `r = K_O (p − p(0) − ∫ (τ + Ȧ q̇ − (b + g) + r) dt)` then obeys `ṙ = K_O (τ_d − r)`:
+//! `r` follows `τ_d` as a first-order filter of bandwidth `K_O` (1/s), from the measured `q`,
+//! `q̇` and the commanded torque alone (no acceleration). The controller then uses `b + g − r`
+//! wherever it uses `b + g` (the command `τ = J_Cᵀ Λ_C … + b + g − r + N_Cᵀ τ₀`, and the
+//! unscaled part of the command bound, so that the compensation stays within the torque
+//! limits), and reports `r` in [`super::Diagnostics::disturbance`].
+//!
+//! Discretely, with the control period `T` ([`ObserverOptions::period`]): `Ȧ q̇ ≈ (A_k − A_{k−1})
+//! q̇_k / T`, and `τ` is the previous command clipped to the torque limits (what the drives can
+//! apply, so that saturation is not mistaken for a disturbance and wound up). `A`, `b + g` are
+//! those the tick computes anyway: the observer costs a few vector operations. It starts at the
+//! first tick (`r = 0`) and restarts when anything it computes is not finite.
+//!
+//! The order is enforced by the types: [`MomentumObserver::correct`] (after the tick's dynamics,
+//! before their use) returns the [`Correction`] that [`MomentumObserver::finish`] consumes with
+//! the tick's output.
+
+use super::task::TickData;
+use super::{OptionsError, Output};
+use crate::model::Model;
+use crate::spatial::{JMat, JVec};
+
+/// Options of the momentum observer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObserverOptions {
+    /// Bandwidth `K_O` (1/s).
+    pub gain: f64,
+    /// Control period `T` (s): the time between two ticks.
+    pub period: f64,
+}
+
+impl Default for ObserverOptions {
+    /// `K_O = 200` 1/s (a 5 ms time constant), `T = 1 ms`.
+    fn default() -> Self {
+        ObserverOptions { gain: 200.0, period: 1e-3 }
+    }
+}
+
+impl ObserverOptions {
+    /// `T > 0` and `0 < K_O ≤ 1 / T` (the discrete filter stays monotone).
+    ///
+    /// ```
+    /// use sroc::control::ObserverOptions;
+    /// assert!(ObserverOptions::default().validate().is_ok());
+    /// let e = ObserverOptions { gain: 5000.0, ..Default::default() }.validate().unwrap_err();
+    /// assert_eq!(e.key(), "observer_gain");
+    /// ```
+    pub fn validate(&self) -> Result<(), OptionsError> {
+        if !(self.period.is_finite() && self.period > 0.0) {
+            return Err(super::options::invalid("observer_period", format!("a period > 0 s, got {}", self.period)));
+        }
+        if !(self.gain.is_finite() && self.gain > 0.0 && self.gain * self.period <= 1.0) {
+            return Err(super::options::invalid(
+                "observer_gain",
+                format!("0 < K_O ≤ 1 / period = {} 1/s, got {}", 1.0 / self.period, self.gain),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Disturbance observation of a torque controller: none (default), or the momentum observer.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Observer {
+    /// The model's `b + g` as it is.
+    #[default]
+    Off,
+    /// The momentum observer's estimate compensated (module docs).
+    Momentum(ObserverOptions),
+}
+
+impl Observer {
+    /// Checks the options.
+    pub fn validate(&self) -> Result<(), OptionsError> {
+        match self {
+            Observer::Off => Ok(()),
+            Observer::Momentum(o) => o.validate(),
+        }
+    }
+}
+
+/// What the observer keeps between ticks.
+#[derive(Debug, Clone, Copy)]
+struct ObserverState {
+    /// `A_{k−1}`.
+    a_prev: JMat,
+    /// `p(0) + ∫ (τ + Ȧ q̇ − (b + g) + r) dt`.
+    integral: JVec,
+    /// The estimate `r`.
+    r: JVec,
+    /// The last command, clipped to the torque limits.
+    tau: JVec,
+}
+
+/// The momentum observer's memory in a torque controller (module docs).
+///
+/// ```
+/// use sroc::control::{Controller, JointState, Observer, ObserverOptions, Osc, OscOptions, TaskReference};
+/// let puma = sroc::model::robots::puma560();
+/// // The plant is 20 % heavier than the model: the observer sees the extra gravity torque.
+/// let plant = puma.with_dynamics(|_, inl, _| inl.mass *= 1.2).unwrap();
+/// let q = puma.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 1.1, -0.4]).unwrap();
+/// let observer = Observer::Momentum(ObserverOptions::default());
+/// let mut c = Osc::new(OscOptions { observer, ..Default::default() }).unwrap();
+/// let reference = TaskReference::hold(&puma, &q);
+/// let mut state = JointState { q, qd: sroc::JVec::zeros() };
+/// let dt = 1e-3;
+/// for _ in 0..2000 {
+///     let out = c.tick(&puma, &state, &reference);
+///     let qdd = sroc::dynamics::forward_dynamics(&plant, &state.q, &state.qd, &out.command).unwrap();
+///     state.qd += qdd * dt;
+///     state.q += state.qd * dt;
+/// }
+/// let out = c.tick(&puma, &state, &reference);
+/// let extra = sroc::dynamics::gravity_torque(&plant, &state.q) - sroc::dynamics::gravity_torque(&puma, &state.q);
+/// assert!((out.diagnostics.disturbance + extra).amax() < 0.02 * extra.amax());
+/// assert!((state.q - q).amax() < 1e-5); // held, not sagging under the unmodelled weight
+/// ```
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MomentumObserver {
+    state: Option<ObserverState>,
+}
+
+/// The estimate of this tick, to be handed back to [`MomentumObserver::finish`] with the tick's
+/// output.
+#[must_use = "the tick's command must be recorded with MomentumObserver::finish"]
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Correction {
+    r: JVec,
+}
+
+impl MomentumObserver {
+    /// Forgets the estimate (the next tick starts the observer again).
+    pub fn reset(&mut self) {
+        self.state = None;
+    }
+
+    /// Updates the estimate `r` from the tick's `A`, `b + g` (in `td`) and `q̇`, and replaces
+    /// `td`'s `b + g` by `b + g − r`. Without the observer: nothing.
+    pub(crate) fn correct(&mut self, observer: Observer, td: &mut TickData, qd: &JVec) -> Correction {
+        let Observer::Momentum(o) = observer else { return Correction { r: JVec::zeros() } };
+        let p = td.a * qd;
+        let r = match self.state.as_mut() {
+            None => {
+                self.state = Some(ObserverState { a_prev: td.a, integral: p, r: JVec::zeros(), tau: JVec::zeros() });
+                JVec::zeros()
+            }
+            Some(s) => {
+                let adot_qd = (td.a - s.a_prev) * qd / o.period;
+                s.integral += (s.tau + adot_qd - td.nle + s.r) * o.period;
+                s.r = (p - s.integral) * o.gain;
+                s.a_prev = td.a;
+                s.r
+            }
+        };
+        if !r.iter().all(|x| x.is_finite()) {
+            self.state = None;
+            return Correction { r: JVec::zeros() };
+        }
+        td.nle -= r;
+        Correction { r }
+    }
+
+    /// Records the tick's command (clipped to the torque limits) for the next update, and the
+    /// estimate in the diagnostics.
+    pub(crate) fn finish(&mut self, c: Correction, model: &Model, mut out: Output) -> Output {
+        if let Some(s) = self.state.as_mut() {
+            for (i, j) in model.joints().iter().enumerate() {
+                s.tau[i] = out.command[i].clamp(-j.limits.torque, j.limits.torque);
+            }
+        }
+        out.diagnostics.disturbance = c.r;
+        out
+    }
+}
