@@ -100,7 +100,8 @@ pub(crate) struct Goal<'a> {
     pub(crate) twist: &'a Vec6,
     pub(crate) accel: &'a Vec6,
     pub(crate) ahead: (Vec3, Mat3),
-    /// How far ahead `ahead` is (s).
+    /// How far ahead `ahead` is (s; 0 without a preview, when `ahead` is the current pose and
+    /// the branch is never re-decided).
     pub(crate) horizon: f64,
 }
 
@@ -152,7 +153,7 @@ impl BranchTracker {
             Some(t) => inverse_kinematics_step(model, &t, pa, ra, &opts).0,
             None => decide(model, q, pa, ra, null_dir, &opts)?,
         };
-        if self.ahead.is_some() && self.crossing.is_none() {
+        if self.ahead.is_some() && self.crossing.is_none() && goal.horizon > 0.0 {
             // Re-decision (module docs, 2): the continued solution ahead is out of reach within
             // the horizon.
             let reachable = model
