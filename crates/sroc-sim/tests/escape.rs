@@ -350,6 +350,25 @@ fn ur5_wrist_crossing_with_a_wide_region_redecides_the_branch() {
     assert!(wide.max_position_error_m <= 1e-4);
 }
 
+/// `ur5-elbow-reach` on the discovered catalog: the reference runs 0.1 m past the elbow
+/// boundary; sr-osc must settle at the boundary and hold still there. The workspace limit's
+/// band shape in sr-osc (`BandShape::EaseOut`, linear at the boundary) ends the approach
+/// exponentially: hold drift 2.2e-7 rad (5.8e-4 with smoothstep's 1/t creep), final distance to
+/// the unreachable target 98.30 mm. Asserted: drift ≤ 1e-5 rad (the target is 1e-4),
+/// no joint-limit violation, no saturated tick, and the final error within 2 mm of the peak
+/// (it stops, it does not fold back toward the target).
+#[test]
+fn ur5_elbow_reach_on_the_discovered_catalog_settles_at_the_boundary() {
+    let mut sc = scenario("ur5-elbow-reach");
+    sc.robot = "../robots/ur5-discovered.toml".into();
+    let (_, s) = run(&sc, "sr-osc", false);
+    let drift = s.hold_drift_rad.expect("the scenario ends with a hold");
+    println!("hold drift {drift} rad, final {} m, peak {} m", s.final_position_error_m, s.max_position_error_m);
+    assert!(!s.diverged && s.saturated_fraction == 0.0 && s.joint_limit_violations == 0);
+    assert!(drift <= 1e-5, "{drift}");
+    assert!((s.max_position_error_m - s.final_position_error_m).abs() <= 2e-3);
+}
+
 /// `ur5-shoulder-crossing` on the discovered catalog: the reference sweeps the wrist past the
 /// shoulder's inner cylinder tangentially, so it stays within reach while the arm crosses the
 /// boundary locus, and the type I escape potential is off while the side re-check solves the

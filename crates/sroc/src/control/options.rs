@@ -290,8 +290,10 @@ impl DirectionSource {
 ///
 /// Within `s0 ≤ |s_k| ≤ (1 + margin) s0` the components of the reference (desired velocity and
 /// acceleration) and of the pose error along the lost direction `u_k` *toward* the singularity
-/// are scaled by `γ = smoothstep((|s_k| − s0) / (margin · s0))`, reaching 0 at the region
-/// boundary (and removed inside), so the velocity feedback `K_v (ẋ_d − ẋ)` brakes the arm. The
+/// are scaled by `γ = x (2 − x)`, `x = (|s_k| − s0) / (margin · s0)` in `sr-osc` (linear at the
+/// boundary, so the arm settles there exponentially), `γ = 3x² − 2x³` in `sr-rmrc` and on the SVD
+/// source, reaching 0 at the region boundary (and removed inside), so the velocity feedback
+/// `K_v (ẋ_d − ẋ)` brakes the arm. The
 /// sense of `u_k` that approaches the singularity is `−sign(side · ∇s_k · J⁺ u_k)`, `side` the sign
 /// of `s_k` on the side the arm came from (moving along it decreases `side · s_k`). Motion away from
 /// the boundary and the other directions are untouched, so the arm stops at the boundary of the

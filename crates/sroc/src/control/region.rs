@@ -31,6 +31,33 @@ pub(crate) const MAX_BLENDING: usize = 2;
 const SVD_MARGIN: f64 = 1.0;
 
 /// `3x² − 2x³` on `[0, 1]` (clamped): C¹, 0 at 0, 1 at 1.
+/// How the software workspace limit scales the approach toward a boundary singularity over its
+/// band, `γ(x)` with `x = (s − s0) / band ∈ [0, 1]` (`control::WorkspaceLimit`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum BandShape {
+    /// `γ = x (2 − x)`: linear at the boundary, so the approach ends exponentially (the rest of
+    /// the band is C¹ at `x = 1`). Used by `sr-osc`: with smoothstep's `γ ∝ x²` the distance to
+    /// the boundary decays only as `1/t`, a creep a final hold measures (UR5 elbow reach past the
+    /// boundary: 5.8e-4 rad of hold drift, 2.2e-7 with this shape).
+    EaseOut,
+    /// `γ = 3x² − 2x³` (smoothstep). Used by `sr-rmrc`, whose velocity command would reach the
+    /// joint servos' limits sooner with the linear start (`wrist-unreachable`: 3× the saturated
+    /// ticks, 0.016 → 0.49 mrad).
+    Smoothstep,
+}
+
+impl BandShape {
+    fn gamma(self, x: f64) -> f64 {
+        match self {
+            BandShape::EaseOut => {
+                let x = x.clamp(0.0, 1.0);
+                x * (2.0 - x)
+            }
+            BandShape::Smoothstep => smoothstep(x),
+        }
+    }
+}
+
 pub(crate) fn smoothstep(x: f64) -> f64 {
     let x = x.clamp(0.0, 1.0);
     x * x * (3.0 - 2.0 * x)
@@ -588,8 +615,9 @@ impl RegionTracker {
     }
 
     /// The software workspace limit of the catalog's boundary singularities (see
-    /// [`WorkspaceLimit`]): clips the reference toward each one within its slowing band and
-    /// recomputes the commands.
+    /// [`WorkspaceLimit`]): clips the reference toward each one within its slowing band by
+    /// `γ = shape(x)` and recomputes the commands.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn apply_workspace_limit(
         &self,
         model: &Model,
@@ -597,6 +625,7 @@ impl RegionTracker {
         qd: &JVec,
         gains: &Gains,
         limit: WorkspaceLimit,
+        shape: BandShape,
         cat: &mut CatalogEval,
     ) {
         let WorkspaceLimit::On { margin } = limit else { return };
@@ -623,7 +652,7 @@ impl RegionTracker {
             if toward == 0.0 {
                 toward = 1.0;
             }
-            let gamma = if s <= s0 { 0.0 } else { smoothstep((s - s0) / band) };
+            let gamma = if s <= s0 { 0.0 } else { shape.gamma((s - s0) / band) };
             // An approach too fast for the margin's band is braked with the lost direction
             // collapsed over the excess of the braking distance too (the full task would ask the
             // near-singular direction's huge Λ for it, and saturate); continuous in the speed.

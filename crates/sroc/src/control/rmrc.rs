@@ -10,7 +10,7 @@
 use super::bound::{bound, Limit};
 use super::branch::{BranchTracker, Goal, Side};
 use super::potential::potential_gradient;
-use super::region::{lost_directions, tracked_svd, CatalogEval, RegionTracker, TrackedSvd};
+use super::region::{lost_directions, tracked_svd, BandShape, CatalogEval, RegionTracker, TrackedSvd};
 use super::task::{base_diagnostics, finite_or, health_of, retained_basis, tick_data, velocity_output, TickData};
 use super::{Controller, Escape, JointState, NullMotion, OptionsError, Output, RmrcOptions, TaskReference, DEFAULT_SIGMA0};
 use crate::linalg::{SigmaMinTracker, SmallCholesky};
@@ -151,7 +151,7 @@ impl Controller for SrRmrc {
         let mut cat = CatalogEval::new(model, &td.kin);
         self.region.update_sides(model, &cat, o.workspace_limit);
         self.region.recheck_sides(model, &td.kin, state, reference, &o.gains, &mut cat, o.workspace_limit);
-        self.region.apply_workspace_limit(model, &mut td, &state.qd, &o.gains, o.workspace_limit, &mut cat);
+        self.region.apply_workspace_limit(model, &mut td, &state.qd, &o.gains, o.workspace_limit, BandShape::Smoothstep, &mut cat);
         let mut d = base_diagnostics(&td);
         // Robots without a catalog: lost directions from the SVD, skipped where the warm-started
         // σ_min is clear of the region (the full SVD only near it; `tracked_svd`).

@@ -23,7 +23,9 @@ use super::bound::{bound, Limit};
 use super::branch::{solve_ahead, BranchTracker, Goal, Side};
 use super::joint_space::{acceleration_bounds, fit_between, limit_accel, LimitHandling, PostureTracker};
 use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
-use super::region::{apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, CatalogEval, RegionTracker};
+use super::region::{
+    apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, BandShape, CatalogEval, RegionTracker,
+};
 use super::task::{
     base_diagnostics, factor_a, finite_or, health_of, operational_space_conditioned, retained_basis, task_torque, torque_output,
     OperationalSpace, TickData,
@@ -142,7 +144,7 @@ impl SrOsc {
         if let Some(sm) = &sm {
             apply_svd_workspace_limit(td, &o.gains, o.workspace_limit, sigma0, sm);
         } else {
-            region.apply_workspace_limit(model, td, &state.qd, &o.gains, o.workspace_limit, &mut cat);
+            region.apply_workspace_limit(model, td, &state.qd, &o.gains, o.workspace_limit, BandShape::EaseOut, &mut cat);
         }
         let mut d = base_diagnostics(td);
         let Some(chol) = factor_a(td, model.dof()) else {
