@@ -1,7 +1,7 @@
 //! The demo's robustness table (issue 9): small seeded campaigns of `sroc_sim::campaign` on the
-//! paper's escape and two other wrist scenarios, nominal against perturbed, per controller; plus
-//! the same motion as the paper's escape started away from the singularity, the floor that the
-//! perturbations alone set.
+//! paper's escape and two other wrist scenarios, nominal against perturbed, per controller; the
+//! paper's escape again with the momentum disturbance observer; plus the same motion as the
+//! paper's escape started away from the singularity, the floor that the perturbations alone set.
 //!
 //! Every scenario is read from `scenarios/` in the current directory when it exists, else from a
 //! copy embedded in the binary (as the demo's own scenario is).
@@ -79,6 +79,12 @@ pub fn run(paper: &Scenario) -> Result<Vec<Entry>, CliError> {
     for (path, text) in OTHERS {
         scenarios.push((load(path, text)?, OTHER_RUNS));
     }
+    // The paper's escape with every torque controller compensating what its momentum observer
+    // estimates (`sroc::control::Observer`): the floor the perturbations set, lifted.
+    let mut observed = paper.clone();
+    observed.controller.observer = Some("momentum".into());
+    observed.name = format!("{} with the momentum observer", paper.name);
+    scenarios.push((observed, RUNS));
     let mut out = Vec::new();
     for (s, n) in scenarios {
         let outcome = run_all(&s, variants(&controllers)?, n, SEED, false)?;

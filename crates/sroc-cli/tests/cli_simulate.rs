@@ -288,7 +288,14 @@ fn demo_writes_four_runs_figures_and_comparison() {
         assert!(pv["wrist_centre"]["runs"][run]["peak_error_base_m"].as_array().unwrap().len() == 3);
     }
     let rob = &file["robustness"]["scenarios"];
-    assert_eq!(rob.as_object().unwrap().len(), 4, "{rob}");
+    assert_eq!(rob.as_object().unwrap().len(), 5, "{rob}");
+    // The momentum observer lowers the floor the model error sets. This shortened escape (0.5 s)
+    // is torque-limited: measured 0.524° → 0.418° median over the 12 draws; on the demo's own
+    // 3 s escape 0.284° → 0.011° (`docs/algorithm.md` §5.4).
+    let med = |e: &Value| e["variants"]["sr-osc"]["perturbed"]["peak_orientation_deg"]["median"].as_f64().unwrap();
+    let observed = &rob["wrist-escape with the momentum observer"];
+    assert!(med(observed) <= 0.9 * med(&rob["wrist-escape"]), "{} {}", med(observed), med(&rob["wrist-escape"]));
+    assert_eq!(observed["variants"]["sr-osc"]["perturbed"]["saturated_runs"], 0);
     let paper = &rob["wrist-escape"];
     assert_eq!(paper["runs"], 12);
     for v in ["sr-osc", "sr-osc (null off)", "osc-dls"] {
