@@ -309,7 +309,7 @@ pub fn controller_options(name: &str) -> PyResult<Vec<(&'static str, String, &'s
             }
         }
     }
-    if matches!(name, "osc" | "osc-dls" | "sr-osc" | "sr-osc-svd") {
+    if e.kind == CommandKind::Torque {
         match s.observer().map_err(options_error)? {
             control::Observer::Momentum(o) => {
                 out.push(("observer", "\"momentum\"".into()));

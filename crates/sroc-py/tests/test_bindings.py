@@ -181,7 +181,7 @@ def test_tick_at_wrist_lock():
     assert dv.kind == "velocity" and np.allclose(v, 0)
 
 
-def test_observer_estimates_what_the_model_misses():
+def test_observer_keys_and_a_quiet_estimate_at_rest():
     # The momentum observer (observer="momentum") on an arm held at rest on its reference: the
     # command is b + g, the momentum stays 0 and so does the estimate; without it, the field is 0.
     r = sroc.Robot.load("puma560")

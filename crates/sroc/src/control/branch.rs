@@ -51,10 +51,11 @@
 //! `τ₀ = A (q̈* + k_B (q* − q) + D_B (q̇* − q̇))`, projected by `N_Cᵀ` and scaled into the torque
 //! headroom by the controller.
 
+use super::TaskReference;
 use crate::inverse_kinematics::{inverse_kinematics, inverse_kinematics_step, inverse_kinematics_track, IkOptions};
 use crate::model::{Model, SingularityDecl};
 use crate::singularity::measure_value_at;
-use crate::spatial::{JVec, Mat3, Vec3, Vec6};
+use crate::spatial::{JVec, Mat3, Vec3};
 
 /// Offset of the two decision seeds along the null motion (rad of joint-space distance).
 pub const SEED_OFFSET: f64 = 0.2;
@@ -91,18 +92,6 @@ pub(crate) struct BranchTarget {
     pub(crate) qd: JVec,
     /// `q̈*` (zero after a jump).
     pub(crate) qdd: JVec,
-}
-
-/// The current reference of the task: pose, twist and acceleration now, and the pose ahead.
-pub(crate) struct Goal<'a> {
-    pub(crate) position: &'a Vec3,
-    pub(crate) rotation: &'a Mat3,
-    pub(crate) twist: &'a Vec6,
-    pub(crate) accel: &'a Vec6,
-    pub(crate) ahead: (Vec3, Mat3),
-    /// How far ahead `ahead` is (s; 0 without a preview, when `ahead` is the current pose and
-    /// the branch is never re-decided).
-    pub(crate) horizon: f64,
 }
 
 /// The singularity whose branch is tracked, with its measure `s(q)` at the measured state: the
@@ -142,25 +131,28 @@ impl BranchTracker {
         &mut self,
         model: &Model,
         q: &JVec,
-        goal: &Goal,
+        reference: &TaskReference,
         null_dir: &JVec,
         accel_available: &JVec,
         side: Option<Side>,
     ) -> Option<BranchTarget> {
         let opts = IkOptions::default();
-        let (pa, ra) = (&goal.ahead.0, &goal.ahead.1);
+        let (pa, ra) = &reference.pose_ahead();
+        // How far ahead the pose ahead is (0 without a preview: then it is the current pose, and
+        // the branch is never re-decided).
+        let horizon = reference.preview.as_ref().map_or(0.0, |p| p.horizon);
         let mut q_ahead = match self.ahead {
             Some(t) => inverse_kinematics_step(model, &t, pa, ra, &opts).0,
             None => decide(model, q, pa, ra, null_dir, &opts)?,
         };
-        if self.ahead.is_some() && self.crossing.is_none() && goal.horizon > 0.0 {
+        if self.ahead.is_some() && self.crossing.is_none() && horizon > 0.0 {
             // Re-decision (module docs, 2): the continued solution ahead is out of reach within
             // the horizon.
             let reachable = model
                 .joints()
                 .iter()
                 .enumerate()
-                .all(|(i, j)| (q_ahead[i] - q[i]).abs() <= FEASIBLE_FRACTION * j.limits.velocity * goal.horizon);
+                .all(|(i, j)| (q_ahead[i] - q[i]).abs() <= FEASIBLE_FRACTION * j.limits.velocity * horizon);
             if !reachable {
                 q_ahead = decide(model, q, pa, ra, null_dir, &opts)?;
                 self.now = None;
@@ -184,7 +176,7 @@ impl BranchTracker {
             // the differential kinematics there (from the decision: solved from `q*_H` first).
             let start = match self.now {
                 Some(t) => t,
-                None => inverse_kinematics(model, &q_ahead, goal.position, goal.rotation, DECISION_STEPS, &opts).q,
+                None => inverse_kinematics(model, &q_ahead, &reference.position, &reference.rotation, DECISION_STEPS, &opts).q,
             };
             if let Some(side) = side {
                 // The current pose's solution lies across the locus from the solution ahead
@@ -205,10 +197,10 @@ impl BranchTracker {
             let t = inverse_kinematics_track(
                 model,
                 &start,
-                goal.position,
-                goal.rotation,
-                goal.twist,
-                goal.accel,
+                &reference.position,
+                &reference.rotation,
+                &reference.twist,
+                &reference.accel,
                 &q_ahead,
                 TRACKING_BIAS,
                 &opts,

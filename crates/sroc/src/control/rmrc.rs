@@ -8,14 +8,13 @@
 //! * `dls-rmrc`: damped least squares, `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ*` (Nakamura–Hanafusa, Wampler).
 
 use super::bound::{bound, Limit};
-use super::branch::{BranchTracker, Goal, Side};
+use super::branch::{BranchTracker, Side};
 use super::potential::potential_gradient;
 use super::region::{lost_directions, tracked_svd, BandShape, CatalogEval, RegionTracker, TrackedSvd};
 use super::task::{base_diagnostics, finite_or, health_of, retained_basis, tick_data, velocity_output, TickData};
 use super::{Controller, Escape, JointState, NullMotion, OptionsError, Output, RmrcOptions, TaskReference, DEFAULT_SIGMA0};
 use crate::linalg::{SigmaMinTracker, SmallCholesky};
 use crate::model::{Model, SingularityType};
-use crate::singularity::measure_value;
 use crate::spatial::{JVec, Mat6, Vec6};
 
 /// `sr-rmrc`: resolved-rate control with the region logic of `sr-osc`:
@@ -194,20 +193,12 @@ impl Controller for SrRmrc {
             }
             match (branch_part, o.escape) {
                 (Some((w, null_dir, k)), Escape::Branch { gain: kb, .. }) => {
-                    let goal = Goal {
-                        position: &reference.position,
-                        rotation: &reference.rotation,
-                        twist: &reference.twist,
-                        accel: &reference.accel,
-                        ahead: reference.pose_ahead(),
-                        horizon: reference.preview.as_ref().map_or(0.0, |p| p.horizon),
-                    };
                     // A velocity-commanded arm: no torque bound to respect, but its joint servos
                     // follow at most SERVO_ACCELERATION.
                     let available = JVec::repeat(SERVO_ACCELERATION);
                     let decl = &model.singularities()[k];
-                    let side = Some(Side { decl, now: measure_value(model, &td.kin, decl) });
-                    if let Some(t) = self.branch.update(model, &state.q, &goal, &null_dir, &available, side) {
+                    let side = Some(Side { decl, now: cat.values[k] });
+                    if let Some(t) = self.branch.update(model, &state.q, reference, &null_dir, &available, side) {
                         // Ramp from the last commanded escape velocity, so that the joint
                         // servo behind the command is never asked for a step.
                         let mut step = (t.qd + (t.q - state.q) * kb) * w - self.escape_velocity;

@@ -20,7 +20,7 @@
 //! acceleration bounds scale the result last.
 
 use super::bound::{bound, Limit};
-use super::branch::{solve_ahead, BranchTracker, Goal, Side};
+use super::branch::{solve_ahead, BranchTracker, Side};
 use super::joint_space::{acceleration_bounds, fit_between, limit_accel, LimitHandling, PostureTracker};
 use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
 use super::region::{
@@ -238,23 +238,15 @@ impl SrOsc {
                 let mut accel = -(grad + state.qd * (damping * wmax));
                 match (branch_part, o.escape) {
                     (Some((w, null_dir, k)), Escape::Branch { gain: kb, damping: db, .. }) => {
-                        let goal = Goal {
-                            position: &reference.position,
-                            rotation: &reference.rotation,
-                            twist: &reference.twist,
-                            accel: &reference.accel,
-                            ahead: reference.pose_ahead(),
-                            horizon: reference.preview.as_ref().map_or(0.0, |p| p.horizon),
-                        };
                         let mut available = JVec::zeros();
                         for (i, j) in model.joints().iter().enumerate() {
                             available[i] = o.headroom * j.limits.torque / td.a[(i, i)];
                         }
                         let side = k.map(|k| {
                             let decl = &model.singularities()[k];
-                            Side { decl, now: measure_value(model, &td.kin, decl) }
+                            Side { decl, now: cat.values[k] }
                         });
-                        if let Some(t) = branch.update(model, &state.q, &goal, &null_dir, &available, side) {
+                        if let Some(t) = branch.update(model, &state.q, reference, &null_dir, &available, side) {
                             accel += (t.qdd + (t.q - state.q) * kb + (t.qd - state.qd) * db) * w;
                         }
                     }
