@@ -358,6 +358,7 @@ pub fn simulate_streamed(sim: &mut Simulation, sink: &mut dyn RecordSink) -> Res
                 let (kp, kd) = sim.inner_gains;
                 crba(&sim.model, &meas.q) * ((q_ref - meas.q) * kp + (out.command - meas.qd) * kd)
                     + nonlinear_effects(&sim.model, &meas.q, &meas.qd)
+                    + sim.model.friction_torque(&meas.qd)
             }
         };
         if sim.delay_ticks > 0 {

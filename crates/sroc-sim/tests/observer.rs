@@ -56,9 +56,11 @@ fn observer_lifts_the_model_error_floor_on_the_ur5_wrist_crossing() {
     assert!(sr_o <= dls_o, "{sr_o} {dls_o}");
 }
 
-/// Nominal (no perturbation) the observer changes little: on the paper's escape the peak
-/// errors stay within 2× of those without it (measured 0.0027° → 0.0027°, 0.0011 → 0.0020 mm),
-/// and it estimates almost nothing (the model is exact).
+/// Nominal (no perturbation) the observer estimates almost nothing and changes nothing: on the
+/// paper's escape the peak errors with it are within 1 % of those without it (measured 1.1031 →
+/// 1.1031 µm, 0.0027° → 0.0027°). The discrete observer integrates the momentum balance by the
+/// trapezoidal rule; with the rectangle rule it had estimated a fake `O(T)` disturbance that
+/// its compensation then injected (1.10 → 2.01 µm here).
 #[test]
 fn observer_is_quiet_on_an_exact_model() {
     let sc = scenario("wrist-escape");
@@ -68,9 +70,33 @@ fn observer_is_quiet_on_an_exact_model() {
         "off {} rad {} m; on {} rad {} m",
         off.max_orientation_error_rad, off.max_position_error_m, on.max_orientation_error_rad, on.max_position_error_m
     );
-    assert!(on.max_orientation_error_rad <= 2.0 * off.max_orientation_error_rad + 1e-6);
-    assert!(on.max_position_error_m <= 2.0 * off.max_position_error_m + 1e-6);
+    assert!(on.max_orientation_error_rad <= 1.01 * off.max_orientation_error_rad + 1e-9);
+    assert!(on.max_position_error_m <= 1.01 * off.max_position_error_m + 1e-9);
     assert_eq!(on.saturated_fraction, 0.0);
+}
+
+/// The model's viscous friction (the Panda URDF's `damping = 0.003` N·m·s/rad) is part of the
+/// tick's `b + g` ([`sroc::control::TickData::nle`]), so an exact model is exact with friction
+/// too: on the Panda wrist crossing (nominal) sr-osc peaks at 7.1 µm with the observer on or
+/// off (before the friction was compensated: 29 µm off, 15 µm on, the observer taking the
+/// uncompensated friction for a disturbance). Asserted: ≤ 10 µm both ways, within 1 % of each
+/// other.
+#[test]
+fn model_friction_is_compensated() {
+    let sc = scenario("panda-wrist-crossing");
+    assert_eq!(sc.controller.observer.as_deref(), Some("momentum"));
+    let (_, on) = simulate(&mut sc.build(None).unwrap()).unwrap();
+    let mut off = sc.clone();
+    off.controller.observer = Some("off".into());
+    let (_, off) = simulate(&mut off.build(None).unwrap()).unwrap();
+    println!(
+        "on {} m {} rad; off {} m {} rad",
+        on.max_position_error_m, on.max_orientation_error_rad, off.max_position_error_m, off.max_orientation_error_rad
+    );
+    for s in [&on, &off] {
+        assert!(s.max_position_error_m <= 10e-6, "{}", s.max_position_error_m);
+    }
+    assert!((on.max_position_error_m - off.max_position_error_m).abs() <= 0.01 * off.max_position_error_m);
 }
 
 /// Bad observer keys are refused with the key named.

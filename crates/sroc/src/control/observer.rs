@@ -4,7 +4,8 @@
 //!
 //! With `p = A(q) q̇` the generalized momentum and `τ_d` whatever the model does not explain
 //! (its mass, inertia and centre-of-mass errors, friction, a payload), the arm obeys
-//! `A q̈ + b + g = τ + τ_d`, and since `Ȧ = C + Cᵀ`,
+//! `A q̈ + b + g = τ + τ_d` (here and below `b` includes the model's viscous friction `B q̇`, as
+//! the tick's [`super::TickData::nle`] does), and since `Ȧ = C + Cᵀ`,
 //!
 //! `ṗ = τ + Ȧ q̇ − (b + g) + τ_d`.
 //!
@@ -15,9 +16,14 @@
 //! unscaled part of the command bound, so that the compensation stays within the torque
 //! limits), and reports `r` in [`super::Diagnostics::disturbance`].
 //!
-//! Discretely, with the control period `T` ([`ObserverOptions::period`]): `Ȧ q̇ ≈ (A_k − A_{k−1})
-//! q̇_k / T`, and `τ` is the previous command clipped to the torque limits (what the drives can
-//! apply, so that saturation is not mistaken for a disturbance and wound up). `A`, `b + g` are
+//! Discretely, with the control period `T` ([`ObserverOptions::period`]), the integral over
+//! `[t_{k−1}, t_k]` is taken by the trapezoidal rule, so that its error is `O(T²)` per tick (the
+//! rectangle rule's `O(T)` bias, `T/2 · d/dt (Ȧ q̇ − b − g)`, is a fake disturbance the
+//! compensation then injects: on a Panda wrist crossing at 1 kHz it doubled the tracking error):
+//! `∫ Ȧ q̇ dt ≈ (A_k − A_{k−1}) (q̇_k + q̇_{k−1}) / 2`, `∫ (b + g) dt ≈ T (n_k + n_{k−1}) / 2`.
+//! `τ` is the previous command clipped to the torque limits (what the drives can apply over the
+//! interval under a zero-order hold, so that saturation is not mistaken for a disturbance and
+//! wound up). `A`, `b + g` are
 //! those the tick computes anyway: the observer costs a few vector operations. It starts at the
 //! first tick (`r = 0`) and restarts when anything it computes is not finite.
 //!
@@ -94,6 +100,10 @@ impl Observer {
 struct ObserverState {
     /// `A_{k−1}`.
     a_prev: JMat,
+    /// `q̇_{k−1}`.
+    qd_prev: JVec,
+    /// `(b + g)_{k−1}`.
+    nle_prev: JVec,
     /// `p(0) + ∫ (τ + Ȧ q̇ − (b + g) + r) dt`.
     integral: JVec,
     /// The estimate `r`.
@@ -152,14 +162,18 @@ impl MomentumObserver {
         let p = td.a * qd;
         let r = match self.state.as_mut() {
             None => {
-                self.state = Some(ObserverState { a_prev: td.a, integral: p, r: JVec::zeros(), tau: JVec::zeros() });
+                self.state =
+                    Some(ObserverState { a_prev: td.a, qd_prev: *qd, nle_prev: td.nle, integral: p, r: JVec::zeros(), tau: JVec::zeros() });
                 JVec::zeros()
             }
             Some(s) => {
-                let adot_qd = (td.a - s.a_prev) * qd / o.period;
-                s.integral += (s.tau + adot_qd - td.nle + s.r) * o.period;
+                // Trapezoidal rule over [t_{k−1}, t_k] (module docs).
+                let adot_qd_dt = (td.a - s.a_prev) * ((qd + s.qd_prev) * 0.5);
+                s.integral += adot_qd_dt + (s.tau - (td.nle + s.nle_prev) * 0.5 + s.r) * o.period;
                 s.r = (p - s.integral) * o.gain;
                 s.a_prev = td.a;
+                s.qd_prev = *qd;
+                s.nle_prev = td.nle;
                 s.r
             }
         };

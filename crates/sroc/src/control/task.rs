@@ -93,7 +93,9 @@ impl TickData {
     pub fn inertia(&self) -> &JMat {
         &self.a
     }
-    /// `b + g`.
+    /// `b + g + B q̇`: Coriolis, centrifugal and gravity torques, and the model's viscous
+    /// friction ([`Model::friction_torque`], zero where the model has none), so that the model
+    /// arm obeys `A q̈ + nle = τ`.
     pub fn nle(&self) -> &JVec {
         &self.nle
     }
@@ -124,6 +126,7 @@ impl TickData {
     /// writes its intermediate results where they stay instead of moving kilobytes around.
     pub fn fill(&mut self, model: &Model, state: &JointState, reference: &TaskReference, gains: &Gains) {
         kinematics_and_dynamics_into(model, &state.q, &state.qd, &mut self.kin, &mut self.a, &mut self.nle);
+        self.nle += model.friction_torque(&state.qd);
         let pt = Point::control_point(model);
         let (r, p) = self.kin.point_frame(model, &pt);
         task_jacobian_into(model, &self.kin, &mut self.task);
