@@ -45,7 +45,7 @@ fn options_error(e: control::OptionsError) -> PyErr {
 
 /// Every key of [`ControllerSpec`] but `name`, with what it means. The exhaustive destructuring
 /// in [`spec_keys`] makes a new `ControllerSpec` field a compile error here until it is listed.
-const KEYS: [(&str, &str); 29] = [
+const KEYS: [(&str, &str); 31] = [
     ("kp", "task stiffness K_p (1/s²), one value or six [x y z rx ry rz]"),
     ("kv", "task damping K_v (1/s), one value or six"),
     ("null_motion", "\"on\" / \"off\": null-space motion inside a region"),
@@ -74,6 +74,8 @@ const KEYS: [(&str, &str); 29] = [
     ("observer", "\"off\" / \"momentum\": disturbance observer and compensation (torque controllers)"),
     ("observer_gain", "observer bandwidth K_O (1/s)"),
     ("observer_period", "control period the observer integrates over (s), default 0.001"),
+    ("zoh", "\"off\" / \"predict\": command computed for the middle of the zero-order hold (torque controllers)"),
+    ("zoh_period", "control period the command is held for (s), default 0.001"),
     ("name", "controller name (given by the class)"),
 ];
 
@@ -109,6 +111,8 @@ fn spec_keys(s: ControllerSpec) {
         observer: _,
         observer_gain: _,
         observer_period: _,
+        zoh: _,
+        zoh_period: _,
     } = s;
 }
 
@@ -167,6 +171,8 @@ pub fn spec(name: &str, options: Option<&Bound<'_, PyDict>>) -> PyResult<Control
             "observer" => s.observer = Some(text()?),
             "observer_gain" => s.observer_gain = Some(num()?),
             "observer_period" => s.observer_period = Some(num()?),
+            "zoh" => s.zoh = Some(text()?),
+            "zoh_period" => s.zoh_period = Some(num()?),
             _ => return Err(OptionsError::new_err(format!("unknown option '{key}'; known: {}", known_keys()))),
         }
     }
@@ -318,6 +324,13 @@ pub fn controller_options(name: &str) -> PyResult<Vec<(&'static str, String, &'s
             }
             control::Observer::Off => out.push(("observer", "\"off\"".into())),
         }
+        match s.zoh().map_err(options_error)? {
+            control::Zoh::Predict(o) => {
+                out.push(("zoh", "\"predict\"".into()));
+                out.push(("zoh_period", format!("{}", o.period)));
+            }
+            control::Zoh::Off => out.push(("zoh", "\"off\"".into())),
+        }
     }
     Ok(out.into_iter().map(|(k, v)| (k, v, KEYS.iter().find(|x| x.0 == k).map_or("", |x| x.1))).collect())
 }
@@ -467,6 +480,7 @@ impl Controller {
             ("limits", &s.limits),
             ("posture", &s.posture),
             ("observer", &s.observer),
+            ("zoh", &s.zoh),
         ] {
             if let Some(v) = v {
                 d.set_item(k, v)?;
@@ -493,6 +507,7 @@ impl Controller {
             ("posture_damping", s.posture_damping),
             ("observer_gain", s.observer_gain),
             ("observer_period", s.observer_period),
+            ("zoh_period", s.zoh_period),
         ] {
             if let Some(v) = v {
                 d.set_item(k, v)?;

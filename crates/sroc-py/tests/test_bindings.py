@@ -199,6 +199,26 @@ def test_observer_keys_and_a_quiet_estimate_at_rest():
         sroc.OscDls(r, observer="momentum", observer_gain=5000.0)
 
 
+def test_zoh_keys_and_a_still_command_at_rest():
+    # The zero-order-hold compensation (zoh="predict") computes the command for the state half
+    # a period ahead: at rest on the reference under b + g nothing moves, so the command is the
+    # one without it; a bad period is refused by key.
+    r = sroc.Robot.load("puma560")
+    q = np.array([0.3, -0.5, 0.4, 0.7, 1.1, -0.4])
+    ref = sroc.TaskReference.hold(r, q)
+    c = sroc.Osc(r, zoh="predict", zoh_period=0.001)
+    assert c.options["zoh"] == "predict" and float(c.options["zoh_period"]) == 0.001
+    assert {k: d for k, d, _ in sroc.controller_options("osc")}["zoh"] == '"off"'
+    for _ in range(3):
+        tau, _ = c.tick(q, np.zeros(6), ref)
+    tau0, _ = sroc.Osc(r).tick(q, np.zeros(6), ref)
+    close(tau, tau0, 1e-9)
+    with pytest.raises(sroc.OptionsError, match="zoh_period"):
+        sroc.SrOsc(r, zoh="predict", zoh_period=-1.0)
+    with pytest.raises(sroc.OptionsError, match="zoh"):
+        sroc.OscDls(r, zoh="later")
+
+
 def test_task_reference_and_preview():
     r = sroc.Robot.load("puma560")
     T = r.fk(r.pose("qr"))

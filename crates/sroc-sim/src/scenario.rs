@@ -364,6 +364,10 @@ impl Scenario {
         if spec.observer.as_deref() == Some("momentum") {
             spec.observer_period.get_or_insert(self.rates.control_dt);
         }
+        // So does the zero-order-hold compensation: the command is held for that period.
+        if spec.zoh.as_deref() == Some("predict") {
+            spec.zoh_period.get_or_insert(self.rates.control_dt);
+        }
         control::from_spec(&spec).map_err(|e| match e {
             OptionsError::UnknownController { .. } => {
                 self.invalid(if name_override.is_some() { "--controller" } else { "controller.name" }, e.expected())

@@ -140,7 +140,14 @@ fn control_ticks_and_identification_do_not_allocate() {
             let plain = by_name(name).unwrap();
             let observed =
                 from_spec(&ControllerSpec { name: name.into(), observer: Some("momentum".into()), ..Default::default() }).unwrap();
-            for mut c in [plain, observed] {
+            let predicted = from_spec(&ControllerSpec {
+                name: name.into(),
+                observer: Some("momentum".into()),
+                zoh: Some("predict".into()),
+                ..Default::default()
+            })
+            .unwrap();
+            for mut c in [plain, observed, predicted] {
                 // Two ticks: the first may set controller state; neither may allocate.
                 assert_eq!(allocations(|| c.tick(m, &st, &r)), 0, "{name} at {q:?}");
                 assert_eq!(allocations(|| c.tick(m, &st, &r)), 0, "{name} at {q:?}");

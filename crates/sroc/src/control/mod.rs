@@ -66,6 +66,7 @@
 
 mod bound;
 mod branch;
+mod hold;
 mod joint_space;
 mod observer;
 mod options;
@@ -79,6 +80,7 @@ mod spec;
 mod sr_osc;
 mod task;
 
+pub use hold::{Zoh, ZohOptions, ZohPredictor};
 pub use joint_space::{JointObjectives, LimitHandling, Posture, LIMIT_HORIZON};
 pub use observer::{MomentumObserver, Observer, ObserverOptions};
 pub use options::{

@@ -110,6 +110,8 @@ struct ObserverState {
     r: JVec,
     /// The last command, clipped to the torque limits.
     tau: JVec,
+    /// The one before.
+    tau_prev: JVec,
 }
 
 /// The momentum observer's memory in a torque controller (module docs).
@@ -157,19 +159,36 @@ impl MomentumObserver {
 
     /// Updates the estimate `r` from the tick's `A`, `b + g` (in `td`) and `q̇`, and replaces
     /// `td`'s `b + g` by `b + g − r`. Without the observer: nothing.
-    pub(crate) fn correct(&mut self, observer: Observer, td: &mut TickData, qd: &JVec) -> Correction {
+    ///
+    /// `h` is the zero-order-hold prediction's horizon ([`super::Zoh::horizon`], 0 without it):
+    /// the states are then predicted `h` into each hold with the command before, so the
+    /// momentum between two of them gained `(T + h) τ_{k−1} − h τ_{k−2}` from the drives, which
+    /// the integral takes instead of `T τ_{k−1}` (otherwise it would take `h (τ_{k−1} − τ_0)`
+    /// for a disturbance).
+    pub(crate) fn correct(&mut self, observer: Observer, td: &mut TickData, qd: &JVec, h: f64) -> Correction {
         let Observer::Momentum(o) = observer else { return Correction { r: JVec::zeros() } };
         let p = td.a * qd;
         let r = match self.state.as_mut() {
             None => {
-                self.state =
-                    Some(ObserverState { a_prev: td.a, qd_prev: *qd, nle_prev: td.nle, integral: p, r: JVec::zeros(), tau: JVec::zeros() });
+                // `tau` stands for the command before the first: the one under which the arm
+                // would not accelerate, `b + g`, which is what a zero-order-hold prediction
+                // without memory assumed (it only matters with one, `h > 0`).
+                self.state = Some(ObserverState {
+                    a_prev: td.a,
+                    qd_prev: *qd,
+                    nle_prev: td.nle,
+                    integral: p,
+                    r: JVec::zeros(),
+                    tau: td.nle,
+                    tau_prev: td.nle,
+                });
                 JVec::zeros()
             }
             Some(s) => {
                 // Trapezoidal rule over [t_{k−1}, t_k] (module docs).
                 let adot_qd_dt = (td.a - s.a_prev) * ((qd + s.qd_prev) * 0.5);
-                s.integral += adot_qd_dt + (s.tau - (td.nle + s.nle_prev) * 0.5 + s.r) * o.period;
+                let held = s.tau * (o.period + h) - s.tau_prev * h;
+                s.integral += adot_qd_dt + held + (s.r - (td.nle + s.nle_prev) * 0.5) * o.period;
                 s.r = (p - s.integral) * o.gain;
                 s.a_prev = td.a;
                 s.qd_prev = *qd;
@@ -189,6 +208,7 @@ impl MomentumObserver {
     /// estimate in the diagnostics.
     pub(crate) fn finish(&mut self, c: Correction, model: &Model, mut out: Output) -> Output {
         if let Some(s) = self.state.as_mut() {
+            s.tau_prev = s.tau;
             for (i, j) in model.joints().iter().enumerate() {
                 s.tau[i] = out.command[i].clamp(-j.limits.torque, j.limits.torque);
             }

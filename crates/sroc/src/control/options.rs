@@ -343,13 +343,16 @@ pub struct OscOptions {
     pub gains: Gains,
     /// Disturbance observer (default off).
     pub observer: super::Observer,
+    /// Zero-order-hold compensation (default off).
+    pub zoh: super::Zoh,
 }
 
 impl OscOptions {
     /// Checks every option.
     pub fn validate(&self) -> Result<(), OptionsError> {
         self.gains.validate()?;
-        self.observer.validate()
+        self.observer.validate()?;
+        self.zoh.validate()
     }
 }
 
@@ -362,6 +365,8 @@ pub struct OscDlsOptions {
     pub damping: Damping,
     /// Disturbance observer (default off).
     pub observer: super::Observer,
+    /// Zero-order-hold compensation (default off).
+    pub zoh: super::Zoh,
 }
 
 impl OscDlsOptions {
@@ -369,7 +374,8 @@ impl OscDlsOptions {
     pub fn validate(&self) -> Result<(), OptionsError> {
         self.gains.validate()?;
         self.damping.validate()?;
-        self.observer.validate()
+        self.observer.validate()?;
+        self.zoh.validate()
     }
 }
 
@@ -396,6 +402,8 @@ pub struct SrOscOptions {
     pub joint: super::JointObjectives,
     /// Disturbance observer (default off).
     pub observer: super::Observer,
+    /// Zero-order-hold compensation (default off).
+    pub zoh: super::Zoh,
 }
 
 impl Default for SrOscOptions {
@@ -410,6 +418,7 @@ impl Default for SrOscOptions {
             headroom: 0.9,
             joint: super::JointObjectives::default(),
             observer: super::Observer::Off,
+            zoh: super::Zoh::Off,
         }
     }
 }
@@ -430,6 +439,7 @@ impl SrOscOptions {
         self.workspace_limit.validate()?;
         self.escape.validate()?;
         self.observer.validate()?;
+        self.zoh.validate()?;
         if !(self.headroom > 0.0 && self.headroom <= 1.0) {
             return Err(invalid("headroom", format!("0 < headroom ≤ 1, got {}", self.headroom)));
         }

@@ -9,7 +9,10 @@ use super::bound::{bound, Limit};
 use super::task::{
     base_diagnostics, factor_a, finite_or, health_of, operational_space, retained_basis, task_torque, tick_data, torque_output,
 };
-use super::{Controller, Damping, Gains, Health, JointState, MomentumObserver, Observer, OptionsError, OscOptions, Output, TaskReference};
+use super::{
+    Controller, Damping, Gains, Health, JointState, MomentumObserver, Observer, OptionsError, OscOptions, Output, TaskReference, Zoh,
+    ZohPredictor,
+};
 use crate::linalg::SigmaMinTracker;
 use crate::model::Model;
 use crate::spatial::JVec;
@@ -31,13 +34,14 @@ pub struct Osc {
     /// Options.
     pub options: OscOptions,
     observer: MomentumObserver,
+    zoh: ZohPredictor,
 }
 
 impl Osc {
     /// A controller with the given options, validated.
     pub fn new(options: OscOptions) -> Result<Self, OptionsError> {
         options.validate()?;
-        Ok(Osc { options, observer: MomentumObserver::default() })
+        Ok(Osc { options, observer: MomentumObserver::default(), zoh: ZohPredictor::default() })
     }
 }
 
@@ -47,13 +51,15 @@ impl Controller for Osc {
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
-        full_task_tick(model, state, reference, &o.gains, None, (&mut self.observer, o.observer))
+        full_task_tick(model, state, reference, &o.gains, None, (&mut self.observer, o.observer), (&mut self.zoh, o.zoh))
     }
 }
 
 /// The operational-space tick on the full task, shared by `osc` (`damping = None`) and
 /// `osc-dls`: `τ = Jᵀ Λ (ẍ* − J̇ q̇) + b + g` with `Λ = (J A⁻¹ Jᵀ + λ² I)⁻¹`. `osc-dls` passes its
-/// schedule with the tracker of `σ_min` it keeps ([`SigmaMinTracker`]).
+/// schedule with the tracker of `σ_min` it keeps ([`SigmaMinTracker`]). With the zero-order-hold
+/// compensation ([`Zoh`]) the tick runs on the state and reference predicted for the middle of
+/// the hold.
 pub(crate) fn full_task_tick(
     model: &Model,
     state: &JointState,
@@ -61,11 +67,14 @@ pub(crate) fn full_task_tick(
     gains: &Gains,
     damping: Option<(&Damping, &mut SigmaMinTracker)>,
     (observer, kind): (&mut MomentumObserver, Observer),
+    (predictor, zoh): (&mut ZohPredictor, Zoh),
 ) -> Output {
-    let mut td = tick_data(model, state, reference, gains);
-    let c = observer.correct(kind, &mut td, &state.qd);
+    let p = predictor.predict(zoh, state, reference);
+    let mut td = tick_data(model, &p.state, &p.reference, gains);
+    let c = observer.correct(kind, &mut td, &p.state.qd, p.h);
     let out = full_task_command(model, &td, damping);
-    observer.finish(c, model, out)
+    let out = observer.finish(c, model, out);
+    predictor.finish(p, model, &td, out)
 }
 
 fn full_task_command(model: &Model, td: &super::TickData, damping: Option<(&Damping, &mut SigmaMinTracker)>) -> Output {

@@ -11,7 +11,7 @@
 //! rounding, about a sixth of the cost of the SVD).
 
 use super::osc::full_task_tick;
-use super::{Controller, JointState, MomentumObserver, OptionsError, OscDlsOptions, Output, TaskReference};
+use super::{Controller, JointState, MomentumObserver, OptionsError, OscDlsOptions, Output, TaskReference, ZohPredictor};
 use crate::linalg::SigmaMinTracker;
 use crate::model::Model;
 
@@ -34,19 +34,21 @@ pub struct OscDls {
     pub options: OscDlsOptions,
     sigma_min: SigmaMinTracker,
     observer: MomentumObserver,
+    zoh: ZohPredictor,
 }
 
 impl OscDls {
     /// A controller with the given options, validated.
     pub fn new(options: OscDlsOptions) -> Result<Self, OptionsError> {
         options.validate()?;
-        Ok(OscDls { options, sigma_min: SigmaMinTracker::default(), observer: MomentumObserver::default() })
+        Ok(OscDls { options, sigma_min: SigmaMinTracker::default(), observer: MomentumObserver::default(), zoh: ZohPredictor::default() })
     }
-    /// Forgets the warm start of `σ_min` (the next tick computes it by a full SVD) and the
-    /// observer's estimate.
+    /// Forgets the warm start of `σ_min` (the next tick computes it by a full SVD), the
+    /// observer's estimate and the hold prediction's last acceleration.
     pub fn reset(&mut self) {
         self.sigma_min.reset();
         self.observer.reset();
+        self.zoh.reset();
     }
 }
 
@@ -56,6 +58,14 @@ impl Controller for OscDls {
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
-        full_task_tick(model, state, reference, &o.gains, Some((&o.damping, &mut self.sigma_min)), (&mut self.observer, o.observer))
+        full_task_tick(
+            model,
+            state,
+            reference,
+            &o.gains,
+            Some((&o.damping, &mut self.sigma_min)),
+            (&mut self.observer, o.observer),
+            (&mut self.zoh, o.zoh),
+        )
     }
 }

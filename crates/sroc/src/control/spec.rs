@@ -5,7 +5,7 @@
 use super::options::{invalid, non_negative};
 use super::{
     Damping, DirectionSource, Escape, Gains, NullMotion, Observer, ObserverOptions, OptionsError, OscDlsOptions, OscOptions, RmrcOptions,
-    SrOscOptions, Transition, WorkspaceLimit, DEFAULT_SIGMA0,
+    SrOscOptions, Transition, WorkspaceLimit, Zoh, ZohOptions, DEFAULT_SIGMA0,
 };
 use crate::spatial::Vec6;
 
@@ -50,6 +50,7 @@ impl PerAxis {
 /// | `limits`, `limit_gain`, `limit_damping` | `sr-osc`, `sr-osc-svd` | `"on"` / `"off"`, `k_L`, `D_L` ([`super::LimitHandling`]) |
 /// | `posture`, `posture_q`, `posture_gain`, `posture_damping` | `sr-osc`, `sr-osc-svd` (redundant arms) | `"hold"` / `"centre"` / `"off"` or a configuration, `k_P`, `D_P` ([`super::Posture`]) |
 /// | `observer`, `observer_gain`, `observer_period` | torque controllers | `"off"` / `"momentum"`, `K_O` (1/s), control period (s) ([`Observer`]) |
+/// | `zoh`, `zoh_period` | torque controllers | `"off"` / `"predict"`, control period (s) ([`Zoh`]) |
 ///
 /// ```
 /// use sroc::control::{from_spec, ControllerSpec};
@@ -120,6 +121,10 @@ pub struct ControllerSpec {
     pub observer_gain: Option<f64>,
     /// The control period the observer integrates over (s; a scenario fills in its own).
     pub observer_period: Option<f64>,
+    /// `off` / `predict`: zero-order-hold compensation of a torque controller ([`Zoh`]).
+    pub zoh: Option<String>,
+    /// The control period the command is held for (s; a scenario fills in its own).
+    pub zoh_period: Option<f64>,
 }
 
 fn choice<'a>(key: &'static str, given: Option<&'a str>, default: &'a str, allowed: [&str; 2]) -> Result<&'a str, OptionsError> {
@@ -145,6 +150,7 @@ impl ControllerSpec {
         self.headroom(SrOscOptions::default().headroom)?;
         self.joint_objectives(super::JointObjectives::default())?;
         self.observer()?;
+        self.zoh()?;
         Ok(())
     }
     /// `escape`, `escape_gain`, `escape_damping`, `preview` over `default`.
@@ -317,16 +323,25 @@ impl ControllerSpec {
             _ => Observer::Off,
         })
     }
+    /// The zero-order-hold compensation ([`Zoh`]; off unless `zoh = "predict"`).
+    pub fn zoh(&self) -> Result<Zoh, OptionsError> {
+        let o = ZohOptions { period: self.zoh_period.unwrap_or(ZohOptions::default().period) };
+        Zoh::Predict(o).validate()?;
+        Ok(match choice("zoh", self.zoh.as_deref(), "off", ["off", "predict"])? {
+            "predict" => Zoh::Predict(o),
+            _ => Zoh::Off,
+        })
+    }
     /// The options of `osc`.
     pub fn osc_options(&self) -> Result<OscOptions, OptionsError> {
-        let o = OscOptions { gains: self.gains()?, observer: self.observer()? };
+        let o = OscOptions { gains: self.gains()?, observer: self.observer()?, zoh: self.zoh()? };
         o.validate()?;
         Ok(o)
     }
     /// The options of `osc-dls`.
     pub fn osc_dls_options(&self) -> Result<OscDlsOptions, OptionsError> {
         let d = OscDlsOptions::default();
-        let o = OscDlsOptions { gains: self.gains()?, damping: self.damping(d.damping)?, observer: self.observer()? };
+        let o = OscDlsOptions { gains: self.gains()?, damping: self.damping(d.damping)?, observer: self.observer()?, zoh: self.zoh()? };
         o.validate()?;
         Ok(o)
     }
@@ -348,6 +363,7 @@ impl ControllerSpec {
             headroom: self.headroom(d.headroom)?,
             joint: self.joint_objectives(d.joint)?,
             observer: self.observer()?,
+            zoh: self.zoh()?,
         };
         o.validate()?;
         Ok(o)

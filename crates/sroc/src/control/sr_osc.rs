@@ -32,7 +32,7 @@ use super::task::{
 };
 use super::{
     Controller, DirectionSource, Escape, Health, JointState, MomentumObserver, NullMotion, OptionsError, Output, SrOscOptions,
-    TaskReference,
+    TaskReference, ZohPredictor,
 };
 use crate::kinematics::forward_kinematics;
 use crate::linalg::SigmaMinTracker;
@@ -71,6 +71,8 @@ pub struct SrOsc {
     sigma_min: SigmaMinTracker,
     /// The momentum observer's estimate (with [`super::Observer::Momentum`]).
     observer: MomentumObserver,
+    /// The zero-order-hold prediction's last acceleration (with [`super::Zoh::Predict`]).
+    zoh: ZohPredictor,
 }
 
 impl SrOsc {
@@ -85,6 +87,7 @@ impl SrOsc {
             os_all: OperationalSpace::default(),
             sigma_min: SigmaMinTracker::default(),
             observer: MomentumObserver::default(),
+            zoh: ZohPredictor::default(),
         }
     }
     /// A controller with the given options, validated.
@@ -118,10 +121,13 @@ impl Controller for SrOsc {
         }
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
-        self.ws.fill(model, state, reference, &self.options.gains);
-        let c = self.observer.correct(self.options.observer, &mut self.ws, &state.qd);
-        let out = self.filled_tick(model, state, reference);
-        self.observer.finish(c, model, out)
+        let o = self.options;
+        let p = self.zoh.predict(o.zoh, state, reference);
+        self.ws.fill(model, &p.state, &p.reference, &o.gains);
+        let c = self.observer.correct(o.observer, &mut self.ws, &p.state.qd, p.h);
+        let out = self.filled_tick(model, &p.state, &p.reference);
+        let out = self.observer.finish(c, model, out);
+        self.zoh.finish(p, model, &self.ws, out)
     }
 }
 
