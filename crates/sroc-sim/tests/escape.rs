@@ -369,13 +369,16 @@ fn ur5_elbow_reach_on_the_discovered_catalog_settles_at_the_boundary() {
     assert!((s.max_position_error_m - s.final_position_error_m).abs() <= 2e-3);
 }
 
-/// `ur5-shoulder-crossing` on the discovered catalog: the reference sweeps the wrist past the
-/// shoulder's inner cylinder tangentially, so it stays within reach while the arm crosses the
-/// boundary locus, and the type I escape potential is off while the side re-check solves the
-/// pose ahead (`sr_osc.rs`): before, it pushed q1 off the reference (0.41 mm). Measured:
-/// sr-osc 0.0041 mm, osc-dls 0.0065 mm, sr-osc on SVD regions 0.24 mm. **Shortfall**: the
-/// issue's ≥ 10× over osc-dls is not met (0.64×): osc-dls has almost nothing to damp here.
-/// Asserted: sr-osc's peak position error at most osc-dls's and ≤ 1/20 of the SVD regions'.
+/// `ur5-shoulder-crossing` on the discovered catalog and on SVD regions: the reference sweeps
+/// the wrist past the shoulder's inner cylinder tangentially, so it stays within reach while the
+/// arm crosses the boundary locus. The catalog's type I potential is off while the side re-check
+/// solves the pose ahead (`sr_osc.rs`; before, it pushed q1 off the reference: 0.41 mm); the SVD
+/// source's workspace limit and `σ_min` potential likewise while its reach check does
+/// (`RegionTracker::recheck_reach_svd`; before: 0.24 mm). Measured (observer and hold
+/// compensation on, as shipped): sr-osc 3.5 µm on the catalog, 2.6 µm on SVD regions, osc-dls
+/// 5.5 µm. **Shortfall**: the issue's ≥ 10× over osc-dls is not met: osc-dls has almost nothing
+/// to damp here, and plain `osc` does 0.52 µm. Asserted: both sr-osc runs at most osc-dls's
+/// peak position error.
 #[test]
 fn ur5_shoulder_crossing_on_the_discovered_catalog() {
     let mut sc = scenario("ur5-shoulder-crossing");
@@ -383,8 +386,23 @@ fn ur5_shoulder_crossing_on_the_discovered_catalog() {
     sc.robot = "../robots/ur5-discovered.toml".into();
     let a = against_dls(&sc);
     assert!(a.position <= 1.0, "{}", a.position);
-    assert!(a.sr.max_position_error_m <= svd.max_position_error_m / 20.0, "{} {}", a.sr.max_position_error_m, svd.max_position_error_m);
+    assert!(svd.max_position_error_m <= a.dls.max_position_error_m, "{} {}", svd.max_position_error_m, a.dls.max_position_error_m);
     campaign(&sc, N);
+}
+
+/// The SVD source's reach check lets a tangential pass through only when the arm came into the
+/// band from outside: `wrist-elbow` starts on the elbow locus (the arm stretched), where only
+/// the `σ_min` potential moves it out. sr-osc-svd peaks there at 2.04 mm; a first version of the
+/// check, without the "came from outside" condition, took the start for a pass and left the
+/// arm stretched for 2 s (91 mm). Asserted: ≤ 5 mm; and `head-crossing` (a pass from outside)
+/// ≤ 0.05 mm (0.37 mm before the check, 0.017 mm with it).
+#[test]
+fn svd_reach_check_passes_tangentially_and_still_escapes_from_a_start_on_the_locus() {
+    let (_, start) = run(&scenario("wrist-elbow"), "sr-osc-svd", false);
+    let (_, pass) = run(&scenario("head-crossing"), "sr-osc-svd", false);
+    println!("wrist-elbow {} m, head-crossing {} m", start.max_position_error_m, pass.max_position_error_m);
+    assert!(start.max_position_error_m <= 5e-3, "{}", start.max_position_error_m);
+    assert!(pass.max_position_error_m <= 5e-5, "{}", pass.max_position_error_m);
 }
 
 // ---------------------------------------------------------------------------------------------

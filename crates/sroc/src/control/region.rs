@@ -433,6 +433,9 @@ pub(crate) struct RegionTracker {
     ahead: Option<JVec>,
     /// Whether the last check solved the pose ahead (the reference stays within reach).
     ahead_solved: bool,
+    /// SVD source: whether `σ_min` has been above the SVD workspace limit's band since the
+    /// start (an arm that starts within it has not come from outside).
+    svd_was_clear: bool,
 }
 
 impl RegionTracker {
@@ -521,9 +524,23 @@ impl RegionTracker {
             self.recheck_in = 0;
             return;
         }
+        let Some(q1) = self.continue_ahead(model, state, reference) else { return };
+        // `q1` solves the pose ahead: on which side of each approached singularity is it?
+        let at = forward_kinematics(model, &q1);
+        for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
+            if near[k] && measure_value(model, &at, decl) * self.side[k] < -UNDECIDED_SIDE * decl.threshold {
+                self.side[k] = -self.side[k];
+            }
+        }
+    }
+
+    /// Continues the solution of the pose ahead by two damped least-squares steps every
+    /// [`RECHECK_TICKS`] ticks (from the measured `q` at first) and returns the first step's
+    /// result when the second shows it solves the pose (error below [`RECHECK_TOLERANCE`]).
+    fn continue_ahead(&mut self, model: &Model, state: &super::JointState, reference: &super::TaskReference) -> Option<JVec> {
         if self.recheck_in > 0 {
             self.recheck_in -= 1;
-            return;
+            return None;
         }
         self.recheck_in = RECHECK_TICKS - 1;
         // Two steps: the first catches up with the pose ahead (it moved since the last check),
@@ -535,24 +552,54 @@ impl RegionTracker {
         if !q2.iter().all(|x| x.is_finite()) {
             self.ahead = None;
             self.ahead_solved = false;
-            return;
+            return None;
         }
         self.ahead = Some(q2);
         self.ahead_solved = error < RECHECK_TOLERANCE;
-        if !self.ahead_solved {
-            return;
-        }
-        // `q1` solves the pose ahead: on which side of each approached singularity is it?
-        let at = forward_kinematics(model, &q1);
-        for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
-            if near[k] && measure_value(model, &at, decl) * self.side[k] < -UNDECIDED_SIDE * decl.threshold {
-                self.side[k] = -self.side[k];
-            }
-        }
+        self.ahead_solved.then_some(q1)
     }
 
-    /// Whether the last [`RegionTracker::recheck_sides`] solved the pose ahead: while a boundary
-    /// singularity is near, the reference stays within reach.
+    /// The SVD source's counterpart of [`RegionTracker::recheck_sides`]: within the band of the
+    /// SVD workspace limit (`σ_min < (1 + margin) σ0`), entered while `σ_min` falls, the solution of the pose ahead is
+    /// continued in the same way, so that [`RegionTracker::ahead_within_reach`] says whether
+    /// the reference stays within reach. There is no side to re-decide (`σ_min ≥ 0`): while it
+    /// does, the SVD workspace limit and the `σ_min` potential stand aside (`sr_osc.rs`), as
+    /// the catalog's type I potential does on a tangential pass. A reference beyond the reach
+    /// has no solution, and both stay.
+    pub(crate) fn recheck_reach_svd(
+        &mut self,
+        model: &Model,
+        state: &super::JointState,
+        reference: &super::TaskReference,
+        sm: Option<&SigmaMin>,
+        sigma0: f64,
+        limit: WorkspaceLimit,
+    ) {
+        // Entered from outside the band while the arm approaches (`σ̇_min = ∇σ_min · q̇ < 0`),
+        // and kept through the band once the pose ahead is solved: an arm that starts within
+        // the band, or leaves it without having been let through, keeps the potential that
+        // drives it out (measurement noise on q̇ cannot make a start on the locus look like an
+        // approach).
+        let near = match (limit, sm) {
+            (WorkspaceLimit::On { margin }, Some(sm)) => {
+                let in_band = sm.sigma < (1.0 + margin.min(SVD_MARGIN)) * sigma0;
+                self.svd_was_clear |= !in_band;
+                in_band && self.svd_was_clear && (self.ahead_solved || sm.grad.dot(&state.qd) < 0.0)
+            }
+            _ => false,
+        };
+        if !near {
+            self.ahead = None;
+            self.ahead_solved = false;
+            self.recheck_in = 0;
+            return;
+        }
+        let _ = self.continue_ahead(model, state, reference);
+    }
+
+    /// Whether the last [`RegionTracker::recheck_sides`] (or [`RegionTracker::recheck_reach_svd`])
+    /// solved the pose ahead: while a boundary singularity is near, the reference stays within
+    /// reach.
     pub(crate) fn ahead_within_reach(&self) -> bool {
         self.ahead_solved
     }

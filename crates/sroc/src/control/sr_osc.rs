@@ -138,17 +138,21 @@ impl SrOsc {
         let SrOsc { region, branch, posture, ws: td, os_all, sigma_min, .. } = self;
         let mut cat = CatalogEval::new(model, &td.kin);
         region.update_sides(model, &cat, o.workspace_limit);
-        region.recheck_sides(model, &td.kin, state, reference, &o.gains, &mut cat, o.workspace_limit);
         let svd_mode = !matches!(o.source, DirectionSource::Catalog) || model.singularities().is_empty();
         let sigma0 = svd_threshold(o.source);
         let (sv, sm) = if svd_mode {
             let (sv, sm) = sigma_min_pair(model, td, sigma0, sigma_min);
+            region.recheck_reach_svd(model, state, reference, sm.as_ref(), sigma0, o.workspace_limit);
             (Some(sv), sm)
         } else {
+            region.recheck_sides(model, &td.kin, state, reference, &o.gains, &mut cat, o.workspace_limit);
             (None, None)
         };
         if let Some(sm) = &sm {
-            apply_svd_workspace_limit(td, &o.gains, o.workspace_limit, sigma0, sm);
+            // A reference within reach across the σ_min dip (a tangential pass): no limit.
+            if !region.ahead_within_reach() {
+                apply_svd_workspace_limit(td, &o.gains, o.workspace_limit, sigma0, sm);
+            }
         } else {
             region.apply_workspace_limit(model, td, &state.qd, &o.gains, o.workspace_limit, BandShape::EaseOut, &mut cat);
         }
@@ -233,7 +237,9 @@ impl SrOsc {
                             if branch_part.map_or(true, |(wb, _, _)| w > wb) {
                                 branch_part = Some((w, sm.v, None));
                             }
-                        } else {
+                        } else if !region.ahead_within_reach() {
+                            // Type I, reference out of reach: drive σ_min back up to σ0 (within
+                            // reach the task carries the arm through, as for the catalog).
                             wmax = wmax.max(w);
                             if let Some(g) = sigma_min_gradient(sm, sigma0, w, gain) {
                                 grad += g;
