@@ -32,6 +32,7 @@ use super::{JointState, OptionsError, Output, TaskReference};
 use crate::linalg::SmallCholesky;
 use crate::model::Model;
 use crate::spatial::{JVec, Vec3};
+use std::borrow::Cow;
 
 /// Options of the zero-order-hold compensation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -86,13 +87,14 @@ impl Zoh {
 
 /// The state and reference a tick must use, from [`ZohPredictor::predict`], to be handed back
 /// to [`ZohPredictor::finish`] with the tick's output.
+/// Borrows the measurement and the reference when off (no copy on the plain tick's path).
 #[must_use = "the tick's command must be recorded with ZohPredictor::finish"]
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Prediction {
+#[derive(Debug, Clone)]
+pub(crate) struct Prediction<'a> {
     /// The state the tick uses (predicted, or the measurement when off).
-    pub state: JointState,
+    pub state: Cow<'a, JointState>,
     /// The reference the tick uses (extrapolated, or as given when off).
-    pub reference: TaskReference,
+    pub reference: Cow<'a, TaskReference>,
     /// `h` (s).
     pub h: f64,
 }
@@ -148,10 +150,10 @@ impl ZohPredictor {
 
     /// The state and reference at the middle of the hold (module docs); the measurement and
     /// the reference as given when `zoh` is off.
-    pub(crate) fn predict(&self, zoh: Zoh, state: &JointState, reference: &TaskReference) -> Prediction {
+    pub(crate) fn predict<'a>(&self, zoh: Zoh, state: &'a JointState, reference: &'a TaskReference) -> Prediction<'a> {
         let h = zoh.horizon();
         if h == 0.0 {
-            return Prediction { state: *state, reference: *reference, h };
+            return Prediction { state: Cow::Borrowed(state), reference: Cow::Borrowed(reference), h };
         }
         let qdd = self.qdd.unwrap_or_else(JVec::zeros);
         let predicted = JointState { q: state.q + state.qd * h + qdd * (0.5 * h * h), qd: state.qd + qdd * h };
@@ -162,15 +164,16 @@ impl ZohPredictor {
         let turn: Vec3 = w * h + alpha * (0.5 * h * h);
         r.rotation = nalgebra::Rotation3::new(turn).matrix() * reference.rotation;
         r.twist += reference.accel * h;
-        Prediction { state: predicted, reference: r, h }
+        Prediction { state: Cow::Owned(predicted), reference: Cow::Owned(r), h }
     }
 
     /// Records the model's acceleration under the tick's command (clipped to the torque
     /// limits), `q̈ = A⁻¹ (τ − b − g)` from the tick's `A` and (corrected) `b + g`, for the next
-    /// prediction. Nothing when off; forgets it when it is not finite.
-    pub(crate) fn finish(&mut self, p: Prediction, model: &Model, td: &TickData, out: Output) -> Output {
+    /// prediction (the output itself is left as it is). Nothing when off; forgets it when it is
+    /// not finite.
+    pub(crate) fn finish(&mut self, p: Prediction, model: &Model, td: &TickData, out: &Output) {
         if p.h == 0.0 {
-            return out;
+            return;
         }
         let n = model.dof();
         let mut rhs = JVec::zeros();
@@ -178,6 +181,5 @@ impl ZohPredictor {
             rhs[i] = out.command[i].clamp(-j.limits.torque, j.limits.torque) - td.nle[i];
         }
         self.qdd = SmallCholesky::factor(&td.a, n).map(|c| c.solve(&rhs)).filter(|x| x.iter().all(|v| v.is_finite()));
-        out
     }
 }

@@ -74,7 +74,8 @@ pub(crate) fn full_task_tick(
     let c = observer.correct(kind, &mut td, &p.state.qd, p.h);
     let out = full_task_command(model, &td, damping);
     let out = observer.finish(c, model, out);
-    predictor.finish(p, model, &td, out)
+    predictor.finish(p, model, &td, &out);
+    out
 }
 
 fn full_task_command(model: &Model, td: &super::TickData, damping: Option<(&Damping, &mut SigmaMinTracker)>) -> Output {

@@ -127,7 +127,8 @@ impl Controller for SrOsc {
         let c = self.observer.correct(o.observer, &mut self.ws, &p.state.qd, p.h);
         let out = self.filled_tick(model, &p.state, &p.reference);
         let out = self.observer.finish(c, model, out);
-        self.zoh.finish(p, model, &self.ws, out)
+        self.zoh.finish(p, model, &self.ws, &out);
+        out
     }
 }
 
