@@ -7,7 +7,8 @@
 
 use super::bound::{bound, Limit};
 use super::task::{
-    base_diagnostics, factor_a, finite_or, health_of, operational_space, retained_basis, task_torque, tick_data, torque_output,
+    base_diagnostics, factor_a, finite_or, health_of, operational_space_into, retained_basis, task_torque, torque_output, OperationalSpace,
+    TickData,
 };
 use super::{
     Controller, Damping, Gains, Health, JointState, MomentumObserver, Observer, OptionsError, OscOptions, Output, TaskReference, Zoh,
@@ -33,15 +34,14 @@ use crate::spatial::JVec;
 pub struct Osc {
     /// Options.
     pub options: OscOptions,
-    observer: MomentumObserver,
-    zoh: ZohPredictor,
+    memory: FullTaskMemory,
 }
 
 impl Osc {
     /// A controller with the given options, validated.
     pub fn new(options: OscOptions) -> Result<Self, OptionsError> {
         options.validate()?;
-        Ok(Osc { options, observer: MomentumObserver::default(), zoh: ZohPredictor::default() })
+        Ok(Osc { options, memory: FullTaskMemory::default() })
     }
 }
 
@@ -51,7 +51,7 @@ impl Controller for Osc {
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
-        full_task_tick(model, state, reference, &o.gains, None, (&mut self.observer, o.observer), (&mut self.zoh, o.zoh))
+        full_task_tick(model, state, reference, &o.gains, None, (o.observer, o.zoh), &mut self.memory)
     }
 }
 
@@ -66,19 +66,31 @@ pub(crate) fn full_task_tick(
     reference: &TaskReference,
     gains: &Gains,
     damping: Option<(&Damping, &mut SigmaMinTracker)>,
-    (observer, kind): (&mut MomentumObserver, Observer),
-    (predictor, zoh): (&mut ZohPredictor, Zoh),
+    (observer_kind, zoh): (Observer, Zoh),
+    memory: &mut FullTaskMemory,
 ) -> Output {
+    let FullTaskMemory { observer, predictor, td, os } = memory;
     let p = predictor.predict(zoh, state, reference);
-    let mut td = tick_data(model, &p.state, &p.reference, gains);
-    let c = observer.correct(kind, &mut td, &p.state.qd, p.h);
-    let out = full_task_command(model, &td, damping);
+    td.fill(model, &p.state, &p.reference, gains);
+    let c = observer.correct(observer_kind, td, &p.state.qd, p.h);
+    let out = full_task_command(model, td, os, damping);
     let out = observer.finish(c, model, out);
-    predictor.finish(p, model, &td, &out);
+    predictor.finish(p, model, td, &out);
     out
 }
 
-fn full_task_command(model: &Model, td: &super::TickData, damping: Option<(&Damping, &mut SigmaMinTracker)>) -> Output {
+/// What the full-task tick keeps between ticks: the momentum observer's estimate, the hold
+/// prediction's last acceleration, and its workspace (the tick data and the operational space,
+/// written in place each tick, so that no tick moves its kilobytes of intermediate results).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FullTaskMemory {
+    pub(crate) observer: MomentumObserver,
+    pub(crate) predictor: ZohPredictor,
+    td: TickData,
+    os: OperationalSpace,
+}
+
+fn full_task_command(model: &Model, td: &TickData, os: &mut OperationalSpace, damping: Option<(&Damping, &mut SigmaMinTracker)>) -> Output {
     let mut d = base_diagnostics(td);
     let Some(chol) = factor_a(td, model.dof()) else {
         d.health = Health::Singular;
@@ -93,11 +105,11 @@ fn full_task_command(model: &Model, td: &super::TickData, damping: Option<(&Damp
         }
     };
     let (s, r) = retained_basis(td.task.m, &[]);
-    let os = operational_space(td, &chol, &s, r, lambda_sq);
+    operational_space_into(os, td, &chol, &s, r, lambda_sq);
     d.condition = os.condition;
     d.health = health_of(os.ok, os.condition);
     let (task, bias) = if os.ok {
-        let t = task_torque(td, &os);
+        let t = task_torque(td, os);
         (t.accel, t.bias)
     } else {
         (JVec::zeros(), JVec::zeros())

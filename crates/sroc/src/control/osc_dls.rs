@@ -10,8 +10,8 @@
 //! certified inverse iteration warm-started from the last tick's `u_min` (same value to
 //! rounding, about a sixth of the cost of the SVD).
 
-use super::osc::full_task_tick;
-use super::{Controller, JointState, MomentumObserver, OptionsError, OscDlsOptions, Output, TaskReference, ZohPredictor};
+use super::osc::{full_task_tick, FullTaskMemory};
+use super::{Controller, JointState, OptionsError, OscDlsOptions, Output, TaskReference};
 use crate::linalg::SigmaMinTracker;
 use crate::model::Model;
 
@@ -26,29 +26,29 @@ use crate::model::Model;
 /// assert!(out.diagnostics.condition < 1e8);
 /// ```
 ///
-/// Its only state is the warm start of `σ_min` (the last tick's `u_min`): it changes the cost
-/// of a tick, not its command (beyond rounding); [`OscDls::reset`] forgets it.
+/// Its state is the warm start of `σ_min` (the last tick's `u_min`: it changes the cost of a
+/// tick, not its command, beyond rounding), the memory of the observer and of the hold
+/// compensation when they are on, and a workspace; [`OscDls::reset`] forgets all of it.
 #[derive(Debug, Clone, Default)]
 pub struct OscDls {
     /// Options.
     pub options: OscDlsOptions,
     sigma_min: SigmaMinTracker,
-    observer: MomentumObserver,
-    zoh: ZohPredictor,
+    memory: FullTaskMemory,
 }
 
 impl OscDls {
     /// A controller with the given options, validated.
     pub fn new(options: OscDlsOptions) -> Result<Self, OptionsError> {
         options.validate()?;
-        Ok(OscDls { options, sigma_min: SigmaMinTracker::default(), observer: MomentumObserver::default(), zoh: ZohPredictor::default() })
+        Ok(OscDls { options, sigma_min: SigmaMinTracker::default(), memory: FullTaskMemory::default() })
     }
     /// Forgets the warm start of `σ_min` (the next tick computes it by a full SVD), the
     /// observer's estimate and the hold prediction's last acceleration.
     pub fn reset(&mut self) {
         self.sigma_min.reset();
-        self.observer.reset();
-        self.zoh.reset();
+        self.memory.observer.reset();
+        self.memory.predictor.reset();
     }
 }
 
@@ -58,14 +58,6 @@ impl Controller for OscDls {
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
-        full_task_tick(
-            model,
-            state,
-            reference,
-            &o.gains,
-            Some((&o.damping, &mut self.sigma_min)),
-            (&mut self.observer, o.observer),
-            (&mut self.zoh, o.zoh),
-        )
+        full_task_tick(model, state, reference, &o.gains, Some((&o.damping, &mut self.sigma_min)), (o.observer, o.zoh), &mut self.memory)
     }
 }
