@@ -6,8 +6,8 @@
 //! error drift away from the values the command was computed for, and the task acceleration
 //! the arm actually gets differs from `ẍ*` by `O(T)`. That is a tracking floor proportional to
 //! the period (on a Panda wrist crossing at 1 kHz: 7.1 µm, 0.25 ms: 1.8 µm) that no gain
-//! removes. The classical remedy (e.g. Franklin, Powell & Workman, *Digital Control of Dynamic
-//! Systems*, §6.2: the hold as a delay of `T/2`) is to compute the command for the middle of
+//! removes. The classical remedy (the hold treated as a delay of `T/2`, e.g. Franklin, Powell &
+//! Workman, *Digital Control of Dynamic Systems*) is to compute the command for the middle of
 //! the hold, `t_k + h` with `h = T/2`:
 //!
 //! - the state there is predicted from the measurement and the model's acceleration under the
@@ -17,21 +17,24 @@
 //!   v_d h + ½ a_d h²`, `R̂_d = Exp((ω_d h + ½ α_d h²)^) R_d` (base frame), `ẋ̂_d = ẋ_d + ẍ_d h`.
 //!
 //! The tick then runs unchanged on the predicted state and reference. Errors left: `O(T²)`
-//! (the same Panda crossing: 7.1 µm → 0.063 µm). The acceleration comes from the model, not
+//! (the same Panda crossing, sr-osc: 7.1 µm → 0.29 µm). The acceleration comes from the model, not
 //! from differentiating the measured velocity, so encoder noise is not amplified; the
 //! prediction does not know about a transport delay (a delay of `d` ticks is still `d T`
 //! late). The momentum observer, which then sees predicted momenta, integrates the held
 //! torque accordingly (`control/observer.rs`).
 //!
-//! The order is enforced by the types: [`ZohPredictor::predict`] returns the [`Prediction`]
-//! (the state and reference the tick must use) that [`ZohPredictor::finish`] consumes with the
-//! tick's output.
+//! Every torque controller runs its tick inside a [`Compensation`]: `begin` predicts, fills the
+//! tick data there and applies the observer's correction; `finish` records the command for
+//! both (the prediction reuses the tick's factor of `A`). The order is enforced by the types:
+//! `begin` returns the [`Begun`] token (the state and reference the tick must use) that
+//! `finish` consumes.
 
+use super::observer::Correction;
 use super::task::TickData;
-use super::{JointState, OptionsError, Output, TaskReference};
+use super::{Gains, JointState, MomentumObserver, Observer, OptionsError, Output, TaskReference};
 use crate::linalg::SmallCholesky;
 use crate::model::Model;
-use crate::spatial::{JVec, Vec3};
+use crate::spatial::{JVec, Vec3, MAX_DOF};
 use std::borrow::Cow;
 
 /// Options of the zero-order-hold compensation.
@@ -85,18 +88,16 @@ impl Zoh {
     }
 }
 
-/// The state and reference a tick must use, from [`ZohPredictor::predict`], to be handed back
-/// to [`ZohPredictor::finish`] with the tick's output.
-/// Borrows the measurement and the reference when off (no copy on the plain tick's path).
-#[must_use = "the tick's command must be recorded with ZohPredictor::finish"]
+/// The state and reference a tick uses, from `ZohPredictor::predict`. Borrows the measurement
+/// and the reference when off (no copy on the plain tick's path).
 #[derive(Debug, Clone)]
-pub(crate) struct Prediction<'a> {
+struct Prediction<'a> {
     /// The state the tick uses (predicted, or the measurement when off).
-    pub state: Cow<'a, JointState>,
+    state: Cow<'a, JointState>,
     /// The reference the tick uses (extrapolated, or as given when off).
-    pub reference: Cow<'a, TaskReference>,
+    reference: Cow<'a, TaskReference>,
     /// `h` (s).
-    pub h: f64,
+    h: f64,
 }
 
 /// The zero-order-hold predictor's memory: the model's joint acceleration under the last
@@ -150,7 +151,7 @@ impl ZohPredictor {
 
     /// The state and reference at the middle of the hold (module docs); the measurement and
     /// the reference as given when `zoh` is off.
-    pub(crate) fn predict<'a>(&self, zoh: Zoh, state: &'a JointState, reference: &'a TaskReference) -> Prediction<'a> {
+    fn predict<'a>(&self, zoh: Zoh, state: &'a JointState, reference: &'a TaskReference) -> Prediction<'a> {
         let h = zoh.horizon();
         if h == 0.0 {
             return Prediction { state: Cow::Borrowed(state), reference: Cow::Borrowed(reference), h };
@@ -168,18 +169,78 @@ impl ZohPredictor {
     }
 
     /// Records the model's acceleration under the tick's command (clipped to the torque
-    /// limits), `q̈ = A⁻¹ (τ − b − g)` from the tick's `A` and (corrected) `b + g`, for the next
-    /// prediction (the output itself is left as it is). Nothing when off; forgets it when it is
-    /// not finite.
-    pub(crate) fn finish(&mut self, p: Prediction, model: &Model, td: &TickData, out: &Output) {
+    /// limits), `q̈ = A⁻¹ (τ − b − g)` from the tick's factor of `A` and (corrected) `b + g`, for
+    /// the next prediction. Nothing when off; forgets it when it is not finite or `A` could not
+    /// be factored.
+    fn finish(&mut self, p: Prediction, model: &Model, td: &TickData, a: Option<&SmallCholesky<MAX_DOF>>, out: &Output) {
         if p.h == 0.0 {
             return;
         }
-        let n = model.dof();
         let mut rhs = JVec::zeros();
         for (i, j) in model.joints().iter().enumerate() {
             rhs[i] = out.command[i].clamp(-j.limits.torque, j.limits.torque) - td.nle[i];
         }
-        self.qdd = SmallCholesky::factor(&td.a, n).map(|c| c.solve(&rhs)).filter(|x| x.iter().all(|v| v.is_finite()));
+        self.qdd = a.map(|c| c.solve(&rhs)).filter(|x| x.iter().all(|v| v.is_finite()));
+    }
+}
+
+/// What every torque controller keeps around its tick: the momentum observer's estimate and
+/// the hold prediction's last acceleration (module docs).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Compensation {
+    observer: MomentumObserver,
+    predictor: ZohPredictor,
+}
+
+/// The state and reference a torque tick must use, from
+/// [`Compensation::begin`], to be handed back to [`Compensation::finish`] with its output.
+#[must_use = "the tick's command must be recorded with Compensation::finish"]
+pub(crate) struct Begun<'a> {
+    prediction: Prediction<'a>,
+    correction: Correction,
+}
+
+impl Begun<'_> {
+    /// The state the tick uses (predicted for the middle of the hold, or the measurement).
+    pub(crate) fn state(&self) -> &JointState {
+        &self.prediction.state
+    }
+    /// The reference the tick uses.
+    pub(crate) fn reference(&self) -> &TaskReference {
+        &self.prediction.reference
+    }
+}
+
+impl Compensation {
+    /// Forgets the observer's estimate and the last acceleration.
+    pub(crate) fn reset(&mut self) {
+        self.observer.reset();
+        self.predictor.reset();
+    }
+
+    /// Predicts the state and reference (`zoh`), fills `td` there and replaces its `b + g` by
+    /// the observer's `b + g − r` (`observer`).
+    pub(crate) fn begin<'a>(
+        &mut self,
+        model: &Model,
+        state: &'a JointState,
+        reference: &'a TaskReference,
+        gains: &Gains,
+        (observer, zoh): (Observer, Zoh),
+        td: &mut TickData,
+    ) -> Begun<'a> {
+        let prediction = self.predictor.predict(zoh, state, reference);
+        td.fill(model, &prediction.state, &prediction.reference, gains);
+        let correction = self.observer.correct(observer, td, &prediction.state.qd, prediction.h);
+        Begun { prediction, correction }
+    }
+
+    /// Records the tick's command for the observer and the prediction (with `a`, the tick's
+    /// Cholesky factor of `A`, `task::factor_a`, not computed again), and the estimate in the
+    /// diagnostics.
+    pub(crate) fn finish(&mut self, b: Begun, model: &Model, td: &TickData, a: Option<&SmallCholesky<MAX_DOF>>, out: Output) -> Output {
+        let out = self.observer.finish(b.correction, model, out);
+        self.predictor.finish(b.prediction, model, td, a, &out);
+        out
     }
 }

@@ -23,13 +23,14 @@
 //! `∫ Ȧ q̇ dt ≈ (A_k − A_{k−1}) (q̇_k + q̇_{k−1}) / 2`, `∫ (b + g) dt ≈ T (n_k + n_{k−1}) / 2`.
 //! `τ` is the previous command clipped to the torque limits (what the drives can apply over the
 //! interval under a zero-order hold, so that saturation is not mistaken for a disturbance and
-//! wound up). `A`, `b + g` are
-//! those the tick computes anyway: the observer costs a few vector operations. It starts at the
-//! first tick (`r = 0`) and restarts when anything it computes is not finite.
+//! wound up). `A`, `b + g` are those the tick computes anyway: the observer costs a few vector
+//! operations. It starts at the first tick (`r = 0`) and restarts when anything it computes is
+//! not finite.
 //!
 //! The order is enforced by the types: [`MomentumObserver::correct`] (after the tick's dynamics,
 //! before their use) returns the [`Correction`] that [`MomentumObserver::finish`] consumes with
-//! the tick's output.
+//! the tick's output; both run inside `control/hold.rs`'s `Compensation`, shared by every
+//! torque controller.
 
 use super::task::TickData;
 use super::{OptionsError, Output};
@@ -163,8 +164,9 @@ impl MomentumObserver {
     /// `h` is the zero-order-hold prediction's horizon ([`super::Zoh::horizon`], 0 without it):
     /// the states are then predicted `h` into each hold with the command before, so the
     /// momentum between two of them gained `(T + h) τ_{k−1} − h τ_{k−2}` from the drives, which
-    /// the integral takes instead of `T τ_{k−1}` (otherwise it would take `h (τ_{k−1} − τ_0)`
-    /// for a disturbance).
+    /// the integral takes instead of `T τ_{k−1}` (otherwise the predicted momentum would drift
+    /// from the integral by `h (τ_{k−1} − τ_0)`, whose rate `h τ̇` it would take for a
+    /// disturbance).
     pub(crate) fn correct(&mut self, observer: Observer, td: &mut TickData, qd: &JVec, h: f64) -> Correction {
         let Observer::Momentum(o) = observer else { return Correction { r: JVec::zeros() } };
         let p = td.a * qd;

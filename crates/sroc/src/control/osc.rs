@@ -6,17 +6,15 @@
 //! momentum observer ([`super::Observer`]) `b + g` is `b + g − r`.
 
 use super::bound::{bound, Limit};
+use super::hold::Compensation;
 use super::task::{
     base_diagnostics, factor_a, finite_or, health_of, operational_space_into, retained_basis, task_torque, torque_output, OperationalSpace,
     TickData,
 };
-use super::{
-    Controller, Damping, Gains, Health, JointState, MomentumObserver, Observer, OptionsError, OscOptions, Output, TaskReference, Zoh,
-    ZohPredictor,
-};
-use crate::linalg::SigmaMinTracker;
+use super::{Controller, Damping, Gains, Health, JointState, Observer, OptionsError, OscOptions, Output, TaskReference, Zoh};
+use crate::linalg::{SigmaMinTracker, SmallCholesky};
 use crate::model::Model;
-use crate::spatial::JVec;
+use crate::spatial::{JVec, MAX_DOF};
 
 /// `osc`: Khatib's operational space formulation with the full task Jacobian. Near a
 /// singularity `Λ` blows up: the diagnostics report `IllConditioned` (condition > 1e8) and, if
@@ -66,33 +64,36 @@ pub(crate) fn full_task_tick(
     reference: &TaskReference,
     gains: &Gains,
     damping: Option<(&Damping, &mut SigmaMinTracker)>,
-    (observer_kind, zoh): (Observer, Zoh),
+    kinds: (Observer, Zoh),
     memory: &mut FullTaskMemory,
 ) -> Output {
-    let FullTaskMemory { observer, predictor, td, os } = memory;
-    let p = predictor.predict(zoh, state, reference);
-    td.fill(model, &p.state, &p.reference, gains);
-    let c = observer.correct(observer_kind, td, &p.state.qd, p.h);
-    let out = full_task_command(model, td, os, damping);
-    let out = observer.finish(c, model, out);
-    predictor.finish(p, model, td, &out);
-    out
+    let FullTaskMemory { compensation, td, os } = memory;
+    let b = compensation.begin(model, state, reference, gains, kinds, td);
+    let a = factor_a(td, model.dof());
+    let out = full_task_command(model, td, a.as_ref(), os, damping);
+    compensation.finish(b, model, td, a.as_ref(), out)
 }
 
-/// What the full-task tick keeps between ticks: the momentum observer's estimate, the hold
-/// prediction's last acceleration, and its workspace (the tick data and the operational space,
-/// written in place each tick, so that no tick moves its kilobytes of intermediate results).
+/// What the full-task tick keeps between ticks: the observer's estimate and the hold
+/// prediction's last acceleration ([`Compensation`]), and its workspace (the tick data and the
+/// operational space, written in place each tick, so that no tick moves its kilobytes of
+/// intermediate results).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct FullTaskMemory {
-    pub(crate) observer: MomentumObserver,
-    pub(crate) predictor: ZohPredictor,
+    pub(crate) compensation: Compensation,
     td: TickData,
     os: OperationalSpace,
 }
 
-fn full_task_command(model: &Model, td: &TickData, os: &mut OperationalSpace, damping: Option<(&Damping, &mut SigmaMinTracker)>) -> Output {
+fn full_task_command(
+    model: &Model,
+    td: &TickData,
+    a: Option<&SmallCholesky<MAX_DOF>>,
+    os: &mut OperationalSpace,
+    damping: Option<(&Damping, &mut SigmaMinTracker)>,
+) -> Output {
     let mut d = base_diagnostics(td);
-    let Some(chol) = factor_a(td, model.dof()) else {
+    let Some(chol) = a else {
         d.health = Health::Singular;
         return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
     };
@@ -105,7 +106,7 @@ fn full_task_command(model: &Model, td: &TickData, os: &mut OperationalSpace, da
         }
     };
     let (s, r) = retained_basis(td.task.m, &[]);
-    operational_space_into(os, td, &chol, &s, r, lambda_sq);
+    operational_space_into(os, td, chol, &s, r, lambda_sq);
     d.condition = os.condition;
     d.health = health_of(os.ok, os.condition);
     let (task, bias) = if os.ok {

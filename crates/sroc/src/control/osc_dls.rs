@@ -47,8 +47,7 @@ impl OscDls {
     /// observer's estimate and the hold prediction's last acceleration.
     pub fn reset(&mut self) {
         self.sigma_min.reset();
-        self.memory.observer.reset();
-        self.memory.predictor.reset();
+        self.memory.compensation.reset();
     }
 }
 

@@ -519,9 +519,7 @@ impl RegionTracker {
             }
         }
         if !near.iter().any(|&n| n) {
-            self.ahead = None;
-            self.ahead_solved = false;
-            self.recheck_in = 0;
+            self.forget_ahead();
             return;
         }
         let Some(q1) = self.continue_ahead(model, state, reference) else { return };
@@ -532,6 +530,14 @@ impl RegionTracker {
                 self.side[k] = -self.side[k];
             }
         }
+    }
+
+    /// Forgets the solution of the pose ahead (no boundary near: the next check starts again
+    /// from the measured `q`).
+    fn forget_ahead(&mut self) {
+        self.ahead = None;
+        self.ahead_solved = false;
+        self.recheck_in = 0;
     }
 
     /// Continues the solution of the pose ahead by two damped least-squares steps every
@@ -560,9 +566,9 @@ impl RegionTracker {
     }
 
     /// The SVD source's counterpart of [`RegionTracker::recheck_sides`]: within the band of the
-    /// SVD workspace limit (`σ_min < (1 + margin) σ0`), entered while `σ_min` falls, the solution of the pose ahead is
-    /// continued in the same way, so that [`RegionTracker::ahead_within_reach`] says whether
-    /// the reference stays within reach. There is no side to re-decide (`σ_min ≥ 0`): while it
+    /// SVD workspace limit (`σ_min < (1 + margin) σ0`), entered while `σ_min` falls, the
+    /// solution of the pose ahead is continued in the same way, so that
+    /// [`RegionTracker::ahead_within_reach`] says whether the reference stays within reach. There is no side to re-decide (`σ_min ≥ 0`): while it
     /// does, the SVD workspace limit and the `σ_min` potential stand aside (`sr_osc.rs`), as
     /// the catalog's type I potential does on a tangential pass. A reference beyond the reach
     /// has no solution, and both stay.
@@ -589,9 +595,7 @@ impl RegionTracker {
             _ => false,
         };
         if !near {
-            self.ahead = None;
-            self.ahead_solved = false;
-            self.recheck_in = 0;
+            self.forget_ahead();
             return;
         }
         let _ = self.continue_ahead(model, state, reference);

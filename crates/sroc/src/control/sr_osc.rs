@@ -21,6 +21,7 @@
 
 use super::bound::{bound, Limit};
 use super::branch::{solve_ahead, BranchTracker, Side};
+use super::hold::Compensation;
 use super::joint_space::{acceleration_bounds, fit_between, limit_accel, LimitHandling, PostureTracker};
 use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
 use super::region::{
@@ -30,15 +31,12 @@ use super::task::{
     base_diagnostics, factor_a, finite_or, health_of, operational_space_conditioned, retained_basis, task_torque, torque_output,
     OperationalSpace, TickData,
 };
-use super::{
-    Controller, DirectionSource, Escape, Health, JointState, MomentumObserver, NullMotion, OptionsError, Output, SrOscOptions,
-    TaskReference, ZohPredictor,
-};
+use super::{Controller, DirectionSource, Escape, Health, JointState, NullMotion, OptionsError, Output, SrOscOptions, TaskReference};
 use crate::kinematics::forward_kinematics;
-use crate::linalg::SigmaMinTracker;
+use crate::linalg::{SigmaMinTracker, SmallCholesky};
 use crate::model::{Model, SingularityType};
 use crate::singularity::measure_value;
-use crate::spatial::JVec;
+use crate::spatial::{JVec, MAX_DOF};
 
 /// `sr-osc` / `sr-osc-svd`: the paper's singularity-robust operational space controller.
 ///
@@ -69,10 +67,9 @@ pub struct SrOsc {
     os_all: OperationalSpace,
     /// SVD source: the warm start of `σ_min` (cost only, not the command; see `SigmaMinTracker`).
     sigma_min: SigmaMinTracker,
-    /// The momentum observer's estimate (with [`super::Observer::Momentum`]).
-    observer: MomentumObserver,
-    /// The zero-order-hold prediction's last acceleration (with [`super::Zoh::Predict`]).
-    zoh: ZohPredictor,
+    /// The momentum observer's estimate and the hold prediction's last acceleration (with
+    /// [`super::Observer::Momentum`], [`super::Zoh::Predict`]).
+    compensation: Compensation,
 }
 
 impl SrOsc {
@@ -86,8 +83,7 @@ impl SrOsc {
             ws: TickData::default(),
             os_all: OperationalSpace::default(),
             sigma_min: SigmaMinTracker::default(),
-            observer: MomentumObserver::default(),
-            zoh: ZohPredictor::default(),
+            compensation: Compensation::default(),
         }
     }
     /// A controller with the given options, validated.
@@ -122,19 +118,18 @@ impl Controller for SrOsc {
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
-        let p = self.zoh.predict(o.zoh, state, reference);
-        self.ws.fill(model, &p.state, &p.reference, &o.gains);
-        let c = self.observer.correct(o.observer, &mut self.ws, &p.state.qd, p.h);
-        let out = self.filled_tick(model, &p.state, &p.reference);
-        let out = self.observer.finish(c, model, out);
-        self.zoh.finish(p, model, &self.ws, &out);
-        out
+        let b = self.compensation.begin(model, state, reference, &o.gains, (o.observer, o.zoh), &mut self.ws);
+        let a = factor_a(&self.ws, model.dof());
+        let out = self.filled_tick(model, b.state(), b.reference(), a.as_ref());
+        self.compensation.finish(b, model, &self.ws, a.as_ref(), out)
     }
 }
 
 impl SrOsc {
-    /// The tick on the workspace's dynamics (filled, and corrected by the observer).
-    fn filled_tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
+    /// The tick on the workspace's dynamics (filled by [`Compensation::begin`] at `state` and
+    /// `reference`, corrected by the observer), with the Cholesky factor `a` of its `A`
+    /// (`None`: not positive definite).
+    fn filled_tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference, a: Option<&SmallCholesky<MAX_DOF>>) -> Output {
         let o = self.options;
         let SrOsc { region, branch, posture, ws: td, os_all, sigma_min, .. } = self;
         let mut cat = CatalogEval::new(model, &td.kin);
@@ -158,7 +153,7 @@ impl SrOsc {
             region.apply_workspace_limit(model, td, &state.qd, &o.gains, o.workspace_limit, BandShape::EaseOut, &mut cat);
         }
         let mut d = base_diagnostics(td);
-        let Some(chol) = factor_a(td, model.dof()) else {
+        let Some(chol) = a else {
             d.health = Health::Singular;
             return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
         };
@@ -171,7 +166,7 @@ impl SrOsc {
         let subset_space = |mask: usize, os: &mut OperationalSpace| -> f64 {
             let (removed, w) = parts.subset(mask);
             let (sb, r) = retained_basis(td.task.m, removed.as_slice());
-            if operational_space_conditioned(os, td, &chol, &sb, r) {
+            if operational_space_conditioned(os, td, chol, &sb, r) {
                 regularised.set(true);
             }
             w

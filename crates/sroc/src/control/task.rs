@@ -401,11 +401,13 @@ pub(crate) fn operational_space_conditioned(
     true
 }
 
+/// `J_Cᵀ Λ_C Sᵀ (ẍ* − J̇q̇)`: the task torque of an operational space.
+/// The Cholesky factor of the tick's `A` (`None`: not positive definite), computed once per
+/// torque tick and shared by its command and its [`super::hold::Compensation::finish`].
 pub(crate) fn factor_a(td: &TickData, n: usize) -> Option<SmallCholesky<MAX_DOF>> {
     SmallCholesky::factor(&td.a, n)
 }
 
-/// `J_Cᵀ Λ_C Sᵀ (ẍ* − J̇q̇)`: the task torque of an operational space.
 pub(crate) fn task_torque(td: &TickData, os: &OperationalSpace) -> TaskTorque {
     let jct = os.jc.transpose();
     TaskTorque { accel: jct * os.apply_lambda(&os.s.tr_mul(&td.xdd_star)), bias: -(jct * os.apply_lambda(&os.s.tr_mul(&td.jdot_qd))) }
