@@ -350,6 +350,25 @@ pub(crate) fn kinematics_and_dynamics_into(
 ) {
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
+    world_frames(model, q, &rel, kin);
+    *a = JMat::identity();
+    crba_rel_into(model, &rel, a);
+    *nle = rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity());
+}
+
+/// The forward kinematics of [`kinematics_and_dynamics_into`] alone, bit for bit the same
+/// (the same relative transforms and world-pose recursion), without `A` and `b + g`: what a
+/// velocity-level tick needs from the model (`control::TickData<KinematicOnly>`).
+#[inline]
+pub(crate) fn tick_kinematics_into(model: &Model, q: &JVec, kin: &mut crate::kinematics::Kinematics) {
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative(model, q, &mut rel);
+    world_frames(model, q, &rel, kin);
+}
+
+/// Fills `kin` with the world poses of the joint frames from the relative transforms `rel` at `q`.
+#[inline(always)]
+fn world_frames(model: &Model, q: &JVec, rel: &Relative, kin: &mut crate::kinematics::Kinematics) {
     // World poses `⁰R_i = ⁰R_{i−1} X_i Rz(θ_i)`, `⁰p_i = ⁰p_{i−1} + ⁰R_{i−1} p_i`: `R X_i` is a
     // signed permutation of `R`'s columns for the `Rx(0)`, `Rx(±π/2)` placements, and `Rz` acts
     // on two columns (12 flops), instead of two general 3×3 products per joint.
@@ -369,9 +388,6 @@ pub(crate) fn kinematics_and_dynamics_into(
         rot[i] = r;
         pos[i] = p;
     }
-    *a = JMat::identity();
-    crba_rel_into(model, &rel, a);
-    *nle = rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity());
 }
 
 /// `A(q)` and `b(q, q̇) + g(q)` together ([`crba`] and [`nonlinear_effects`] sharing one

@@ -249,3 +249,41 @@ fn commands_are_bounded_at_simultaneous_singularities() {
         }
     }
 }
+
+/// The velocity-level ticks' `TickData<KinematicOnly>` holds bit for bit the kinematic part of
+/// the torque ticks' `TickData` (same forward kinematics without the CRBA and the RNEA), so that
+/// skipping the dynamics changes no velocity command.
+#[test]
+fn kinematic_only_tick_data_is_the_kinematic_part_of_the_full_one() {
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let mut seed = 5u64;
+    for name in robots::NAMES {
+        let m = robots::by_name(name).unwrap();
+        let n = m.dof();
+        for _ in 0..100 {
+            let q: Vec<f64> = (0..n).map(|_| 3.0 * lcg(&mut seed)).collect();
+            let qd: Vec<f64> = (0..n).map(|_| 5.0 * lcg(&mut seed)).collect();
+            let st = state(&m, &q, &qd);
+            let r = reference(&m, &st);
+            let full = tick_data(&m, &st, &r, &Gains::default());
+            let mut kin = TickData::<KinematicOnly>::default();
+            kin.fill(&m, &st, &r, &Gains::default());
+            for i in 0..n {
+                let ((r1, p1), (r2, p2)) = (full.kinematics().joint_frame(i), kin.kinematics().joint_frame(i));
+                assert_eq!(bits(r1.as_slice()), bits(r2.as_slice()), "{name} joint {i}");
+                assert_eq!(bits(p1.as_slice()), bits(p2.as_slice()), "{name} joint {i}");
+            }
+            assert_eq!(full.task(), kin.task(), "{name}");
+            for (a, b) in [
+                (full.jdot_qd(), kin.jdot_qd()),
+                (full.error(), kin.error()),
+                (full.xdd_star(), kin.xdd_star()),
+                (full.velocity_command(), kin.velocity_command()),
+                (full.task_velocity(), kin.task_velocity()),
+            ] {
+                assert_eq!(bits(a.as_slice()), bits(b.as_slice()), "{name}");
+            }
+            assert_eq!(full.reference(), kin.reference(), "{name}");
+        }
+    }
+}

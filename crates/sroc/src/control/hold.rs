@@ -178,7 +178,7 @@ impl ZohPredictor {
         }
         let mut rhs = JVec::zeros();
         for (i, j) in model.joints().iter().enumerate() {
-            rhs[i] = out.command[i].clamp(-j.limits.torque, j.limits.torque) - td.nle[i];
+            rhs[i] = out.command[i].clamp(-j.limits.torque, j.limits.torque) - td.dynamics.nle[i];
         }
         self.qdd = a.map(|c| c.solve(&rhs)).filter(|x| x.iter().all(|v| v.is_finite()));
     }

@@ -93,7 +93,10 @@ pub use registry::{by_name, from_spec, names, BoxedController, Entry, REGISTRY};
 pub use rmrc::{DlsRmrc, SrRmrc};
 pub use spec::{ControllerSpec, PerAxis};
 pub use sr_osc::SrOsc;
-pub use task::{operational_space, operational_space_into, retained_basis, tick_data, JacT, OperationalSpace, TickData, CONDITION_LIMIT};
+pub use task::{
+    operational_space, operational_space_into, retained_basis, tick_data, JacT, JointDynamics, KinematicOnly, Level, OperationalSpace,
+    TickData, CONDITION_LIMIT,
+};
 
 use crate::model::Model;
 pub(crate) use crate::model::MAX_SINGULARITIES;

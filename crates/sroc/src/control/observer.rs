@@ -169,32 +169,32 @@ impl MomentumObserver {
     /// disturbance).
     pub(crate) fn correct(&mut self, observer: Observer, td: &mut TickData, qd: &JVec, h: f64) -> Correction {
         let Observer::Momentum(o) = observer else { return Correction { r: JVec::zeros() } };
-        let p = td.a * qd;
+        let p = td.dynamics.a * qd;
         let r = match self.state.as_mut() {
             None => {
                 // `tau` stands for the command before the first: the one under which the arm
                 // would not accelerate, `b + g`, which is what a zero-order-hold prediction
                 // without memory assumed (it only matters with one, `h > 0`).
                 self.state = Some(ObserverState {
-                    a_prev: td.a,
+                    a_prev: td.dynamics.a,
                     qd_prev: *qd,
-                    nle_prev: td.nle,
+                    nle_prev: td.dynamics.nle,
                     integral: p,
                     r: JVec::zeros(),
-                    tau: td.nle,
-                    tau_prev: td.nle,
+                    tau: td.dynamics.nle,
+                    tau_prev: td.dynamics.nle,
                 });
                 JVec::zeros()
             }
             Some(s) => {
                 // Trapezoidal rule over [t_{k−1}, t_k] (module docs).
-                let adot_qd_dt = (td.a - s.a_prev) * ((qd + s.qd_prev) * 0.5);
+                let adot_qd_dt = (td.dynamics.a - s.a_prev) * ((qd + s.qd_prev) * 0.5);
                 let held = s.tau * (o.period + h) - s.tau_prev * h;
-                s.integral += adot_qd_dt + held + (s.r - (td.nle + s.nle_prev) * 0.5) * o.period;
+                s.integral += adot_qd_dt + held + (s.r - (td.dynamics.nle + s.nle_prev) * 0.5) * o.period;
                 s.r = (p - s.integral) * o.gain;
-                s.a_prev = td.a;
+                s.a_prev = td.dynamics.a;
                 s.qd_prev = *qd;
-                s.nle_prev = td.nle;
+                s.nle_prev = td.dynamics.nle;
                 s.r
             }
         };
@@ -202,7 +202,7 @@ impl MomentumObserver {
             self.state = None;
             return Correction { r: JVec::zeros() };
         }
-        td.nle -= r;
+        td.dynamics.nle -= r;
         Correction { r }
     }
 

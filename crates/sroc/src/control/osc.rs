@@ -95,7 +95,7 @@ fn full_task_command(
     let mut d = base_diagnostics(td);
     let Some(chol) = a else {
         d.health = Health::Singular;
-        return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
+        return torque_output(finite_or(td.dynamics.nle, JVec::zeros(), &mut d), d);
     };
     let lambda_sq = match damping {
         None => 0.0,
@@ -115,9 +115,9 @@ fn full_task_command(
     } else {
         (JVec::zeros(), JVec::zeros())
     };
-    let b = bound(model, Limit::Torque, &(td.nle + bias), &task, &JVec::zeros(), 1.0);
+    let b = bound(model, Limit::Torque, &(td.dynamics.nle + bias), &task, &JVec::zeros(), 1.0);
     d.task_scale = b.task_scale;
     d.clamped = b.clamped;
-    let cmd = finite_or(b.command, td.nle, &mut d);
+    let cmd = finite_or(b.command, td.dynamics.nle, &mut d);
     torque_output(cmd, d)
 }

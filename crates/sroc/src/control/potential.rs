@@ -4,7 +4,7 @@
 //! the commanded motion), and the `σ_min` potential of the SVD direction source.
 
 use super::region::{CatalogEval, SigmaMin};
-use super::task::TickData;
+use super::task::{Level, TickData};
 use crate::kinematics::forward_kinematics;
 use crate::model::{LostDirection, Model, SingularityType};
 use crate::singularity::direction_base;
@@ -21,7 +21,7 @@ const PHI_DECIDED: f64 = 0.05;
 /// space of the collapsed task; `J dq` then lies along the lost direction (it is all the null
 /// motion can do to the task) and `sign((J dq)·d · f·d)` is the helpful sense. Returns `None`
 /// when undecidable (exactly singular, or no commanded motion along `d`).
-pub(crate) fn turning_sense(td: &TickData, d6: &Vec6, dq: &JVec) -> Option<f64> {
+pub(crate) fn turning_sense<D: Level>(td: &TickData<D>, d6: &Vec6, dq: &JVec) -> Option<f64> {
     let along = d6.dot(&(td.task.full * dq));
     let command = d6.dot(&td.velocity_command);
     if along.abs() > 1e-9 * (1.0 + dq.norm()) && command.abs() > 1e-9 {
@@ -33,7 +33,15 @@ pub(crate) fn turning_sense(td: &TickData, d6: &Vec6, dq: &JVec) -> Option<f64> 
 
 /// Gradient `∇v₀` of one catalog singularity's null potential (see the module docs); `sense`
 /// (±1) is the turning sense of a type II null motion near alignment.
-pub(crate) fn potential_gradient(model: &Model, td: &TickData, k: usize, cat: &mut CatalogEval, d6: &Vec6, gain: f64, sense: f64) -> JVec {
+pub(crate) fn potential_gradient<D: Level>(
+    model: &Model,
+    td: &TickData<D>,
+    k: usize,
+    cat: &mut CatalogEval,
+    d6: &Vec6,
+    gain: f64,
+    sense: f64,
+) -> JVec {
     let decl = &model.singularities()[k];
     match decl.kind {
         SingularityType::I => {

@@ -14,7 +14,7 @@
 //! `w_R = Π_{k∈R}(1−β_k) Π_{k∉R} β_k` (`Σ_R w_R = 1`). Further blending directions (a triple
 //! blend) count as always removed.
 
-use super::task::TickData;
+use super::task::{Level, TickData};
 use super::{Diagnostics, Gains, Transition, WorkspaceLimit, DEFAULT_SIGMA0, MAX_SINGULARITIES};
 use crate::inverse_kinematics::{inverse_kinematics_step, IkOptions};
 use crate::kinematics::{forward_kinematics, Kinematics};
@@ -230,9 +230,9 @@ pub(crate) fn svd_threshold(source: super::DirectionSource) -> f64 {
 
 /// Collects the lost directions and their weights `β`, from the catalog or (`sv` given) the SVD,
 /// and marks the active catalog entries in `d`.
-pub(crate) fn lost_directions(
+pub(crate) fn lost_directions<D: Level>(
     model: &Model,
-    td: &TickData,
+    td: &TickData<D>,
     transition: Transition,
     sigma0: f64,
     cat: &mut CatalogEval,
@@ -306,7 +306,12 @@ const SVD_CLEAR: f64 = (1.0 + SVD_MARGIN) * 1.01;
 /// set to it, identity `U`, `V`), which gives [`lost_directions`] exactly what the full SVD
 /// would: no direction, and `σ_min` for the diagnostics. Otherwise the full SVD, as before
 /// (directly, without the tracker's attempt, while the last tick was below `SVD_CLEAR · σ0`).
-pub(crate) fn sigma_min_pair(model: &Model, td: &TickData, sigma0: f64, tracker: &mut SigmaMinTracker) -> (Svd, Option<SigmaMin>) {
+pub(crate) fn sigma_min_pair<D: Level>(
+    model: &Model,
+    td: &TickData<D>,
+    sigma0: f64,
+    tracker: &mut SigmaMinTracker,
+) -> (Svd, Option<SigmaMin>) {
     let sv = match tracked_svd(model, td, sigma0, tracker) {
         TrackedSvd::Clear(stand_in, pair) => return (stand_in, Some(pair)),
         TrackedSvd::Full(sv) => sv,
@@ -336,7 +341,7 @@ pub(crate) enum TrackedSvd {
 
 /// The SVD a tick needs, as in [`sigma_min_pair`] but without `∇σ_min` (what the velocity-level
 /// `sr-rmrc` reads: the lost directions only).
-pub(crate) fn tracked_svd(model: &Model, td: &TickData, sigma0: f64, tracker: &mut SigmaMinTracker) -> TrackedSvd {
+pub(crate) fn tracked_svd<D: Level>(model: &Model, td: &TickData<D>, sigma0: f64, tracker: &mut SigmaMinTracker) -> TrackedSvd {
     let (m, n) = (td.task.m, model.dof());
     let near = tracker.last_sigma().is_some_and(|s| s < SVD_CLEAR * sigma0);
     let estimate = if near { SmallestSingular::Full(svd(&td.task.j, m, n)) } else { tracker.track(&td.task.j, m, n) };
@@ -372,7 +377,7 @@ fn clip_toward(v: &mut Vec6, dir: &Vec6, gamma: f64) {
 }
 
 /// Applies [`clip_toward`] to the reference's twist and acceleration and to the pose error.
-fn clip_reference(td: &mut TickData, dir: &Vec6, gamma: f64) {
+fn clip_reference<D: Level>(td: &mut TickData<D>, dir: &Vec6, gamma: f64) {
     clip_toward(&mut td.reference.twist, dir, gamma);
     clip_toward(&mut td.reference.accel, dir, gamma);
     clip_toward(&mut td.error, dir, gamma);
@@ -634,11 +639,11 @@ impl RegionTracker {
     /// `null_push()` gives the joint motion that a positive push on the associated joint
     /// produces in the null space of the collapsed task (`None` if that space cannot be
     /// formed); see [`super::potential::turning_sense`].
-    pub(crate) fn decide_sense(
+    pub(crate) fn decide_sense<D: Level>(
         &mut self,
         model: &Model,
         cat: &CatalogEval,
-        td: &TickData,
+        td: &TickData<D>,
         l: &Lost,
         null_push: impl FnOnce(usize) -> Option<JVec>,
     ) {
@@ -669,10 +674,10 @@ impl RegionTracker {
     /// [`WorkspaceLimit`]): clips the reference toward each one within its slowing band by
     /// `γ = shape(x)` and recomputes the commands.
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn apply_workspace_limit(
+    pub(crate) fn apply_workspace_limit<D: Level>(
         &self,
         model: &Model,
-        td: &mut TickData,
+        td: &mut TickData<D>,
         qd: &JVec,
         gains: &Gains,
         limit: WorkspaceLimit,
@@ -721,7 +726,7 @@ impl RegionTracker {
 /// singularity, along `u_min`, with `σ_min` as the measure (band `σ0 ≤ σ_min ≤ (1 + margin) σ0`).
 /// Moving along `+u_min` takes `q̇ = J⁺ u_min = v_min/σ_min`, so it approaches the singularity
 /// when `∇σ_min · v_min < 0`.
-pub(crate) fn apply_svd_workspace_limit(td: &mut TickData, gains: &Gains, limit: WorkspaceLimit, sigma0: f64, sm: &SigmaMin) {
+pub(crate) fn apply_svd_workspace_limit<D: Level>(td: &mut TickData<D>, gains: &Gains, limit: WorkspaceLimit, sigma0: f64, sm: &SigmaMin) {
     let WorkspaceLimit::On { margin } = limit else { return };
     let margin = margin.min(SVD_MARGIN);
     if sm.sigma >= (1.0 + margin) * sigma0 {

@@ -6,13 +6,17 @@
 //!   `q̇₀ = −Σ_k (1 − β_k) ∇v₀_k` (gain `k_N` in 1/s), blended over the subsets of blending
 //!   directions like `sr-osc`;
 //! * `dls-rmrc`: damped least squares, `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ*` (Nakamura–Hanafusa, Wampler).
+//!
+//! Both commands are kinematic: their ticks fill a `TickData<KinematicOnly>` (no `A`, no
+//! `b + g`: no CRBA, no RNEA), and nothing on their path (region logic, potentials, branch
+//! escape, velocity bound) reads the joint-space dynamics.
 
 use super::bound::{bound, Limit};
 use super::branch::{BranchTracker, Side};
 use super::potential::potential_gradient;
 use super::region::{lost_directions, tracked_svd, BandShape, CatalogEval, RegionTracker, TrackedSvd};
-use super::task::{base_diagnostics, finite_or, health_of, retained_basis, tick_data, velocity_output, TickData};
-use super::{Controller, Escape, JointState, NullMotion, OptionsError, Output, RmrcOptions, TaskReference, DEFAULT_SIGMA0};
+use super::task::{base_diagnostics, finite_or, health_of, retained_basis, velocity_output, KinematicOnly, TickData};
+use super::{Controller, Escape, Gains, JointState, NullMotion, OptionsError, Output, RmrcOptions, TaskReference, DEFAULT_SIGMA0};
 use crate::linalg::{SigmaMinTracker, SmallCholesky};
 use crate::model::{Model, SingularityType};
 use crate::spatial::{JVec, Mat6, Vec6};
@@ -94,6 +98,15 @@ const NULL_VELOCITY_STEP: f64 = 0.05;
 /// velocity-commanded arm can follow (its feasibility test, see `control::branch`).
 const SERVO_ACCELERATION: f64 = 100.0;
 
+/// The [`TickData`] of a velocity-level tick: its kinematic part only ([`KinematicOnly`]), since
+/// nothing a resolved-rate command is made of reads `A` or `b + g` (the simulator's joint servo
+/// behind a velocity command computes its own).
+fn velocity_tick_data(model: &Model, state: &JointState, reference: &TaskReference, gains: &Gains) -> TickData<KinematicOnly> {
+    let mut td = TickData::<KinematicOnly>::default();
+    td.fill(model, state, reference, gains);
+    td
+}
+
 /// One resolved-rate solve in the retained basis `s` (`r` columns).
 struct RateSolve {
     /// `q̇ = J_Cᵀ (J_C J_Cᵀ + λ² I)⁻¹ Sᵀ x`.
@@ -108,7 +121,7 @@ struct RateSolve {
 
 /// Solves `q̇ = J_Cᵀ (J_C J_Cᵀ + λ² I)⁻¹ Sᵀ x` and projects `v₀` onto the null space of `J_C`,
 /// `(I − J_C⁺ J_C) v₀` (undamped `J_C⁺` when `λ = 0`).
-fn rmrc_solve(td: &TickData, s: &Mat6, r: usize, damping_sq: f64, x: &Vec6, v0: &JVec) -> RateSolve {
+fn rmrc_solve(td: &TickData<KinematicOnly>, s: &Mat6, r: usize, damping_sq: f64, x: &Vec6, v0: &JVec) -> RateSolve {
     let jc = s.tr_mul(&td.task.j);
     let mut g = jc * jc.transpose();
     for k in 0..6 {
@@ -146,7 +159,7 @@ impl Controller for SrRmrc {
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = self.options;
-        let mut td = tick_data(model, state, reference, &o.gains);
+        let mut td = velocity_tick_data(model, state, reference, &o.gains);
         let mut cat = CatalogEval::new(model, &td.kin);
         self.region.update_sides(model, &cat, o.workspace_limit);
         self.region.recheck_sides(model, &td.kin, state, reference, &o.gains, &mut cat, o.workspace_limit);
@@ -258,7 +271,7 @@ impl Controller for DlsRmrc {
         "dls-rmrc"
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
-        let td = tick_data(model, state, reference, &self.options.gains);
+        let td = velocity_tick_data(model, state, reference, &self.options.gains);
         let mut d = base_diagnostics(&td);
         let sig = self.sigma_min.track(&td.task.j, td.task.m, model.dof()).sigma();
         d.sigma_min = sig;

@@ -155,7 +155,7 @@ impl SrOsc {
         let mut d = base_diagnostics(td);
         let Some(chol) = a else {
             d.health = Health::Singular;
-            return torque_output(finite_or(td.nle, JVec::zeros(), &mut d), d);
+            return torque_output(finite_or(td.dynamics.nle, JVec::zeros(), &mut d), d);
         };
         let lost = lost_directions(model, td, o.transition, sigma0, &mut cat, sv.as_ref(), &mut d);
         region.forget_departed(&lost);
@@ -190,7 +190,7 @@ impl SrOsc {
                     }
                     let mut push = JVec::zeros();
                     push[joint] = 1.0;
-                    Some(chol.solve(&os_all.project_null(&(td.a * push))))
+                    Some(chol.solve(&os_all.project_null(&(td.dynamics.a * push))))
                 };
                 for l in lost.as_slice() {
                     let w = 1.0 - l.beta;
@@ -248,7 +248,7 @@ impl SrOsc {
                     (Some((w, null_dir, k)), Escape::Branch { gain: kb, damping: db, .. }) => {
                         let mut available = JVec::zeros();
                         for (i, j) in model.joints().iter().enumerate() {
-                            available[i] = o.headroom * j.limits.torque / td.a[(i, i)];
+                            available[i] = o.headroom * j.limits.torque / td.dynamics.a[(i, i)];
                         }
                         let side = k.map(|k| {
                             let decl = &model.singularities()[k];
@@ -260,7 +260,7 @@ impl SrOsc {
                     }
                     _ => branch.reset(),
                 }
-                tau0 = td.a * accel;
+                tau0 = td.dynamics.a * accel;
             } else {
                 branch.reset();
             }
@@ -283,7 +283,7 @@ impl SrOsc {
             }
         }
         if near_limit || redundant {
-            tau0 += td.a * joint_accel;
+            tau0 += td.dynamics.a * joint_accel;
         }
         let mut cmd = JVec::zeros();
         let mut bias = JVec::zeros();
@@ -345,18 +345,18 @@ impl SrOsc {
                 }
                 if fix.iter().any(|x| *x != 0.0) {
                     d.limit_braking = true;
-                    cmd += td.a * fix;
+                    cmd += td.dynamics.a * fix;
                 }
             }
         }
         d.limit_scale = limit_scale;
         d.near_limit = near_limit;
-        let b = bound(model, Limit::Torque, &(td.nle + bias), &cmd, &null_applied, o.headroom);
+        let b = bound(model, Limit::Torque, &(td.dynamics.nle + bias), &cmd, &null_applied, o.headroom);
         d.task_scale = b.task_scale;
         d.null_scale = b.null_scale;
         d.clamped = b.clamped;
         d.null_command = null_applied * b.null_scale;
-        let cmd = finite_or(b.command, td.nle, &mut d);
+        let cmd = finite_or(b.command, td.dynamics.nle, &mut d);
         torque_output(cmd, d)
     }
 }

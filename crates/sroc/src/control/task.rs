@@ -1,10 +1,11 @@
-//! What every controller computes at a state ([`TickData`]: kinematics, task Jacobian, `A`,
-//! `b + g`, pose error, `ẍ*`), and the operational space of a possibly collapsed task
+//! What every controller computes at a state ([`TickData`]: kinematics, task Jacobian, pose
+//! error, `ẍ*`, the velocity command and, at the [`JointDynamics`] level the torque controllers
+//! fill, `A` and `b + g`), and the operational space of a possibly collapsed task
 //! ([`OperationalSpace`], [`operational_space`], [`retained_basis`]); see the module docs of
 //! [`crate::control`] for the equations.
 
 use super::{CommandKind, Diagnostics, Gains, Health, JointState, Output, TaskReference, MAX_SINGULARITIES};
-use crate::dynamics::kinematics_and_dynamics_into;
+use crate::dynamics::{kinematics_and_dynamics_into, tick_kinematics_into};
 use crate::kinematics::{bias_acceleration, Kinematics, Point};
 use crate::linalg::SmallCholesky;
 use crate::model::Model;
@@ -15,19 +16,26 @@ use nalgebra::SMatrix;
 /// `n × 6` matrix (e.g. `A⁻¹ J_Cᵀ`).
 pub type JacT = SMatrix<f64, MAX_DOF, 6>;
 
-/// Quantities every controller needs at a state, computed once per tick.
+/// Quantities a controller needs at a state, computed once per tick: the kinematic part every
+/// controller reads (forward kinematics, task Jacobian, `J̇ q̇`, pose error, `ẍ*`, velocity
+/// command, task velocity, reference), and the joint-space dynamics of its [`Level`] `D`:
+///
+/// * [`JointDynamics`] (the default, `TickData` alone): also `A(q)` and `b + g + B q̇`, for the
+///   torque controllers ([`TickData::inertia`], [`TickData::nle`]);
+/// * [`KinematicOnly`]: nothing more, for the velocity-level controllers (`sr-rmrc`,
+///   `dls-rmrc`), whose commands never read the dynamics: their ticks skip the CRBA and the
+///   RNEA.
+///
+/// `inertia()` and `nle()` exist only on a `TickData<JointDynamics>`, whose `fill` computes them
+/// with the rest; code that reads them cannot be given a `TickData` without them.
 #[derive(Debug, Clone, Copy)]
-pub struct TickData {
+pub struct TickData<D: Level = JointDynamics> {
     /// Forward kinematics.
     pub(crate) kin: Kinematics,
     /// Task Jacobian (packed task rows).
     pub(crate) task: TaskJacobian,
     /// `J̇ q̇` in packed task coordinates.
     pub(crate) jdot_qd: Vec6,
-    /// Joint-space inertia `A` (padded with identity).
-    pub(crate) a: JMat,
-    /// `b + g`.
-    pub(crate) nle: JVec,
     /// Pose error `[p_d − p; δΦ]` (base frame, all six rows).
     pub(crate) error: Vec6,
     /// `ẍ*` in packed task coordinates.
@@ -38,9 +46,71 @@ pub struct TickData {
     pub(crate) xd: Vec6,
     /// The reference the commands were computed from (after any workspace limit).
     pub(crate) reference: TaskReference,
+    /// The joint-space dynamics of the level (none for [`KinematicOnly`]).
+    pub(crate) dynamics: D,
 }
 
-/// Computes [`TickData`].
+/// How much of the model's dynamics a [`TickData`] holds and [`TickData::fill`] computes:
+/// [`JointDynamics`] or [`KinematicOnly`] (sealed: these two are all).
+pub trait Level: sealed::Sealed + std::fmt::Debug + Clone + Copy + Default {}
+
+mod sealed {
+    use crate::control::JointState;
+    use crate::kinematics::Kinematics;
+    use crate::model::Model;
+
+    pub trait Sealed {
+        /// Fills `kin` with the forward kinematics at `state.q` and `self` with the level's
+        /// joint-space dynamics at `state`.
+        fn fill_model(&mut self, model: &Model, state: &JointState, kin: &mut Kinematics);
+    }
+}
+
+/// The [`Level`] of a velocity-level tick: no joint-space dynamics; [`TickData::fill`] computes
+/// the kinematic part alone (its forward kinematics bit for bit those of a [`JointDynamics`]
+/// fill), without the CRBA and the RNEA.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct KinematicOnly;
+
+impl sealed::Sealed for KinematicOnly {
+    #[inline(always)]
+    fn fill_model(&mut self, model: &Model, state: &JointState, kin: &mut Kinematics) {
+        tick_kinematics_into(model, &state.q, kin);
+    }
+}
+
+impl Level for KinematicOnly {}
+
+/// The [`Level`] of a torque tick: the joint-space dynamics at the tick's state, `A(q)` (CRBA)
+/// and `b + g + B q̇` (RNEA and the model's viscous friction), which [`TickData::fill`] computes
+/// from the same relative joint transforms as the forward kinematics
+/// ([`crate::dynamics::kinematics_and_dynamics`]).
+#[derive(Debug, Clone, Copy)]
+pub struct JointDynamics {
+    /// Joint-space inertia `A` (padded with identity).
+    pub(crate) a: JMat,
+    /// `b + g + B q̇` (less the observer's estimate once corrected).
+    pub(crate) nle: JVec,
+}
+
+impl Default for JointDynamics {
+    /// `A = I`, `b + g = 0`, to be filled by [`TickData::fill`].
+    fn default() -> Self {
+        JointDynamics { a: JMat::identity(), nle: JVec::zeros() }
+    }
+}
+
+impl sealed::Sealed for JointDynamics {
+    #[inline(always)]
+    fn fill_model(&mut self, model: &Model, state: &JointState, kin: &mut Kinematics) {
+        kinematics_and_dynamics_into(model, &state.q, &state.qd, kin, &mut self.a, &mut self.nle);
+        self.nle += model.friction_torque(&state.qd);
+    }
+}
+
+impl Level for JointDynamics {}
+
+/// Computes [`TickData`] with the joint-space dynamics ([`JointDynamics`]).
 ///
 /// ```
 /// use sroc::control::{tick_data, Gains, JointState, TaskReference};
@@ -58,25 +128,24 @@ pub fn tick_data(model: &Model, state: &JointState, reference: &TaskReference, g
     td
 }
 
-impl Default for TickData {
+impl<D: Level> Default for TickData<D> {
     /// An empty value (no joints) to be filled by [`TickData::fill`].
     fn default() -> Self {
         TickData {
             kin: Kinematics::empty(),
             task: TaskJacobian { m: 0, rows: [0; 6], j: Jac::zeros(), full: Jac::zeros() },
             jdot_qd: Vec6::zeros(),
-            a: JMat::identity(),
-            nle: JVec::zeros(),
             error: Vec6::zeros(),
             xdd_star: Vec6::zeros(),
             velocity_command: Vec6::zeros(),
             xd: Vec6::zeros(),
             reference: TaskReference::at(Vec3::zeros(), Mat3::identity()),
+            dynamics: D::default(),
         }
     }
 }
 
-impl TickData {
+impl<D: Level> TickData<D> {
     /// Forward kinematics at the measured `q`.
     pub fn kinematics(&self) -> &Kinematics {
         &self.kin
@@ -88,16 +157,6 @@ impl TickData {
     /// `J̇ q̇` in packed task coordinates.
     pub fn jdot_qd(&self) -> &Vec6 {
         &self.jdot_qd
-    }
-    /// Joint-space inertia `A(q)` (padded with identity past `n`).
-    pub fn inertia(&self) -> &JMat {
-        &self.a
-    }
-    /// `b + g + B q̇`: Coriolis, centrifugal and gravity torques, and the model's viscous
-    /// friction ([`Model::friction_torque`], zero where the model has none), so that the model
-    /// arm obeys `A q̈ + nle = τ`.
-    pub fn nle(&self) -> &JVec {
-        &self.nle
     }
     /// Pose error `[p_d − p; δΦ]` (base frame, all six rows).
     pub fn error(&self) -> &Vec6 {
@@ -121,12 +180,43 @@ impl TickData {
     }
 }
 
-impl TickData {
+impl TickData<JointDynamics> {
+    /// Joint-space inertia `A(q)` (padded with identity past `n`).
+    pub fn inertia(&self) -> &JMat {
+        &self.dynamics.a
+    }
+    /// `b + g + B q̇`: Coriolis, centrifugal and gravity torques, and the model's viscous
+    /// friction ([`Model::friction_torque`], zero where the model has none), so that the model
+    /// arm obeys `A q̈ + nle = τ`.
+    pub fn nle(&self) -> &JVec {
+        &self.dynamics.nle
+    }
+}
+
+impl<D: Level> TickData<D> {
     /// [`tick_data`] in place: controllers keep one `TickData` as their workspace, so the tick
     /// writes its intermediate results where they stay instead of moving kilobytes around.
+    ///
+    /// Computes, at every level, the forward kinematics at `state.q`, the task Jacobian, the task
+    /// velocity `J q̇`, the pose error, `J̇ q̇`, the reference, `ẍ*` and the velocity command;
+    /// with [`JointDynamics`] also `A(q)` and `b + g + B q̇` (from the same relative joint
+    /// transforms), with [`KinematicOnly`] nothing more (no CRBA, no RNEA).
+    ///
+    /// ```
+    /// use sroc::control::{tick_data, Gains, JointState, KinematicOnly, TaskReference, TickData};
+    /// let puma = sroc::model::robots::puma560();
+    /// let q = puma.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 1.1, -0.4]).unwrap();
+    /// let qd = puma.joint_vector("qd", &[0.5, -0.2, 0.1, 0.0, 1.0, 0.3]).unwrap();
+    /// let (state, r) = (JointState { q, qd }, TaskReference::hold(&puma, &q));
+    /// let mut td = TickData::<KinematicOnly>::default();
+    /// td.fill(&puma, &state, &r, &Gains::default());
+    /// // The same kinematic part as with the dynamics, to the bit.
+    /// let full = tick_data(&puma, &state, &r, &Gains::default());
+    /// assert_eq!(td.task().j, full.task().j);
+    /// assert_eq!(td.velocity_command(), full.velocity_command());
+    /// ```
     pub fn fill(&mut self, model: &Model, state: &JointState, reference: &TaskReference, gains: &Gains) {
-        kinematics_and_dynamics_into(model, &state.q, &state.qd, &mut self.kin, &mut self.a, &mut self.nle);
-        self.nle += model.friction_torque(&state.qd);
+        self.dynamics.fill_model(model, state, &mut self.kin);
         let pt = Point::control_point(model);
         let (r, p) = self.kin.point_frame(model, &pt);
         task_jacobian_into(model, &self.kin, &mut self.task);
@@ -144,7 +234,7 @@ impl TickData {
     }
 }
 
-impl TickData {
+impl<D: Level> TickData<D> {
     /// (Re)computes `ẍ*` and the velocity command from `error`, `reference` and `xd`.
     pub(crate) fn command(&mut self, gains: &Gains) {
         let r = &self.reference;
@@ -401,13 +491,13 @@ pub(crate) fn operational_space_conditioned(
     true
 }
 
-/// `J_Cᵀ Λ_C Sᵀ (ẍ* − J̇q̇)`: the task torque of an operational space.
 /// The Cholesky factor of the tick's `A` (`None`: not positive definite), computed once per
 /// torque tick and shared by its command and its [`super::hold::Compensation::finish`].
 pub(crate) fn factor_a(td: &TickData, n: usize) -> Option<SmallCholesky<MAX_DOF>> {
-    SmallCholesky::factor(&td.a, n)
+    SmallCholesky::factor(&td.dynamics.a, n)
 }
 
+/// `J_Cᵀ Λ_C Sᵀ (ẍ* − J̇q̇)`: the task torque of an operational space.
 pub(crate) fn task_torque(td: &TickData, os: &OperationalSpace) -> TaskTorque {
     let jct = os.jc.transpose();
     TaskTorque { accel: jct * os.apply_lambda(&os.s.tr_mul(&td.xdd_star)), bias: -(jct * os.apply_lambda(&os.s.tr_mul(&td.jdot_qd))) }
@@ -424,7 +514,7 @@ pub(crate) struct TaskTorque {
     pub(crate) bias: JVec,
 }
 
-impl TickData {
+impl<D: Level> TickData<D> {
     /// A base-frame 6-vector in packed task coordinates.
     pub fn pack(&self, v: &Vec6) -> Vec6 {
         let mut out = Vec6::zeros();
@@ -435,7 +525,7 @@ impl TickData {
     }
 }
 
-pub(crate) fn base_diagnostics(td: &TickData) -> Diagnostics {
+pub(crate) fn base_diagnostics<D: Level>(td: &TickData<D>) -> Diagnostics {
     Diagnostics {
         active: [false; MAX_SINGULARITIES],
         removed: 0,
