@@ -45,7 +45,7 @@ fn options_error(e: control::OptionsError) -> PyErr {
 
 /// Every key of [`ControllerSpec`] but `name`, with what it means. The exhaustive destructuring
 /// in [`spec_keys`] makes a new `ControllerSpec` field a compile error here until it is listed.
-const KEYS: [(&str, &str); 31] = [
+const KEYS: [(&str, &str); 32] = [
     ("kp", "task stiffness K_p (1/s²), one value or six [x y z rx ry rz]"),
     ("kv", "task damping K_v (1/s), one value or six"),
     ("null_motion", "\"on\" / \"off\": null-space motion inside a region"),
@@ -76,6 +76,7 @@ const KEYS: [(&str, &str); 31] = [
     ("observer_period", "control period the observer integrates over (s), default 0.001"),
     ("zoh", "\"off\" / \"predict\": command computed for the middle of the zero-order hold (torque controllers)"),
     ("zoh_period", "control period the command is held for (s), default 0.001"),
+    ("error_length", "characteristic length L (m) splitting a lost catalog direction's error between position and orientation (sr-osc, sr-rmrc; default: the physical direction)"),
     ("name", "controller name (given by the class)"),
 ];
 
@@ -113,6 +114,7 @@ fn spec_keys(s: ControllerSpec) {
         observer_period: _,
         zoh: _,
         zoh_period: _,
+        error_length: _,
     } = s;
 }
 
@@ -173,6 +175,7 @@ pub fn spec(name: &str, options: Option<&Bound<'_, PyDict>>) -> PyResult<Control
             "observer_period" => s.observer_period = Some(num()?),
             "zoh" => s.zoh = Some(text()?),
             "zoh_period" => s.zoh_period = Some(num()?),
+            "error_length" => s.error_length = Some(num()?),
             _ => return Err(OptionsError::new_err(format!("unknown option '{key}'; known: {}", known_keys()))),
         }
     }
@@ -236,6 +239,10 @@ pub fn controller_options(name: &str) -> PyResult<Vec<(&'static str, String, &'s
         }
         WorkspaceLimit::Off => out.push(("workspace_limit", on(false))),
     };
+    let error_split = |out: &mut Vec<(&'static str, String)>, e: control::ErrorSplit| match e {
+        control::ErrorSplit::Length { length } => out.push(("error_length", format!("{length}"))),
+        control::ErrorSplit::Source => out.push(("error_length", "(physical direction)".into())),
+    };
     let escape = |out: &mut Vec<(&'static str, String)>, x: Escape, damping: bool| match x {
         Escape::Branch { gain, damping: d, horizon } => {
             out.push(("escape", "\"branch\"".into()));
@@ -292,6 +299,7 @@ pub fn controller_options(name: &str) -> PyResult<Vec<(&'static str, String, &'s
             ));
             out.push(("posture_gain", format!("{}", o.joint.posture_gains.0)));
             out.push(("posture_damping", format!("{}", o.joint.posture_gains.1)));
+            error_split(&mut out, o.error_split);
         }
         "sr-rmrc" => {
             let o = s.rmrc_options().map_err(options_error)?;
@@ -301,6 +309,7 @@ pub fn controller_options(name: &str) -> PyResult<Vec<(&'static str, String, &'s
             transition(&mut out, o.transition);
             workspace(&mut out, o.workspace_limit);
             escape(&mut out, o.escape, false);
+            error_split(&mut out, o.error_split);
         }
         "dls-rmrc" => {
             let o = s.rmrc_options().map_err(options_error)?;
@@ -508,6 +517,7 @@ impl Controller {
             ("observer_gain", s.observer_gain),
             ("observer_period", s.observer_period),
             ("zoh_period", s.zoh_period),
+            ("error_length", s.error_length),
         ] {
             if let Some(v) = v {
                 d.set_item(k, v)?;

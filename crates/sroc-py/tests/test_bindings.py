@@ -307,3 +307,23 @@ def test_scenario_errors_name_the_key(tmp_path):
         sroc.Scenario.load(p)
     with pytest.raises(sroc.ScenarioError, match="cannot read"):
         sroc.simulate(tmp_path / "missing.toml")
+
+
+def test_error_length_splits_the_lost_direction_inside_a_region():
+    # error_length (ErrorSplit::Length) changes only the task direction removed inside a catalog
+    # region: inside the PUMA's wrist region the command differs from the physical direction's,
+    # outside every region it is the same; it is echoed in options and a bad value is refused.
+    r = sroc.Robot.load("puma560")
+    inside = np.array([0.3, -0.5, 0.4, 0.7, 0.02, -0.4])
+    outside = np.array([0.3, -0.5, 0.4, 0.7, 1.1, -0.4])
+    for q, differs in ((inside, True), (outside, False)):
+        ref = sroc.TaskReference.hold(r, q + 0.01)
+        plain = sroc.SrOsc(r)
+        split = sroc.SrOsc(r, error_length=0.3)
+        assert float(split.options["error_length"]) == 0.3
+        tau0, _ = plain.tick(q, np.zeros(6), ref)
+        tau1, _ = split.tick(q, np.zeros(6), ref)
+        assert np.all(np.isfinite(tau1))
+        assert (np.abs(tau1 - tau0).max() > 1e-6) == differs, (q, tau0, tau1)
+    with pytest.raises(sroc.OptionsError, match="error_length"):
+        sroc.SrOsc(r, error_length=-0.3)

@@ -308,20 +308,50 @@ fn older_wrist_scenarios_against_osc_dls() {
 /// `ur5-wrist-crossing` on the catalog `sroc discover` found (`robots/ur5-discovered.toml`): the
 /// reference passes 0.0046 rad from the wrist locus (the current pose's exact solution swings
 /// q4 by π in 0.1 s), so the crossing rule of the branch target applies (`control/branch.rs`,
-/// 4: the target goes to the branch ahead with the null motion concentrated where the arm nears
-/// the locus). Measured: sr-osc 0.266° (4.65 mrad) / 0.0012 mm, osc-dls 0.218° / 6.62 mm; before
-/// the rule, sr-osc followed the swinging solution first and reached 0.481° (8.39 mrad).
-/// **Shortfall**: the issue asks for an orientation error no worse than osc-dls's; it is 1.22×
-/// nominal (perturbed, 20 draws: median 2.25° against 2.87°, p95 3.11° against 4.52°).
-/// Asserted: orientation ≤ 1.35 × osc-dls's (0.481° would fail), position ≤ 1/1000 of osc-dls's,
-/// and the small campaign.
+/// 4) and some error is unavoidable within the speed limits. The scenario splits it with
+/// `error_length = 0.3` (`ErrorSplit::Length`). Measured: sr-osc 3.584 mrad / 0.585 mm, osc-dls
+/// 3.823 mrad / 6.59 mm (ratios 0.937 and 0.089): the issue's targets (orientation no worse,
+/// position ≥ 10× better). Asserted: orientation ≤ 0.97 × osc-dls's, position ≤ 0.1 × (with the
+/// physical direction, 4.65 mrad: 1.22 × osc-dls's, it fails), no saturation, no limit
+/// violation, speeds within the limits, and the small campaign.
 #[test]
 fn ur5_wrist_crossing_on_the_discovered_catalog() {
     let mut sc = scenario("ur5-wrist-crossing");
     sc.robot = "../robots/ur5-discovered.toml".into();
+    assert_eq!(sc.controller.error_length, Some(0.3));
     let a = against_dls(&sc);
-    assert!(a.orientation <= 1.35 && a.position <= 1e-3, "{} {}", a.orientation, a.position);
+    assert!(a.orientation <= 0.97 && a.position <= 0.1, "{} {}", a.orientation, a.position);
+    assert!(a.sr.joint_limit_violations == 0 && a.sr.max_speed_ratio <= 1.0, "{:?}", a.sr);
     campaign(&sc, N);
+}
+
+/// The error split trades position for orientation and nothing else: on the same crossing, as
+/// `L` grows (physical direction, 0.1, 0.3, 1 m) the peak position error grows and the peak
+/// orientation error falls, strictly, with no saturation and speeds within the limits. Measured:
+/// 0.00009 / 0.082 / 0.585 / 1.96 mm against 4.648 / 4.498 / 3.584 / 1.083 mrad. The UR5 elbow
+/// reach (a boundary singularity, which keeps its physical direction) is unchanged by the split.
+#[test]
+fn error_split_trades_position_for_orientation() {
+    let mut sc = scenario("ur5-wrist-crossing");
+    sc.robot = "../robots/ur5-discovered.toml".into();
+    let mut last: Option<(f64, f64)> = None;
+    for l in [None, Some(0.1), Some(0.3), Some(1.0)] {
+        sc.controller.error_length = l;
+        let (_, s) = run(&sc, "sr-osc", false);
+        println!("L = {l:?}: {} mm, {} mrad", s.max_position_error_m * 1e3, s.max_orientation_error_rad * 1e3);
+        assert!(!s.diverged && s.saturated_fraction == 0.0 && s.max_speed_ratio <= 1.0, "{s:?}");
+        if let Some((p, o)) = last {
+            assert!(s.max_position_error_m > p && s.max_orientation_error_rad < o, "L = {l:?}: {s:?}");
+        }
+        last = Some((s.max_position_error_m, s.max_orientation_error_rad));
+    }
+    let mut reach = scenario("ur5-elbow-reach");
+    reach.robot = "../robots/ur5-discovered.toml".into();
+    let (_, plain) = run(&reach, "sr-osc", false);
+    reach.controller.error_length = Some(0.3);
+    let (_, split) = run(&reach, "sr-osc", false);
+    assert_eq!(plain.max_orientation_error_rad, split.max_orientation_error_rad);
+    assert_eq!(plain.max_position_error_m, split.max_position_error_m);
 }
 
 /// The same crossing with the wrist region widened from s0 = 0.0718 to 0.1: the region is
@@ -333,6 +363,8 @@ fn ur5_wrist_crossing_on_the_discovered_catalog() {
 fn ur5_wrist_crossing_with_a_wide_region_redecides_the_branch() {
     let mut sc = scenario("ur5-wrist-crossing");
     sc.robot = "../robots/ur5-discovered.toml".into();
+    // The physical direction, so that position stays exact and the branch alone is measured.
+    sc.controller.error_length = None;
     let nominal = run(&sc, "sr-osc", false).1;
     let mut sim = sc.build(Some("sr-osc")).unwrap();
     let mut cat = sim.model.singularities().to_vec();

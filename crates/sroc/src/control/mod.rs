@@ -84,8 +84,8 @@ pub use hold::{Zoh, ZohOptions, ZohPredictor};
 pub use joint_space::{JointObjectives, LimitHandling, Posture, LIMIT_HORIZON};
 pub use observer::{MomentumObserver, Observer, ObserverOptions};
 pub use options::{
-    Damping, DirectionSource, Escape, Gains, NullMotion, OptionsError, OscDlsOptions, OscOptions, RmrcOptions, SrOscOptions, Transition,
-    WorkspaceLimit, DEFAULT_SIGMA0,
+    Damping, DirectionSource, ErrorSplit, Escape, Gains, NullMotion, OptionsError, OscDlsOptions, OscOptions, RmrcOptions, SrOscOptions,
+    Transition, WorkspaceLimit, DEFAULT_SIGMA0,
 };
 pub use osc::Osc;
 pub use osc_dls::OscDls;

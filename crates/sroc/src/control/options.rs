@@ -336,6 +336,65 @@ impl WorkspaceLimit {
     }
 }
 
+/// Where the error goes that a lost direction leaves: how a singular pass splits what it cannot
+/// track between position and orientation.
+///
+/// Inside a region part of the reference's motion is out of reach: with `n` the left-null
+/// direction of `J` (the wrench that does no work on any joint; near the locus the smallest left
+/// singular vector), every error `e` the arm can keep satisfies `nᵀ e = c`, a component fixed by
+/// the reference. Removing the task direction `u` from the task (the collapsed Jacobian) puts the
+/// error along `u`: `e = (c / nᵀu) u`. The paper removes the physical direction of the
+/// catalog's singular frame, which for a wrist singularity is a rotation, so the whole error is
+/// orientation. With a characteristic length `L` the removed direction is instead the one of
+/// least weighted error `|e_p|²/L² + |e_o|²` under `nᵀe = c`:
+///
+/// `u = W⁻¹ n / |W⁻¹ n|`,  `W = diag(I₃/L², I₃)`,  i.e. `u ∝ [L² n_p; n_o]`,
+///
+/// so `L` says how many metres of position error weigh as much as one radian of orientation
+/// error (`L → 0`: all error in orientation; `L = 1 m`: the unit metric of the SVD source). With
+/// several directions lost at once, `n` spans the left singular vectors of the smallest singular
+/// values, one per lost direction, and each catalog direction is replaced by its projection on
+/// `W⁻¹ span(n)`. Only the task direction removed is changed: the null potentials, the escape and
+/// the workspace limit still use the catalog's physical direction. Boundary singularities
+/// (`boundary = true`) keep it too: the reference beyond them is out of reach, not passing, and
+/// the workspace limit clips it along the physical direction. The SVD source's directions are
+/// `u_min` themselves, the `L = 1 m` split, and are not changed.
+///
+/// `tools/pareto/pareto.py` computes, for a recorded reference, the least peak orientation error
+/// any joint trajectory within the speed limits can have for a given peak position error;
+/// `docs/pareto.md` places the controllers against it.
+///
+/// ```
+/// use sroc::control::{ErrorSplit, SrOscOptions};
+/// let o = SrOscOptions { error_split: ErrorSplit::Length { length: 0.3 }, ..Default::default() };
+/// assert!(o.validate().is_ok());
+/// let bad = SrOscOptions { error_split: ErrorSplit::Length { length: -1.0 }, ..Default::default() };
+/// assert_eq!(bad.validate().unwrap_err().key(), "error_length");
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum ErrorSplit {
+    /// The source's direction: the catalog's physical direction (the paper's), `u_min` for the
+    /// SVD source.
+    #[default]
+    Source,
+    /// The direction of least `|e_p|²/L² + |e_o|²`.
+    Length {
+        /// `L` (m), finite and `> 0`.
+        length: f64,
+    },
+}
+
+impl ErrorSplit {
+    /// `length` finite and `> 0`.
+    pub fn validate(&self) -> Result<(), OptionsError> {
+        match *self {
+            ErrorSplit::Source => Ok(()),
+            ErrorSplit::Length { length } if length.is_finite() && length > 0.0 => Ok(()),
+            ErrorSplit::Length { length } => Err(invalid("error_length", format!("a length > 0 (m), got {length}"))),
+        }
+    }
+}
+
 /// Options of [`crate::control::Osc`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct OscOptions {
@@ -404,6 +463,9 @@ pub struct SrOscOptions {
     pub observer: super::Observer,
     /// Zero-order-hold compensation (default off).
     pub zoh: super::Zoh,
+    /// How a lost catalog direction's error splits between position and orientation (default:
+    /// the catalog's physical direction).
+    pub error_split: ErrorSplit,
 }
 
 impl Default for SrOscOptions {
@@ -419,6 +481,7 @@ impl Default for SrOscOptions {
             joint: super::JointObjectives::default(),
             observer: super::Observer::Off,
             zoh: super::Zoh::Off,
+            error_split: ErrorSplit::Source,
         }
     }
 }
@@ -440,6 +503,7 @@ impl SrOscOptions {
         self.escape.validate()?;
         self.observer.validate()?;
         self.zoh.validate()?;
+        self.error_split.validate()?;
         if !(self.headroom > 0.0 && self.headroom <= 1.0) {
             return Err(invalid("headroom", format!("0 < headroom ≤ 1, got {}", self.headroom)));
         }
@@ -464,6 +528,9 @@ pub struct RmrcOptions {
     /// Type II null motion (`sr-rmrc`; default toward the previewed branch, `q̇₀ = k_B (q* − q)`
     /// with `k_B = 10 /s`, ramped by at most 0.05 rad/s per tick).
     pub escape: Escape,
+    /// How a lost catalog direction's error splits between position and orientation (`sr-rmrc`;
+    /// default: the catalog's physical direction).
+    pub error_split: ErrorSplit,
 }
 
 impl Default for RmrcOptions {
@@ -475,6 +542,7 @@ impl Default for RmrcOptions {
             damping: Damping::default(),
             workspace_limit: WorkspaceLimit::default(),
             escape: Escape::Branch { gain: 10.0, damping: 0.0, horizon: 0.3 },
+            error_split: ErrorSplit::Source,
         }
     }
 }
@@ -487,6 +555,7 @@ impl RmrcOptions {
         self.transition.validate()?;
         self.damping.validate()?;
         self.workspace_limit.validate()?;
-        self.escape.validate()
+        self.escape.validate()?;
+        self.error_split.validate()
     }
 }

@@ -15,7 +15,7 @@
 //! blend) count as always removed.
 
 use super::task::{Level, TickData};
-use super::{Diagnostics, Gains, Transition, WorkspaceLimit, DEFAULT_SIGMA0, MAX_SINGULARITIES};
+use super::{Diagnostics, ErrorSplit, Gains, Transition, WorkspaceLimit, DEFAULT_SIGMA0, MAX_SINGULARITIES};
 use crate::inverse_kinematics::{inverse_kinematics_step, IkOptions};
 use crate::kinematics::{forward_kinematics, Kinematics};
 use crate::linalg::{svd, SigmaMinTracker, SmallCholesky, SmallestSingular, Svd};
@@ -230,10 +230,12 @@ pub(crate) fn svd_threshold(source: super::DirectionSource) -> f64 {
 
 /// Collects the lost directions and their weights `β`, from the catalog or (`sv` given) the SVD,
 /// and marks the active catalog entries in `d`.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn lost_directions<D: Level>(
     model: &Model,
     td: &TickData<D>,
     transition: Transition,
+    split: ErrorSplit,
     sigma0: f64,
     cat: &mut CatalogEval,
     sv: Option<&Svd>,
@@ -253,6 +255,9 @@ pub(crate) fn lost_directions<D: Level>(
                     out.push(Lost { dir: dir.normalize(), dir_base, beta, catalog: Some(k) });
                 }
             }
+        }
+        if let ErrorSplit::Length { length } = split {
+            split_error(model, td, length, &mut out);
         }
         return out;
     };
@@ -277,6 +282,53 @@ pub(crate) fn lost_directions<D: Level>(
         out.push(Lost { dir: u, dir_base: td.task.unpack(&u), beta: 0.0, catalog: None });
     }
     out
+}
+
+/// [`ErrorSplit::Length`]: each catalog direction's removed task direction becomes its projection
+/// on `W⁻¹ N`, `N` the left singular vectors of the `k` smallest singular values of `J` (`k` the
+/// number of directions lost), `W⁻¹ = diag(L² I₃, I₃)` on the task's linear and angular rows.
+/// A direction whose projection is below a tenth of its length (the SVD's smallest pairs are not
+/// yet the catalog's, far out in a wide region) keeps the catalog's direction, and so does a
+/// boundary singularity's: the workspace limit clips the reference along its physical direction,
+/// and the arm settles at the boundary (split there, the clipped error would go into
+/// orientation: UR5 elbow reach 11.8 → 112 mrad with `L = 0.3 m`).
+fn split_error<D: Level>(model: &Model, td: &TickData<D>, length: f64, out: &mut LostSet) {
+    let (m, n, k) = (td.task.m, model.dof(), out.len);
+    if k == 0 || k > m {
+        return;
+    }
+    let sv = svd(&td.task.j, m, n);
+    // Orthonormal basis of W⁻¹ N by Gram–Schmidt (at most MAX_SINGULARITIES vectors).
+    let mut basis = [Vec6::zeros(); MAX_SINGULARITIES];
+    let mut r = 0;
+    for c in (m - k)..m {
+        let mut b = Vec6::zeros();
+        for t in 0..m {
+            let w = if td.task.rows[t] < 3 { length * length } else { 1.0 };
+            b[t] = w * sv.u[(t, c)];
+        }
+        for e in &basis[..r] {
+            b -= e * e.dot(&b);
+        }
+        let nb = b.norm();
+        if nb > 1e-12 && nb.is_finite() {
+            basis[r] = b / nb;
+            r += 1;
+        }
+    }
+    for l in &mut out.items[..k] {
+        if l.catalog.is_some_and(|c| model.singularities()[c].boundary) {
+            continue;
+        }
+        let mut p = Vec6::zeros();
+        for e in &basis[..r] {
+            p += e * e.dot(&l.dir);
+        }
+        let np = p.norm();
+        if np > 0.1 && np.is_finite() {
+            l.dir = p / np;
+        }
+    }
 }
 
 /// The smallest singular pair of the task Jacobian and the gradient of `σ_min`, for the SVD

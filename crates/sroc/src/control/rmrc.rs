@@ -174,7 +174,7 @@ impl Controller for SrRmrc {
         } else {
             None
         };
-        let lost = lost_directions(model, &td, o.transition, DEFAULT_SIGMA0, &mut cat, sv.as_ref(), &mut d);
+        let lost = lost_directions(model, &td, o.transition, o.error_split, DEFAULT_SIGMA0, &mut cat, sv.as_ref(), &mut d);
         self.region.forget_departed(&lost);
         let mut v0 = JVec::zeros();
         if let NullMotion::On { gain, .. } = o.null_motion {

@@ -4,8 +4,8 @@
 
 use super::options::{invalid, non_negative};
 use super::{
-    Damping, DirectionSource, Escape, Gains, NullMotion, Observer, ObserverOptions, OptionsError, OscDlsOptions, OscOptions, RmrcOptions,
-    SrOscOptions, Transition, WorkspaceLimit, Zoh, ZohOptions, DEFAULT_SIGMA0,
+    Damping, DirectionSource, ErrorSplit, Escape, Gains, NullMotion, Observer, ObserverOptions, OptionsError, OscDlsOptions, OscOptions,
+    RmrcOptions, SrOscOptions, Transition, WorkspaceLimit, Zoh, ZohOptions, DEFAULT_SIGMA0,
 };
 use crate::spatial::Vec6;
 
@@ -51,6 +51,7 @@ impl PerAxis {
 /// | `posture`, `posture_q`, `posture_gain`, `posture_damping` | `sr-osc`, `sr-osc-svd` (redundant arms) | `"hold"` / `"centre"` / `"off"` or a configuration, `k_P`, `D_P` ([`super::Posture`]) |
 /// | `observer`, `observer_gain`, `observer_period` | torque controllers | `"off"` / `"momentum"`, `K_O` (1/s), control period (s) ([`Observer`]) |
 /// | `zoh`, `zoh_period` | torque controllers | `"off"` / `"predict"`, control period (s) ([`Zoh`]) |
+/// | `error_length` | `sr-osc`, `sr-rmrc` | characteristic length `L` (m) that splits a lost catalog direction's error between position and orientation ([`ErrorSplit`]; absent: the physical direction) |
 ///
 /// ```
 /// use sroc::control::{from_spec, ControllerSpec};
@@ -125,6 +126,8 @@ pub struct ControllerSpec {
     pub zoh: Option<String>,
     /// The control period the command is held for (s; a scenario fills in its own).
     pub zoh_period: Option<f64>,
+    /// Characteristic length `L` (m) of [`ErrorSplit::Length`]; absent: [`ErrorSplit::Source`].
+    pub error_length: Option<f64>,
 }
 
 fn choice<'a>(key: &'static str, given: Option<&'a str>, default: &'a str, allowed: [&str; 2]) -> Result<&'a str, OptionsError> {
@@ -151,6 +154,7 @@ impl ControllerSpec {
         self.joint_objectives(super::JointObjectives::default())?;
         self.observer()?;
         self.zoh()?;
+        self.error_split()?;
         Ok(())
     }
     /// `escape`, `escape_gain`, `escape_damping`, `preview` over `default`.
@@ -332,6 +336,16 @@ impl ControllerSpec {
             _ => Zoh::Off,
         })
     }
+    /// The error split of a lost catalog direction ([`ErrorSplit`]; the physical direction
+    /// unless `error_length` is given).
+    pub fn error_split(&self) -> Result<ErrorSplit, OptionsError> {
+        let e = match self.error_length {
+            Some(length) => ErrorSplit::Length { length },
+            None => ErrorSplit::Source,
+        };
+        e.validate()?;
+        Ok(e)
+    }
     /// The options of `osc`.
     pub fn osc_options(&self) -> Result<OscOptions, OptionsError> {
         let o = OscOptions { gains: self.gains()?, observer: self.observer()?, zoh: self.zoh()? };
@@ -364,6 +378,7 @@ impl ControllerSpec {
             joint: self.joint_objectives(d.joint)?,
             observer: self.observer()?,
             zoh: self.zoh()?,
+            error_split: self.error_split()?,
         };
         o.validate()?;
         Ok(o)
@@ -378,6 +393,7 @@ impl ControllerSpec {
             damping: self.damping(d.damping)?,
             workspace_limit: self.workspace_limit(d.workspace_limit)?,
             escape: self.escape(d.escape)?,
+            error_split: self.error_split()?,
         };
         o.validate()?;
         Ok(o)

@@ -157,7 +157,7 @@ impl SrOsc {
             d.health = Health::Singular;
             return torque_output(finite_or(td.dynamics.nle, JVec::zeros(), &mut d), d);
         };
-        let lost = lost_directions(model, td, o.transition, sigma0, &mut cat, sv.as_ref(), &mut d);
+        let lost = lost_directions(model, td, o.transition, o.error_split, sigma0, &mut cat, sv.as_ref(), &mut d);
         region.forget_departed(&lost);
         let parts = lost.partition();
         // The subset removing every blending direction is also the space the null motion is
