@@ -21,12 +21,11 @@ Kinematics come from Pinocchio (an independent library), the reference from the 
 `xd, yd, zd, quat_d_*` columns. Requirements: `pip install pin scipy numpy` (and matplotlib for
 `--plot`).
 
-Example (docs/pareto.md has the figures it gave):
+Example: docs/pareto.md gives the commands that made the runs (`sroc simulate`) and the front,
+and the figures they gave:
 
-    sroc simulate scenarios/ur5-wrist-crossing.toml --controller sr-osc --robot ur5-discovered \\
-        --out runs/sr-osc
-    python3 tools/pareto/pareto.py --urdf ../shared/robots/ur5_robot.urdf --tip tool0 \\
-        --run runs/sr-osc/timeseries.csv --t0 1.15 --t1 2.0 --caps 0.001,0.3,0.659 --json front.json
+    python3 tools/pareto/pareto.py --urdf robots/ur5_robot.urdf --tip tool0 \\
+        --run runs/phys/timeseries.csv --t0 1.15 --t1 2.0 --caps 0.001,0.3,0.659 --json front.json
 """
 import argparse
 import csv
@@ -37,10 +36,16 @@ import time
 import numpy as np
 
 
+def fail(message):
+    """Bad input: the message names the file or argument; exit status 2, as the sroc CLI."""
+    print(f"error: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
 def load_run(path):
     rows = list(csv.DictReader(open(path)))
     if not rows:
-        sys.exit(f"{path}: no rows")
+        fail(f"{path}: no rows")
     nq = sum(1 for k in rows[0] if k.startswith("q") and k[1:].isdigit())
     t = np.array([float(r["t"]) for r in rows])
     q = np.array([[float(r[f"q{i}"]) for i in range(1, nq + 1)] for r in rows])
@@ -59,15 +64,15 @@ class Problem:
         self.model = pin.buildModelFromUrdf(urdf)
         self.data = self.model.createData()
         if not self.model.existFrame(tip):
-            sys.exit(f"{urdf}: no frame '{tip}'")
+            fail(f"{urdf}: no frame '{tip}'")
         self.fid = self.model.getFrameId(tip)
         self.vlim = np.array(self.model.velocityLimit)
         if not np.all(np.isfinite(self.vlim)) or np.any(self.vlim <= 0):
-            sys.exit(f"{urdf}: every joint needs a positive velocity limit")
+            fail(f"{urdf}: every joint needs a positive velocity limit")
         tick = t[1] - t[0]
         self.idx = [int(round((x - t[0]) / tick)) for x in np.arange(t0, t1 + 1e-9, dt)]
         if self.idx[-1] >= len(t):
-            sys.exit(f"--t1 {t1} is past the run's end {t[-1]}")
+            fail(f"--t1 {t1} is past the run's end {t[-1]}")
         self.n = len(self.idx) - 1
         self.dt = dt
         self.pd = [p[k] for k in self.idx]
@@ -168,10 +173,10 @@ def main():
     ap.add_argument("--plot", help="write a PNG of the front here")
     a = ap.parse_args()
     if not (a.dt > 0 and a.t1 > a.t0):
-        sys.exit("--dt must be > 0 and --t1 > --t0")
+        fail("--dt must be > 0 and --t1 > --t0")
     caps = [float(c) for c in a.caps.split(",")]
     if not all(np.isfinite(c) and c > 0 for c in caps):
-        sys.exit("--caps: positive millimetres expected")
+        fail("--caps: positive millimetres expected")
     t, q, p, quat, _, _ = load_run(a.run[0])
     prob = Problem(a.urdf, a.tip, t, p, quat, a.t0, a.t1, a.dt)
     starts = [load_run(r)[1][prob.idx] for r in a.run]
