@@ -43,7 +43,14 @@ def fail(message):
 
 
 def load_run(path):
-    rows = list(csv.DictReader(open(path)))
+    try:
+        with open(path) as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        fail(f"{path}: {e.strerror}")
+    need = {"t", "xd", "yd", "zd", "quat_d_w", "quat_d_x", "quat_d_y", "quat_d_z", "position_error_m", "orientation_error_rad"}
+    if rows and not need <= set(rows[0]):
+        fail(f"{path}: not a sroc timeseries.csv (missing {', '.join(sorted(need - set(rows[0])))})")
     if not rows:
         fail(f"{path}: no rows")
     nq = sum(1 for k in rows[0] if k.startswith("q") and k[1:].isdigit())
@@ -174,7 +181,10 @@ def main():
     a = ap.parse_args()
     if not (a.dt > 0 and a.t1 > a.t0):
         fail("--dt must be > 0 and --t1 > --t0")
-    caps = [float(c) for c in a.caps.split(",")]
+    try:
+        caps = [float(c) for c in a.caps.split(",")]
+    except ValueError:
+        fail(f"--caps: comma-separated millimetres expected, got '{a.caps}'")
     if not all(np.isfinite(c) and c > 0 for c in caps):
         fail("--caps: positive millimetres expected")
     t, q, p, quat, _, _ = load_run(a.run[0])
