@@ -218,22 +218,23 @@ impl<const N: usize> SmallCholesky<N> {
         let mut l = [[0.0; N]; N];
         let mut inv_diag = [0.0; N];
         for i in 0..k {
-            for j in 0..=i {
+            for j in 0..i {
                 let mut s = m[(i, j)];
                 for p in 0..j {
                     s -= l[i][p] * l[j][p];
                 }
-                if i == j {
-                    if !(s > 0.0 && s.is_finite()) {
-                        return None;
-                    }
-                    let d = s.sqrt();
-                    l[i][i] = d;
-                    inv_diag[i] = 1.0 / d;
-                } else {
-                    l[i][j] = s * inv_diag[j];
-                }
+                l[i][j] = s * inv_diag[j];
             }
+            let mut s = m[(i, i)];
+            for p in 0..i {
+                s -= l[i][p] * l[i][p];
+            }
+            if !(s > 0.0 && s.is_finite()) {
+                return None;
+            }
+            let d = s.sqrt();
+            l[i][i] = d;
+            inv_diag[i] = 1.0 / d;
         }
         Some(SmallCholesky { l, inv_diag, k })
     }
@@ -266,13 +267,19 @@ impl<const N: usize> SmallCholesky<N> {
     /// every column is processed (whole rows vectorise better than column-by-column solves).
     #[inline]
     pub fn forward_columns<const C: usize>(&self, b: &SMatrix<f64, N, C>, _c: usize) -> SMatrix<f64, N, C> {
-        let (l, k) = (&self.l, self.k.min(N));
         let mut rows = [[0.0; C]; N];
         for i in 0..N {
             for j in 0..C {
                 rows[i][j] = b[(i, j)];
             }
         }
+        self.forward_rows(rows)
+    }
+
+    /// Forward substitution `L⁻¹ B` on the rows of `B`.
+    #[inline(always)]
+    fn forward_rows<const C: usize>(&self, mut rows: [[f64; C]; N]) -> SMatrix<f64, N, C> {
+        let (l, k) = (&self.l, self.k.min(N));
         for i in 0..k {
             let mut acc = rows[i];
             for p in 0..i {
@@ -289,6 +296,26 @@ impl<const N: usize> SmallCholesky<N> {
             rows[i] = acc;
         }
         SMatrix::<f64, N, C>::from_fn(|i, j| rows[i][j])
+    }
+
+    /// [`SmallCholesky::forward_columns`] of `B = Bᵗᵀ`, given `Bᵗ` (e.g. `J` for `L⁻¹ Jᵀ`), bit
+    /// for bit `forward_columns(&bt.transpose(), c)`: the rows of `B` are the contiguous columns
+    /// of `Bᵗ`, so no transposed copy is formed.
+    ///
+    /// ```
+    /// use sroc::linalg::SmallCholesky;
+    /// let m = nalgebra::Matrix3::new(4.0, 2.0, 0.5, 2.0, 3.0, 0.1, 0.5, 0.1, 9.0);
+    /// let c = SmallCholesky::factor(&m, 3).unwrap();
+    /// let bt = nalgebra::Matrix2x3::new(1.0, -2.0, 0.3, 0.7, 5.0, -1.1);
+    /// assert_eq!(c.forward_columns_of_transpose(&bt), c.forward_columns(&bt.transpose(), 2));
+    /// ```
+    #[inline]
+    pub fn forward_columns_of_transpose<const C: usize>(&self, bt: &SMatrix<f64, C, N>) -> SMatrix<f64, N, C> {
+        let mut rows = [[0.0; C]; N];
+        for (i, row) in rows.iter_mut().enumerate() {
+            row.copy_from_slice(bt.column(i).as_slice());
+        }
+        self.forward_rows(rows)
     }
 
     /// `X = L⁻ᵀ Y` (backward substitution on all columns at once; rows past `k` pass through).
@@ -342,6 +369,46 @@ impl<const N: usize> SmallCholesky<N> {
         }
         out
     }
+}
+
+/// The Gram matrix `Yᵀ Y`, bit for bit `y.tr_mul(y)`, from its lower triangle (the upper one
+/// mirrored): each entry `Σ_p Y_pi Y_pj` is summed in the order nalgebra's dot product sums it
+/// (eight partial sums `s₀ … s₇` over each block of eight rows, added to the total as
+/// `s₀ + s₄`, `s₁ + s₅`, `s₂ + s₆`, `s₃ + s₇`, then the remaining rows one by one), in a little
+/// more than half the products.
+///
+/// ```
+/// let y = nalgebra::SMatrix::<f64, 8, 6>::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 - 1.7 / (1.0 + j as f64));
+/// assert_eq!(sroc::linalg::gram(&y), y.tr_mul(&y));
+/// ```
+#[inline]
+pub fn gram<const R: usize, const C: usize>(y: &SMatrix<f64, R, C>) -> SMatrix<f64, C, C> {
+    let mut g = SMatrix::<f64, C, C>::zeros();
+    for i in 0..C {
+        let ci = y.column(i);
+        for j in 0..=i {
+            let cj = y.column(j);
+            let mut res = 0.0;
+            let mut p = 0;
+            while R - p >= 8 {
+                let mut acc = [0.0f64; 8];
+                for (k, a) in acc.iter_mut().enumerate() {
+                    *a += ci[p + k] * cj[p + k];
+                }
+                res += acc[0] + acc[4];
+                res += acc[1] + acc[5];
+                res += acc[2] + acc[6];
+                res += acc[3] + acc[7];
+                p += 8;
+            }
+            for k in p..R {
+                res += ci[k] * cj[k];
+            }
+            g[(i, j)] = res;
+            g[(j, i)] = res;
+        }
+    }
+    g
 }
 
 /// Solves `M x = b` once for the leading `k × k` block of a symmetric positive-definite `M` (only

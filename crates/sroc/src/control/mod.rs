@@ -94,8 +94,8 @@ pub use rmrc::{DlsRmrc, SrRmrc};
 pub use spec::{ControllerSpec, PerAxis};
 pub use sr_osc::SrOsc;
 pub use task::{
-    operational_space, operational_space_into, retained_basis, tick_data, JacT, JointDynamics, KinematicOnly, Level, OperationalSpace,
-    TickData, CONDITION_LIMIT,
+    operational_space, operational_space_into, retained_basis, tick_data, JacT, JointDynamics, KinematicOnly, Level, NullSpace,
+    OperationalSpace, Projection, TaskOnly, TickData, CONDITION_LIMIT,
 };
 
 use crate::model::Model;

@@ -9,7 +9,7 @@ use super::bound::{bound, Limit};
 use super::hold::Compensation;
 use super::task::{
     base_diagnostics, factor_a, finite_or, health_of, operational_space_into, retained_basis, task_torque, torque_output, OperationalSpace,
-    TickData,
+    TaskOnly, TickData,
 };
 use super::{Controller, Damping, Gains, Health, JointState, Observer, OptionsError, OscOptions, Output, TaskReference, Zoh};
 use crate::linalg::{SigmaMinTracker, SmallCholesky};
@@ -82,14 +82,15 @@ pub(crate) fn full_task_tick(
 pub(crate) struct FullTaskMemory {
     pub(crate) compensation: Compensation,
     td: TickData,
-    os: OperationalSpace,
+    /// Only the task part: the full-task tick reads no null space.
+    os: OperationalSpace<TaskOnly>,
 }
 
 fn full_task_command(
     model: &Model,
     td: &TickData,
     a: Option<&SmallCholesky<MAX_DOF>>,
-    os: &mut OperationalSpace,
+    os: &mut OperationalSpace<TaskOnly>,
     damping: Option<(&Damping, &mut SigmaMinTracker)>,
 ) -> Output {
     let mut d = base_diagnostics(td);

@@ -25,11 +25,12 @@ use super::hold::Compensation;
 use super::joint_space::{acceleration_bounds, fit_between, limit_accel, LimitHandling, PostureTracker};
 use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
 use super::region::{
-    apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, BandShape, CatalogEval, RegionTracker,
+    apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, BandShape, CatalogEval, Partition,
+    RegionTracker,
 };
 use super::task::{
     base_diagnostics, factor_a, finite_or, health_of, operational_space_conditioned, retained_basis, task_torque, torque_output,
-    OperationalSpace, TickData,
+    OperationalSpace, Projection, TaskOnly, TickData,
 };
 use super::{Controller, DirectionSource, Escape, Health, JointState, NullMotion, OptionsError, Output, SrOscOptions, TaskReference};
 use crate::kinematics::forward_kinematics;
@@ -63,8 +64,12 @@ pub struct SrOsc {
     posture: PostureTracker,
     /// Workspace: the tick's intermediate results, written in place each tick.
     ws: TickData,
-    /// Workspace: the fully collapsed operational space of the tick.
+    /// Workspace: the fully collapsed operational space of the tick, where its null space is read
+    /// (some direction lost, or a joint-space objective).
     os_all: OperationalSpace,
+    /// Workspace: the operational space of the whole task, where nothing reads its null space
+    /// (outside every region, no joint-space objective: only `Λ` and the condition are read).
+    os_task: OperationalSpace<TaskOnly>,
     /// SVD source: the warm start of `σ_min` (cost only, not the command; see `SigmaMinTracker`).
     sigma_min: SigmaMinTracker,
     /// The momentum observer's estimate and the hold prediction's last acceleration (with
@@ -82,6 +87,7 @@ impl SrOsc {
             posture: PostureTracker::default(),
             ws: TickData::default(),
             os_all: OperationalSpace::default(),
+            os_task: OperationalSpace::default(),
             sigma_min: SigmaMinTracker::default(),
             compensation: Compensation::default(),
         }
@@ -131,7 +137,7 @@ impl SrOsc {
     /// (`None`: not positive definite).
     fn filled_tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference, a: Option<&SmallCholesky<MAX_DOF>>) -> Output {
         let o = self.options;
-        let SrOsc { region, branch, posture, ws: td, os_all, sigma_min, .. } = self;
+        let SrOsc { region, branch, posture, ws: td, os_all, os_task, sigma_min, .. } = self;
         let mut cat = CatalogEval::new(model, &td.kin);
         region.update_sides(model, &cat, o.workspace_limit);
         let svd_mode = !matches!(o.source, DirectionSource::Catalog) || model.singularities().is_empty();
@@ -159,21 +165,37 @@ impl SrOsc {
         };
         let lost = lost_directions(model, td, o.transition, o.error_split, sigma0, &mut cat, sv.as_ref(), &mut d);
         region.forget_departed(&lost);
+        // Joint-space objectives in the null space: the limit potential, and for a redundant arm
+        // the posture, weighted by the share the singularities leave it.
+        let mut joint_accel = JVec::zeros();
+        let mut near_limit = false;
+        if let LimitHandling::On { gain, damping } = o.joint.limits {
+            let (a, any) = limit_accel(model, &state.q, &state.qd, gain, damping);
+            joint_accel += a;
+            near_limit = any;
+        }
+        let redundant = model.dof() > td.task.m;
+        if redundant {
+            if let Some(target) = posture.target(model, &state.q, o.joint.posture) {
+                let share = 1.0 - lost.as_slice().iter().map(|l| 1.0 - l.beta).fold(0.0, f64::max);
+                let (kp, kd) = o.joint.posture_gains;
+                joint_accel += ((target - state.q) * kp - state.qd * kd) * share;
+            }
+        }
+        // What reads the null space: the escape from a lost direction, the joint-space objectives.
+        let has_lost = !lost.is_empty() || near_limit || redundant;
         let parts = lost.partition();
         // The subset removing every blending direction is also the space the null motion is
-        // designed in, so it is built first and reused.
-        let regularised = std::cell::Cell::new(false);
-        let subset_space = |mask: usize, os: &mut OperationalSpace| -> f64 {
-            let (removed, w) = parts.subset(mask);
-            let (sb, r) = retained_basis(td.task.m, removed.as_slice());
-            if operational_space_conditioned(os, td, chol, &sb, r) {
-                regularised.set(true);
-            }
-            w
-        };
+        // designed in, so it is built first and reused. Where nothing reads its null space
+        // (nothing lost, so it is the whole task, and no joint-space objective), it is built
+        // without it (`TaskOnly`).
+        let mut regularised = false;
         let all_mask = parts.all_mask();
-        let w_all = subset_space(all_mask, os_all);
-        let os_all: &OperationalSpace = os_all;
+        let (w_all, null_space) = if has_lost {
+            (subset_space(td, chol, &parts, all_mask, os_all, &mut regularised), Some(&*os_all))
+        } else {
+            (subset_space(td, chol, &parts, all_mask, os_task, &mut regularised), None)
+        };
         // τ₀ = A (−Σ (1−β_k) ∇v₀_k − D q̇ + w_B (k_B (q* − q) − D_B q̇)), only when some direction is
         // (partly) removed; the branch term w_B(…) for type II directions under `Escape::Branch`.
         let mut tau0 = JVec::zeros();
@@ -185,9 +207,7 @@ impl SrOsc {
                 // The type II direction taking the largest part: its weight and null motion.
                 let mut branch_part: Option<(f64, JVec, Option<usize>)> = None;
                 let null_push = |joint: usize| -> Option<JVec> {
-                    if !os_all.ok {
-                        return None;
-                    }
+                    let os_all = null_space.filter(|os| os.ok)?;
                     let mut push = JVec::zeros();
                     push[joint] = 1.0;
                     Some(chol.solve(&os_all.project_null(&(td.dynamics.a * push))))
@@ -265,64 +285,28 @@ impl SrOsc {
                 branch.reset();
             }
         }
-        // Joint-space objectives in the null space: the limit potential, and for a redundant arm
-        // the posture, weighted by the share the singularities leave it.
-        let mut joint_accel = JVec::zeros();
-        let mut near_limit = false;
-        if let LimitHandling::On { gain, damping } = o.joint.limits {
-            let (a, any) = limit_accel(model, &state.q, &state.qd, gain, damping);
-            joint_accel += a;
-            near_limit = any;
-        }
-        let redundant = model.dof() > td.task.m;
-        if redundant {
-            if let Some(target) = posture.target(model, &state.q, o.joint.posture) {
-                let share = 1.0 - lost.as_slice().iter().map(|l| 1.0 - l.beta).fold(0.0, f64::max);
-                let (kp, kd) = o.joint.posture_gains;
-                joint_accel += ((target - state.q) * kp - state.qd * kd) * share;
-            }
-        }
         if near_limit || redundant {
             tau0 += td.dynamics.a * joint_accel;
         }
-        let mut cmd = JVec::zeros();
-        let mut bias = JVec::zeros();
-        let mut null_applied = JVec::zeros();
-        let (mut worst_cond, mut all_ok) = (1.0f64, true);
-        let mut top_weight = -1.0;
-        let has_lost = !lost.is_empty() || near_limit || redundant;
-        let mut accumulate = |os: &OperationalSpace, w: f64| {
-            if w <= 0.0 {
-                return;
-            }
-            all_ok &= os.ok;
-            worst_cond = worst_cond.max(os.condition);
-            if w > top_weight {
-                top_weight = w;
-                d.removed = td.task.m - os.r;
-                d.task_rank = os.r;
-            }
-            if !os.ok {
-                return;
-            }
-            let nt = if has_lost { os.project_null(&tau0) } else { JVec::zeros() };
-            null_applied += nt * w;
-            let t = task_torque(td, os);
-            cmd += t.accel * w;
-            bias += t.bias * w;
-        };
+        let mut blend = Blend { removed: d.removed, task_rank: d.task_rank, ..Blend::default() };
         if all_mask > 0 {
             let mut os = OperationalSpace::default();
             for mask in 0..all_mask {
-                let w = subset_space(mask, &mut os);
-                accumulate(&os, w);
+                let w = subset_space(td, chol, &parts, mask, &mut os, &mut regularised);
+                blend.add(td, &os, w, |os| os.project_null(&tau0));
             }
         }
-        accumulate(os_all, w_all);
+        match null_space {
+            Some(os) => blend.add(td, os, w_all, |os| os.project_null(&tau0)),
+            None => blend.add(td, os_task, w_all, |_| JVec::zeros()),
+        }
         d.blend = lost.blend();
-        d.regularised = regularised.get();
-        d.condition = worst_cond;
-        d.health = health_of(all_ok, worst_cond);
+        d.regularised = regularised;
+        d.removed = blend.removed;
+        d.task_rank = blend.task_rank;
+        d.condition = blend.worst_cond;
+        d.health = health_of(blend.all_ok, blend.worst_cond);
+        let Blend { mut cmd, bias, mut null_applied, .. } = blend;
         // Within the torque limits: the task scaled along its direction, the null-space torque
         // within the headroom the task leaves (one scale on every joint, so it stays in the null
         // space).
@@ -358,5 +342,81 @@ impl SrOsc {
         d.null_command = null_applied * b.null_scale;
         let cmd = finite_or(b.command, td.dynamics.nle, &mut d);
         torque_output(cmd, d)
+    }
+}
+
+/// Builds the operational space of the subset `mask` of the lost directions `parts` (see
+/// [`Partition::subset`]) in `os`, of either [`Projection`]; returns the subset's weight, and
+/// sets `regularised` where `Λ_C⁻¹` had to be.
+fn subset_space<P: Projection>(
+    td: &TickData,
+    chol: &SmallCholesky<MAX_DOF>,
+    parts: &Partition,
+    mask: usize,
+    os: &mut OperationalSpace<P>,
+    regularised: &mut bool,
+) -> f64 {
+    let (removed, w) = parts.subset(mask);
+    let (sb, r) = retained_basis(td.task.m, removed.as_slice());
+    if operational_space_conditioned(os, td, chol, &sb, r) {
+        *regularised = true;
+    }
+    w
+}
+
+/// The blend `τ = Σ_R w_R τ(R removed)` over the subsets of blending directions: the task
+/// torques, their velocity-product parts and the null-space torques, weighted; the worst
+/// condition and whether every space was factorised; the rank of the subset with the largest
+/// weight.
+#[derive(Debug, Clone, Copy)]
+struct Blend {
+    cmd: JVec,
+    bias: JVec,
+    null_applied: JVec,
+    worst_cond: f64,
+    all_ok: bool,
+    top_weight: f64,
+    removed: usize,
+    task_rank: usize,
+}
+
+impl Default for Blend {
+    /// Nothing added yet.
+    fn default() -> Self {
+        Blend {
+            cmd: JVec::zeros(),
+            bias: JVec::zeros(),
+            null_applied: JVec::zeros(),
+            worst_cond: 1.0,
+            all_ok: true,
+            top_weight: -1.0,
+            removed: 0,
+            task_rank: 0,
+        }
+    }
+}
+
+impl Blend {
+    /// Adds the space `os` of weight `w` (nothing if `w ≤ 0`; only its condition and rank if it
+    /// is not factorised), its null-space torque given by `null` (`N_Cᵀ τ₀`, or zero where
+    /// nothing is projected).
+    fn add<P: Projection>(&mut self, td: &TickData, os: &OperationalSpace<P>, w: f64, null: impl FnOnce(&OperationalSpace<P>) -> JVec) {
+        if w <= 0.0 {
+            return;
+        }
+        self.all_ok &= os.ok;
+        self.worst_cond = self.worst_cond.max(os.condition);
+        if w > self.top_weight {
+            self.top_weight = w;
+            self.removed = td.task.m - os.r;
+            self.task_rank = os.r;
+        }
+        if !os.ok {
+            return;
+        }
+        self.null_applied += null(os) * w;
+        let t = task_torque(td, os);
+        self.cmd += t.accel * w;
+        self.bias += t.bias * w;
     }
 }

@@ -7,7 +7,7 @@
 use super::{CommandKind, Diagnostics, Gains, Health, JointState, Output, TaskReference, MAX_SINGULARITIES};
 use crate::dynamics::{kinematics_and_dynamics_into, tick_kinematics_into};
 use crate::kinematics::{bias_acceleration, Kinematics, Point};
-use crate::linalg::SmallCholesky;
+use crate::linalg::{gram, SmallCholesky};
 use crate::model::Model;
 use crate::singularity::{task_jacobian_into, TaskJacobian};
 use crate::spatial::{orientation_error, JMat, JVec, Jac, Mat3, Mat6, Vec3, Vec6, MAX_DOF};
@@ -250,18 +250,27 @@ impl<D: Level> TickData<D> {
     }
 }
 
-/// Operational-space quantities of a (possibly collapsed) task: `J_C = Sᵀ J`, `A⁻¹ J_Cᵀ` and the
-/// Cholesky factor of `Λ_C⁻¹ = J_C A⁻¹ J_Cᵀ` (`Λ_C` itself is never formed in a tick).
+/// Operational-space quantities of a (possibly collapsed) task: `J_C = Sᵀ J`, the Cholesky factor
+/// of `Λ_C⁻¹ = J_C A⁻¹ J_Cᵀ` (`Λ_C` itself is never formed in a tick), its condition estimate, and
+/// of the null space what its [`Projection`] `P` holds:
+///
+/// * [`NullSpace`] (the default): `A⁻¹ J_Cᵀ`, what projects into the null space, `N_Cᵀ τ₀ =
+///   τ₀ − J_Cᵀ Λ_C (A⁻¹ J_Cᵀ)ᵀ τ₀` ([`OperationalSpace::project_null`]);
+/// * [`TaskOnly`]: nothing, for the ticks that read only the task torque `J_Cᵀ Λ_C Sᵀ (ẍ* − J̇ q̇)`
+///   and the condition (`osc`, `osc-dls`, and `sr-osc` outside every region with no null-space
+///   objective): they skip the backward substitution `A⁻¹ J_Cᵀ = L⁻ᵀ (L⁻¹ J_Cᵀ)`.
 #[derive(Debug, Clone, Copy)]
-pub struct OperationalSpace {
+pub struct OperationalSpace<P: Projection = NullSpace> {
     /// Retained task rank `r`.
     pub(crate) r: usize,
     /// Retained basis `S` (first `r` columns, packed task coordinates).
     pub(crate) s: Mat6,
+    /// Whether `S` is the identity on the whole task (nothing removed).
+    pub(crate) basis: Basis,
     /// `J_C` (first `r` rows).
     pub(crate) jc: Jac,
-    /// `A⁻¹ J_Cᵀ` (first `r` columns).
-    pub(crate) a_inv_jct: JacT,
+    /// What the space holds of its null space.
+    pub(crate) null: P,
     /// Cholesky factor of `Λ_C⁻¹ (+ λ² I)`, when it exists.
     pub(crate) lambda_inv: Option<SmallCholesky<6>>,
     /// Condition estimate of `Λ_C⁻¹`.
@@ -272,7 +281,68 @@ pub struct OperationalSpace {
     pub(crate) trace: f64,
 }
 
-impl OperationalSpace {
+/// The retained basis `S` of an [`OperationalSpace`]: the identity on the whole task (nothing
+/// removed: `J_C = J`, `Sᵀ x = x`, no product formed), or a collapsed one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Basis {
+    /// `S = I`, `r = m`.
+    Whole,
+    /// Anything else.
+    Retained,
+}
+
+/// What an [`OperationalSpace`] holds of its null space: [`NullSpace`] or [`TaskOnly`] (sealed:
+/// these two are all).
+pub trait Projection: projection::Sealed + std::fmt::Debug + Clone + Copy + Default {}
+
+mod projection {
+    use super::JacT;
+    use crate::linalg::SmallCholesky;
+    use crate::spatial::MAX_DOF;
+
+    pub trait Sealed {
+        /// Fills the null-space part from the tick's factor `A = L Lᵀ` and `Y = L⁻¹ J_Cᵀ`
+        /// (`r` columns).
+        fn fill_null(&mut self, chol_a: &SmallCholesky<MAX_DOF>, y: &JacT, r: usize);
+    }
+}
+
+/// The [`Projection`] of the spaces whose null space is read (`sr-osc`'s inside a region, or with
+/// a null-space objective): `A⁻¹ J_Cᵀ = L⁻ᵀ Y` (first `r` columns), with `A = L Lᵀ`,
+/// `Y = L⁻¹ J_Cᵀ`, for [`OperationalSpace::project_null`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NullSpace {
+    a_inv_jct: JacT,
+}
+
+impl Default for NullSpace {
+    /// `A⁻¹ J_Cᵀ = 0`, to be filled.
+    fn default() -> Self {
+        NullSpace { a_inv_jct: JacT::zeros() }
+    }
+}
+
+impl projection::Sealed for NullSpace {
+    #[inline(always)]
+    fn fill_null(&mut self, chol_a: &SmallCholesky<MAX_DOF>, y: &JacT, r: usize) {
+        self.a_inv_jct = chol_a.backward_columns(y, r);
+    }
+}
+
+impl Projection for NullSpace {}
+
+/// The [`Projection`] of the spaces whose null space is never read: nothing is computed for it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct TaskOnly;
+
+impl projection::Sealed for TaskOnly {
+    #[inline(always)]
+    fn fill_null(&mut self, _: &SmallCholesky<MAX_DOF>, _: &JacT, _: usize) {}
+}
+
+impl Projection for TaskOnly {}
+
+impl<P: Projection> OperationalSpace<P> {
     /// `Λ_C` (top-left `r × r`, identity beyond; zero if not factorised).
     pub fn lambda(&self) -> Mat6 {
         self.lambda_inv.map_or(Mat6::zeros(), |c| c.inverse())
@@ -284,22 +354,12 @@ impl OperationalSpace {
             None => Vec6::zeros(),
         }
     }
-    /// `J̄_C = A⁻¹ J_Cᵀ Λ_C`, the dynamically consistent generalised inverse.
-    pub fn jbar(&self) -> JacT {
-        let mut l = self.lambda();
-        for k in self.r..6 {
-            l[(k, k)] = 0.0;
+    /// `Λ_C f` without zeroing the entries past `r` (those of `f` pass through the solve).
+    fn apply_lambda_unmasked(&self, f: &Vec6) -> Vec6 {
+        match &self.lambda_inv {
+            Some(c) => c.solve(f),
+            None => Vec6::zeros(),
         }
-        self.a_inv_jct * l
-    }
-    /// `N_Cᵀ τ₀ = τ₀ − J_Cᵀ Λ_C (A⁻¹ J_Cᵀ)ᵀ τ₀`.
-    pub fn project_null(&self, tau0: &JVec) -> JVec {
-        let f = self.apply_lambda(&(self.a_inv_jct.transpose() * tau0));
-        tau0 - self.jc.transpose() * f
-    }
-    /// The full `N_Cᵀ` matrix (for tests and diagnostics).
-    pub fn null_projector_t(&self) -> JMat {
-        JMat::identity() - self.jc.transpose() * self.jbar().transpose()
     }
     fn mask(&self, f: &Vec6) -> Vec6 {
         let mut out = *f;
@@ -310,7 +370,31 @@ impl OperationalSpace {
     }
 }
 
-impl OperationalSpace {
+impl OperationalSpace<NullSpace> {
+    /// `J̄_C = A⁻¹ J_Cᵀ Λ_C`, the dynamically consistent generalised inverse.
+    pub fn jbar(&self) -> JacT {
+        let mut l = self.lambda();
+        for k in self.r..6 {
+            l[(k, k)] = 0.0;
+        }
+        self.null.a_inv_jct * l
+    }
+    /// `N_Cᵀ τ₀ = τ₀ − J_Cᵀ Λ_C (A⁻¹ J_Cᵀ)ᵀ τ₀`.
+    pub fn project_null(&self, tau0: &JVec) -> JVec {
+        let f = self.apply_lambda(&(self.null.a_inv_jct.transpose() * tau0));
+        tau0 - self.jc.transpose() * f
+    }
+    /// The full `N_Cᵀ` matrix (for tests and diagnostics).
+    pub fn null_projector_t(&self) -> JMat {
+        JMat::identity() - self.jc.transpose() * self.jbar().transpose()
+    }
+    /// `A⁻¹ J_Cᵀ` (first `r` columns).
+    pub fn a_inv_jct(&self) -> &JacT {
+        &self.null.a_inv_jct
+    }
+}
+
+impl<P: Projection> OperationalSpace<P> {
     /// Retained task rank `r`.
     pub fn rank(&self) -> usize {
         self.r
@@ -322,10 +406,6 @@ impl OperationalSpace {
     /// `J_C = Sᵀ J` (first `r` rows).
     pub fn jc(&self) -> &Jac {
         &self.jc
-    }
-    /// `A⁻¹ J_Cᵀ` (first `r` columns).
-    pub fn a_inv_jct(&self) -> &JacT {
-        &self.a_inv_jct
     }
     /// Condition estimate of `Λ_C⁻¹` (`∞` if not factorised).
     pub fn condition(&self) -> f64 {
@@ -421,14 +501,15 @@ pub fn operational_space(td: &TickData, chol_a: &SmallCholesky<MAX_DOF>, s: &Mat
     os
 }
 
-impl Default for OperationalSpace {
+impl<P: Projection> Default for OperationalSpace<P> {
     /// An empty space (rank 0), to be filled by [`operational_space_into`].
     fn default() -> Self {
         OperationalSpace {
             r: 0,
             s: Mat6::identity(),
+            basis: Basis::Whole,
             jc: Jac::zeros(),
-            a_inv_jct: JacT::zeros(),
+            null: P::default(),
             lambda_inv: None,
             condition: 1.0,
             ok: false,
@@ -437,9 +518,14 @@ impl Default for OperationalSpace {
     }
 }
 
-/// [`operational_space`] written into an existing value (a controller's workspace).
-pub fn operational_space_into(
-    os: &mut OperationalSpace,
+/// [`operational_space`] written into an existing value (a controller's workspace), of either
+/// [`Projection`].
+///
+/// With `A = L Lᵀ` (`chol_a`) and `Y = L⁻¹ J_Cᵀ`: `Λ_C⁻¹ = Yᵀ Y (+ λ² I)`, factorised for `Λ_C`
+/// (its condition estimate from that factor); for a [`NullSpace`] also `A⁻¹ J_Cᵀ = L⁻ᵀ Y`,
+/// which a [`TaskOnly`] space skips.
+pub fn operational_space_into<P: Projection>(
+    os: &mut OperationalSpace<P>,
     td: &TickData,
     chol_a: &SmallCholesky<MAX_DOF>,
     s: &Mat6,
@@ -449,13 +535,17 @@ pub fn operational_space_into(
     let m = td.task.m;
     os.r = r;
     os.s = *s;
+    os.basis = if r == m && s.as_slice() == Mat6::identity().as_slice() { Basis::Whole } else { Basis::Retained };
     // S has zero columns past r and the packed J zero rows past m, so J_C = Sᵀ J is exact as
     // one fixed-size product (rows past r zero).
-    os.jc = if r == m && *s == Mat6::identity() { td.task.j } else { s.tr_mul(&td.task.j) };
+    os.jc = match os.basis {
+        Basis::Whole => td.task.j,
+        Basis::Retained => s.tr_mul(&td.task.j),
+    };
     // With A = L Lᵀ and Y = L⁻¹ J_Cᵀ: Λ_C⁻¹ = Yᵀ Y and A⁻¹ J_Cᵀ = L⁻ᵀ Y.
-    let y = chol_a.forward_columns(&os.jc.transpose(), r);
-    os.a_inv_jct = chol_a.backward_columns(&y, r);
-    let mut linv = y.tr_mul(&y);
+    let y = chol_a.forward_columns_of_transpose(&os.jc);
+    // Bit for bit `y.tr_mul(&y)`, from the lower triangle.
+    let mut linv = gram(&y);
     for i in 0..r.min(6) {
         linv[(i, i)] += damping_sq;
     }
@@ -463,6 +553,7 @@ pub fn operational_space_into(
     os.condition = os.lambda_inv.as_ref().map_or(f64::INFINITY, |c| c.condition_estimate());
     os.ok = os.lambda_inv.is_some();
     os.trace = (0..r.min(6)).map(|i| linv[(i, i)]).sum();
+    os.null.fill_null(chol_a, &y, r);
 }
 
 /// Largest condition (estimate) of `Λ_C⁻¹` the singularity-robust controllers accept before
@@ -475,8 +566,8 @@ pub const CONDITION_LIMIT: f64 = 1e8;
 /// catalog's directions account for), it is regularised as `Λ_C⁻¹ + λ² I` with
 /// `λ² = tr(Λ_C⁻¹) / CONDITION_LIMIT`, which bounds its condition by `1 + CONDITION_LIMIT`
 /// (its largest eigenvalue is at most the trace; Tikhonov). Returns whether it regularised.
-pub(crate) fn operational_space_conditioned(
-    os: &mut OperationalSpace,
+pub(crate) fn operational_space_conditioned<P: Projection>(
+    os: &mut OperationalSpace<P>,
     td: &TickData,
     chol_a: &SmallCholesky<MAX_DOF>,
     s: &Mat6,
@@ -498,9 +589,15 @@ pub(crate) fn factor_a(td: &TickData, n: usize) -> Option<SmallCholesky<MAX_DOF>
 }
 
 /// `J_Cᵀ Λ_C Sᵀ (ẍ* − J̇q̇)`: the task torque of an operational space.
-pub(crate) fn task_torque(td: &TickData, os: &OperationalSpace) -> TaskTorque {
+pub(crate) fn task_torque<P: Projection>(td: &TickData, os: &OperationalSpace<P>) -> TaskTorque {
     let jct = os.jc.transpose();
-    TaskTorque { accel: jct * os.apply_lambda(&os.s.tr_mul(&td.xdd_star)), bias: -(jct * os.apply_lambda(&os.s.tr_mul(&td.jdot_qd))) }
+    // With the whole task `Sᵀ x = x` (and `Λ_C f` needs no mask: `r = m`, packed entries past `m`
+    // are zero).
+    let (accel, bias) = match os.basis {
+        Basis::Whole => (os.apply_lambda_unmasked(&td.xdd_star), os.apply_lambda_unmasked(&td.jdot_qd)),
+        Basis::Retained => (os.apply_lambda(&os.s.tr_mul(&td.xdd_star)), os.apply_lambda(&os.s.tr_mul(&td.jdot_qd))),
+    };
+    TaskTorque { accel: jct * accel, bias: -(jct * bias) }
 }
 
 /// The two parts of the task torque `J_Cᵀ Λ_C Sᵀ (ẍ* − J̇ q̇)`: the one the command bound may
