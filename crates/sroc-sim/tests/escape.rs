@@ -540,3 +540,23 @@ fn head_crossing_passes_the_tangent_boundary() {
         assert!(a.peak_position_m <= 1.01 * b.peak_position_m, "draw {k}: {} against {}", a.peak_position_m, b.peak_position_m);
     }
 }
+
+/// Saturation in the null space (`control::joint_space`, SNS): `panda-wrist-crossing` with the
+/// posture off. The undamped self-motion runs q7 into its upper limit at t ≈ 2.26 s. Before,
+/// the hard bound scaled the whole task acceleration down, and the task broke: 43 mm and
+/// 999 mrad. Now the joint is held at its bound and the task re-solved with the other six:
+/// measured 0.00034 mm and 0.0014 mrad, as with the posture held (0.00029 mm, 0.0013 mrad).
+/// The joint still overshoots its limit by 7.9 mrad (124 ticks), as before: the bound's
+/// horizon comes too late for a joint arriving at 2 rad/s. Asserted: ≤ 0.01 mm and ≤ 0.01 mrad,
+/// the overshoot ≤ 0.01 rad.
+#[test]
+fn a_joint_at_its_limit_is_saturated_and_the_task_kept() {
+    let mut sc = scenario("panda-wrist-crossing");
+    sc.controller.posture = Some("off".into());
+    let (_, s) = run(&sc, "sr-osc", false);
+    println!("{s:?}");
+    assert!(!s.diverged && s.saturated_fraction == 0.0, "{s:?}");
+    assert!(s.joint_limit_violations > 0, "the self-motion no longer reaches the limit: the test tests nothing");
+    assert!(s.max_position_error_m <= 1e-5 && s.max_orientation_error_rad <= 1e-5, "{s:?}");
+    assert!(s.max_limit_excess_rad <= 0.01, "{s:?}");
+}

@@ -14,9 +14,17 @@
 //!   "Control of redundant robots under hard joint constraints: saturation in the null space",
 //!   IEEE T-RO 31(3), 2015): over a horizon `T`,
 //!   `q̈_i ≤ min((v_max,i − q̇_i)/T, 2 (q_max,i − q_i − q̇_i T)/T²)` and symmetrically from below.
-//!   The command bound ([`super::bound`]) scales the task acceleration down until every joint's
-//!   acceleration is within them; a joint whose bound the rest of the command already breaks
-//!   (momentum into a limit) gets the torque that brings its acceleration to the bound.
+//! * **Saturation in the null space** (SNS, the same paper's algorithm at acceleration level,
+//!   [`saturate_in_null_space`]): when the command's joint acceleration `q̈` breaks a bound, the
+//!   joint breaking it most is set to its bound, `δ_S = q̈_S,bound − q̈_S`, and the other joints
+//!   take `δ_F = −J_Fᵀ (J_F J_Fᵀ)⁻¹ J_S δ_S`, the least change that keeps the tracked task
+//!   acceleration `J_C q̈` (`J_C` the collapsed task Jacobian, `J_F`, `J_S` its free and saturated
+//!   columns); repeated while a free joint breaks its bound and `J_F` keeps full row rank. The
+//!   task is then kept exactly, and the joint held at its limit, where the task allows it: a
+//!   redundant arm, or a 6-joint arm inside a region. Where it does not, the command bound
+//!   ([`super::bound`]) scales the task acceleration down until every joint's acceleration is
+//!   within them; a joint whose bound the rest of the command already breaks (momentum into a
+//!   limit) gets the torque that brings its acceleration to the bound.
 //!
 //! # Posture (redundant arms, `n > m`)
 //!
@@ -26,7 +34,7 @@
 //! singularity is fully collapsed.
 
 use crate::model::Model;
-use crate::spatial::JVec;
+use crate::spatial::{JVec, Jac, Mat6, MAX_DOF};
 
 /// Horizon `T` of the hard joint-limit bounds (s).
 pub const LIMIT_HORIZON: f64 = 0.05;
@@ -215,6 +223,63 @@ pub(crate) fn fit_between(base: &JVec, add: &JVec, lo: &JVec, hi: &JVec, n: usiz
     alpha.max(0.0)
 }
 
+/// How far `x` is outside `[lo, hi]` (0 within).
+fn excess(x: f64, lo: f64, hi: f64) -> f64 {
+    (x - hi).max(lo - x).max(0.0)
+}
+
+/// Saturation in the null space (module docs): `q̈` changed so that every one of the first `n`
+/// joints is within `[lo, hi]` while the task acceleration `J_C q̈` (`jc`, its first `r` rows)
+/// is kept, or `None` when that is impossible (the free columns lose full row rank before every
+/// joint is within its bounds). `Some(q̈)` unchanged when `q̈` is already within them.
+///
+/// Each round saturates the free joint that exceeds its bound most and solves
+/// `δ_F = −J_Fᵀ (J_F J_Fᵀ)⁻¹ J_S δ_S` (a Cholesky of the `r × r` matrix; the rows past `r` are
+/// padded with the identity). At most `n` rounds, no heap allocation.
+pub(crate) fn saturate_in_null_space(jc: &Jac, r: usize, n: usize, qdd: &JVec, lo: &JVec, hi: &JVec) -> Option<JVec> {
+    let n = n.min(MAX_DOF);
+    let mut saturated = [false; MAX_DOF];
+    let mut out = *qdd;
+    for k in 0..=n {
+        let worst = (0..n)
+            .filter(|&i| !saturated[i])
+            .map(|i| (i, excess(out[i], lo[i], hi[i])))
+            .filter(|&(_, e)| e > 0.0)
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        let Some((i, _)) = worst else {
+            return Some(out);
+        };
+        saturated[i] = true;
+        if n - (k + 1) < r {
+            return None;
+        }
+        // δ_S on the saturated joints (from the command asked for), J_S δ_S on the task rows.
+        let mut delta = JVec::zeros();
+        let mut jf = *jc;
+        for (j, _) in saturated.iter().enumerate().take(n).filter(|(_, s)| **s) {
+            delta[j] = qdd[j].max(lo[j]).min(hi[j]) - qdd[j];
+            jf.column_mut(j).fill(0.0);
+        }
+        let push = jc * delta;
+        let mut m: Mat6 = jf * jf.transpose();
+        for t in r..6 {
+            m[(t, t)] = 1.0;
+        }
+        let mut rhs = push;
+        for t in r..6 {
+            rhs[t] = 0.0;
+        }
+        let chol = m.cholesky()?;
+        let y = chol.solve(&rhs);
+        let df = -(jf.transpose() * y);
+        out = qdd + delta + df;
+        if !out.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -262,6 +327,46 @@ mod tests {
                 assert!(lo[i] <= hi[i], "q {q} qd {qd}: [{}, {}]", lo[i], hi[i]);
             }
         }
+    }
+
+    #[test]
+    fn saturation_in_the_null_space_keeps_the_task_and_the_bounds() {
+        // A 6 × 7 task Jacobian (a fixed pseudo-random one, well conditioned) and an acceleration
+        // that breaks joint 7's upper bound.
+        let mut jc = Jac::zeros();
+        let mut x = 0.3f64;
+        for t in 0..6 {
+            for i in 0..7 {
+                x = (x * 9301.0 + 49297.0) % 233280.0;
+                jc[(t, i)] = x / 233280.0 - 0.5 + if t == i { 1.0 } else { 0.0 };
+            }
+        }
+        let mut qdd = JVec::zeros();
+        for i in 0..7 {
+            qdd[i] = 0.5 * (i as f64) - 1.0;
+        }
+        qdd[6] = 9.0;
+        let lo = JVec::repeat(-10.0);
+        let mut hi = JVec::repeat(10.0);
+        hi[6] = 2.0;
+        let out = saturate_in_null_space(&jc, 6, 7, &qdd, &lo, &hi).expect("one joint saturated, six left for six rows");
+        assert!((out[6] - 2.0).abs() < 1e-12, "{out}");
+        assert!((jc * out - jc * qdd).norm() < 1e-10 * (jc * qdd).norm());
+        for i in 0..7 {
+            assert!(out[i] >= lo[i] - 1e-12 && out[i] <= hi[i] + 1e-12, "{i}: {out}");
+        }
+        // Within the bounds already: unchanged.
+        hi[6] = 10.0;
+        assert_eq!(saturate_in_null_space(&jc, 6, 7, &qdd, &lo, &hi), Some(qdd));
+        // Six joints for six rows: no joint to spare.
+        let mut hi6 = JVec::repeat(5.0);
+        hi6[5] = 0.0;
+        let mut q6 = qdd;
+        q6[6] = 0.0;
+        q6[5] = 3.0;
+        assert_eq!(saturate_in_null_space(&jc, 6, 6, &q6, &lo, &hi6), None);
+        // Five task rows (a collapsed task): six joints leave one to spare.
+        assert!(saturate_in_null_space(&jc, 5, 6, &q6, &lo, &hi6).is_some());
     }
 
     #[test]

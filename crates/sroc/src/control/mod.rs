@@ -227,6 +227,9 @@ pub struct Diagnostics {
     pub near_limit: bool,
     /// Some joint's acceleration was set to its bound against the rest of the command.
     pub limit_braking: bool,
+    /// Saturation in the null space held some joint at its acceleration bound and kept the
+    /// tracked task with the others (`sr-osc`; see `control::joint_space`).
+    pub limit_saturated: bool,
     /// Position error `p_d − p` (m).
     pub position_error: Vec3,
     /// Orientation error `δΦ` (eq. 25).

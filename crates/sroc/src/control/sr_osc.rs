@@ -22,7 +22,7 @@
 use super::bound::{bound, Limit};
 use super::branch::{solve_ahead, BranchTracker, Side};
 use super::hold::Compensation;
-use super::joint_space::{acceleration_bounds, fit_between, limit_accel, LimitHandling, PostureTracker};
+use super::joint_space::{acceleration_bounds, fit_between, limit_accel, saturate_in_null_space, LimitHandling, PostureTracker};
 use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
 use super::region::{
     apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, BandShape, CatalogEval, Partition,
@@ -317,19 +317,34 @@ impl SrOsc {
             let (lo, hi) = acceleration_bounds(model, &state.q, &state.qd);
             if lo.iter().chain(hi.iter()).any(|x| x.is_finite()) {
                 let (q0, qt, qn) = (chol.solve(&bias), chol.solve(&cmd), chol.solve(&null_applied));
-                limit_scale = fit_between(&q0, &qt, &lo, &hi, model.dof());
-                cmd *= limit_scale;
-                null_applied *= fit_between(&(q0 + qt * limit_scale), &qn, &lo, &hi, model.dof());
-                // A joint the rest of the command drives past its bound (momentum into a limit)
-                // gets the torque that brings its acceleration to the bound.
-                let qdd = q0 + qt * limit_scale + chol.solve(&null_applied);
-                let mut fix = JVec::zeros();
-                for i in 0..model.dof() {
-                    fix[i] = qdd[i].max(lo[i]).min(hi[i]) - qdd[i];
-                }
-                if fix.iter().any(|x| *x != 0.0) {
-                    d.limit_braking = true;
-                    cmd += td.dynamics.a * fix;
+                let asked = q0 + qt + qn;
+                // Saturation in the null space first: the joints past their bounds held at them,
+                // the tracked task kept by the others (where they are enough).
+                let sns = if os_all.ok && asked.iter().take(model.dof()).zip(lo.iter().zip(hi.iter())).any(|(x, (l, h))| x < l || x > h) {
+                    saturate_in_null_space(os_all.jc(), os_all.rank(), model.dof(), &asked, &lo, &hi)
+                } else {
+                    None
+                };
+                if let Some(qdd) = sns {
+                    // The whole acceleration, null part included, as one command.
+                    d.limit_saturated = true;
+                    cmd = td.dynamics.a * (qdd - q0);
+                    null_applied = JVec::zeros();
+                } else {
+                    limit_scale = fit_between(&q0, &qt, &lo, &hi, model.dof());
+                    cmd *= limit_scale;
+                    null_applied *= fit_between(&(q0 + qt * limit_scale), &qn, &lo, &hi, model.dof());
+                    // A joint the rest of the command drives past its bound (momentum into a
+                    // limit) gets the torque that brings its acceleration to the bound.
+                    let qdd = q0 + qt * limit_scale + chol.solve(&null_applied);
+                    let mut fix = JVec::zeros();
+                    for i in 0..model.dof() {
+                        fix[i] = qdd[i].max(lo[i]).min(hi[i]) - qdd[i];
+                    }
+                    if fix.iter().any(|x| *x != 0.0) {
+                        d.limit_braking = true;
+                        cmd += td.dynamics.a * fix;
+                    }
                 }
             }
         }
