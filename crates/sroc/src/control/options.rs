@@ -358,7 +358,8 @@ impl WorkspaceLimit {
 /// the workspace limit still use the catalog's physical direction. Boundary singularities
 /// (`boundary = true`) keep it too: the reference beyond them is out of reach, not passing, and
 /// the workspace limit clips it along the physical direction. The SVD source's directions are
-/// `u_min` themselves, the `L = 1 m` split, and are not changed.
+/// `u_min` themselves, the `L = 1 m` split, and are not changed. Cost: one SVD of the task
+/// Jacobian per tick while a catalog direction is lost (none outside the regions).
 ///
 /// `tools/pareto/pareto.py` computes, for a recorded reference, the least peak orientation error
 /// any joint trajectory within the speed limits can have for a given peak position error;
