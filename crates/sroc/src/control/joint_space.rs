@@ -153,6 +153,12 @@ fn band(lower: f64, upper: f64) -> f64 {
     }
 }
 
+/// Whether any joint has a finite position or velocity limit (without one, [`limit_accel`] is
+/// zero and every bound of [`acceleration_bounds`] infinite).
+pub(crate) fn any_joint_limited(model: &Model) -> bool {
+    model.joints().iter().any(|j| j.limits.lower.is_finite() || j.limits.upper.is_finite() || j.limits.velocity.is_finite())
+}
+
 /// The null-space acceleration of the limit potential, `−∇v_L − D_L q̇` on the joints within their
 /// band (zero elsewhere), and whether any joint is within its band.
 pub(crate) fn limit_accel(model: &Model, q: &JVec, qd: &JVec, gain: f64, damping: f64) -> (JVec, bool) {
@@ -303,6 +309,8 @@ mod tests {
         qd[1] = 0.0;
         let (a, any) = limit_accel(&m, &q, &qd, 400.0, 40.0);
         assert!(!any && a == JVec::zeros());
+        // Only torque limits: nothing to honour.
+        assert!(any_joint_limited(&m) && !any_joint_limited(&crate::model::robots::puma560()));
     }
 
     #[test]

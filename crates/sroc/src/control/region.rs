@@ -465,6 +465,12 @@ struct Approach {
     speed: f64,
 }
 
+/// The approach of each catalog singularity (`None`: not watched, see
+/// [`RegionTracker::approach`]), evaluated once a tick for both [`RegionTracker::recheck_sides`]
+/// and [`RegionTracker::apply_workspace_limit`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Approaches([Option<Approach>; MAX_SINGULARITIES]);
+
 impl Approach {
     /// Whether the workspace limit acts: within the slowing band or inside the region.
     fn acts(&self) -> bool {
@@ -555,8 +561,11 @@ impl RegionTracker {
     /// the side becomes the other one, so the workspace limit and the type I potential let the
     /// arm through instead of holding it on the side it came from. A reference beyond the reach
     /// has no solution and keeps the side.
+    ///
+    /// `approaches` are this tick's ([`RegionTracker::approaches`]); those of a re-decided side
+    /// are evaluated again.
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn recheck_sides(
+    fn recheck_sides(
         &mut self,
         model: &Model,
         kin: &Kinematics,
@@ -565,14 +574,14 @@ impl RegionTracker {
         gains: &Gains,
         cat: &mut CatalogEval,
         limit: WorkspaceLimit,
+        approaches: &mut Approaches,
     ) {
         let WorkspaceLimit::On { margin } = limit else { return };
-        let kv = slowest_kv(gains);
         let mut near = [false; MAX_SINGULARITIES];
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
             // Only where the workspace limit acts: within its slowing band, or inside the region.
             if decl.kind == SingularityType::I {
-                near[k] = self.approach(model, kin, cat, &state.qd, k, margin, kv).is_some_and(|a| a.acts());
+                near[k] = approaches.0[k].is_some_and(|a| a.acts());
             }
         }
         if !near.iter().any(|&n| n) {
@@ -582,11 +591,52 @@ impl RegionTracker {
         let Some(q1) = self.continue_ahead(model, state, reference) else { return };
         // `q1` solves the pose ahead: on which side of each approached singularity is it?
         let at = forward_kinematics(model, &q1);
+        let kv = slowest_kv(gains);
         for (k, decl) in model.singularities().iter().enumerate().take(MAX_SINGULARITIES) {
             if near[k] && measure_value(model, &at, decl) * self.side[k] < -UNDECIDED_SIDE * decl.threshold {
                 self.side[k] = -self.side[k];
+                approaches.0[k] = self.approach(model, kin, cat, &state.qd, k, margin, kv);
             }
         }
+    }
+
+    /// The approach of every catalog singularity under `limit` (none watched when it is off).
+    pub(crate) fn approaches(
+        &self,
+        model: &Model,
+        kin: &Kinematics,
+        cat: &mut CatalogEval,
+        qd: &JVec,
+        gains: &Gains,
+        limit: WorkspaceLimit,
+    ) -> Approaches {
+        let mut out = Approaches([None; MAX_SINGULARITIES]);
+        if let WorkspaceLimit::On { margin } = limit {
+            let kv = slowest_kv(gains);
+            for (k, a) in out.0.iter_mut().enumerate().take(model.singularities().len()) {
+                *a = self.approach(model, kin, cat, qd, k, margin, kv);
+            }
+        }
+        out
+    }
+
+    /// The catalog's side re-decision ([`RegionTracker::recheck_sides`]) and then its workspace
+    /// limit ([`RegionTracker::apply_workspace_limit`]), on one evaluation of the approaches.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn recheck_and_limit<D: Level>(
+        &mut self,
+        model: &Model,
+        td: &mut TickData<D>,
+        state: &super::JointState,
+        reference: &super::TaskReference,
+        gains: &Gains,
+        limit: WorkspaceLimit,
+        shape: BandShape,
+        cat: &mut CatalogEval,
+    ) {
+        let mut approaches = self.approaches(model, &td.kin, cat, &state.qd, gains, limit);
+        self.recheck_sides(model, &td.kin, state, reference, gains, cat, limit, &mut approaches);
+        self.apply_workspace_limit(model, td, &approaches, gains, limit, shape, cat);
     }
 
     /// Forgets the solution of the pose ahead (no boundary near: the next check starts again
@@ -724,13 +774,14 @@ impl RegionTracker {
 
     /// The software workspace limit of the catalog's boundary singularities (see
     /// [`WorkspaceLimit`]): clips the reference toward each one within its slowing band by
-    /// `γ = shape(x)` and recomputes the commands.
+    /// `γ = shape(x)` and recomputes the commands (where it clipped: else they are those of the
+    /// fill already). `approaches` are this tick's ([`RegionTracker::approaches`]).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn apply_workspace_limit<D: Level>(
         &self,
         model: &Model,
         td: &mut TickData<D>,
-        qd: &JVec,
+        approaches: &Approaches,
         gains: &Gains,
         limit: WorkspaceLimit,
         shape: BandShape,
@@ -738,10 +789,9 @@ impl RegionTracker {
     ) {
         let WorkspaceLimit::On { margin } = limit else { return };
         let kv = slowest_kv(gains);
+        let mut clipped = false;
         for k in 0..model.singularities().len().min(MAX_SINGULARITIES) {
-            let Some(Approach { s, s0, band, speed: approach }) =
-                self.approach(model, &td.kin, cat, qd, k, margin, kv).filter(|a| a.acts())
-            else {
+            let Some(Approach { s, s0, band, speed: approach }) = approaches.0[k].filter(|a| a.acts()) else {
                 continue;
             };
             let grad = cat.gradient(model, &td.kin, k) * self.side[k];
@@ -769,8 +819,11 @@ impl RegionTracker {
             // velocity, acceleration and the error) by γ, so that the velocity feedback brakes the
             // arm to rest at the boundary.
             clip_reference(td, &(u6 * toward), gamma);
+            clipped = true;
         }
-        td.command(gains);
+        if clipped {
+            td.command(gains);
+        }
     }
 }
 

@@ -162,8 +162,7 @@ impl Controller for SrRmrc {
         let mut td = velocity_tick_data(model, state, reference, &o.gains);
         let mut cat = CatalogEval::new(model, &td.kin);
         self.region.update_sides(model, &cat, o.workspace_limit);
-        self.region.recheck_sides(model, &td.kin, state, reference, &o.gains, &mut cat, o.workspace_limit);
-        self.region.apply_workspace_limit(model, &mut td, &state.qd, &o.gains, o.workspace_limit, BandShape::Smoothstep, &mut cat);
+        self.region.recheck_and_limit(model, &mut td, state, reference, &o.gains, o.workspace_limit, BandShape::Smoothstep, &mut cat);
         let mut d = base_diagnostics(&td);
         // Robots without a catalog: lost directions from the SVD, skipped where the warm-started
         // σ_min is clear of the region (the full SVD only near it; `tracked_svd`).

@@ -22,7 +22,9 @@
 use super::bound::{bound, Limit};
 use super::branch::{solve_ahead, BranchTracker, Side};
 use super::hold::Compensation;
-use super::joint_space::{acceleration_bounds, fit_between, limit_accel, saturate_in_null_space, LimitHandling, PostureTracker};
+use super::joint_space::{
+    acceleration_bounds, any_joint_limited, fit_between, limit_accel, saturate_in_null_space, LimitHandling, PostureTracker,
+};
 use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
 use super::region::{
     apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, BandShape, CatalogEval, Partition,
@@ -147,16 +149,18 @@ impl SrOsc {
             region.recheck_reach_svd(model, state, reference, sm.as_ref(), sigma0, o.workspace_limit);
             (Some(sv), sm)
         } else {
-            region.recheck_sides(model, &td.kin, state, reference, &o.gains, &mut cat, o.workspace_limit);
+            region.recheck_and_limit(model, td, state, reference, &o.gains, o.workspace_limit, BandShape::EaseOut, &mut cat);
             (None, None)
         };
-        if let Some(sm) = &sm {
+        match (&sm, svd_mode) {
             // A reference within reach across the σ_min dip (a tangential pass): no limit.
-            if !region.ahead_within_reach() {
-                apply_svd_workspace_limit(td, &o.gains, o.workspace_limit, sigma0, sm);
+            (Some(sm), _) if !region.ahead_within_reach() => apply_svd_workspace_limit(td, &o.gains, o.workspace_limit, sigma0, sm),
+            (Some(_), _) | (None, false) => {}
+            // No σ_min pair: the catalog's limit, without a side re-decision.
+            (None, true) => {
+                let approaches = region.approaches(model, &td.kin, &mut cat, &state.qd, &o.gains, o.workspace_limit);
+                region.apply_workspace_limit(model, td, &approaches, &o.gains, o.workspace_limit, BandShape::EaseOut, &mut cat);
             }
-        } else {
-            region.apply_workspace_limit(model, td, &state.qd, &o.gains, o.workspace_limit, BandShape::EaseOut, &mut cat);
         }
         let mut d = base_diagnostics(td);
         let Some(chol) = a else {
@@ -169,7 +173,13 @@ impl SrOsc {
         // the posture, weighted by the share the singularities leave it.
         let mut joint_accel = JVec::zeros();
         let mut near_limit = false;
-        if let LimitHandling::On { gain, damping } = o.joint.limits {
+        // A model without any finite position or velocity limit has neither a limit potential
+        // nor a hard bound: both are skipped.
+        let limits = match o.joint.limits {
+            LimitHandling::On { .. } if any_joint_limited(model) => o.joint.limits,
+            _ => LimitHandling::Off,
+        };
+        if let LimitHandling::On { gain, damping } = limits {
             let (a, any) = limit_accel(model, &state.q, &state.qd, gain, damping);
             joint_accel += a;
             near_limit = any;
@@ -313,10 +323,10 @@ impl SrOsc {
         // Hard joint limits: the task acceleration, then the null part, scaled so that every
         // joint's acceleration stays within the bounds of its position and velocity limits.
         let mut limit_scale = 1.0;
-        if matches!(o.joint.limits, LimitHandling::On { .. }) {
+        if matches!(limits, LimitHandling::On { .. }) {
             let (lo, hi) = acceleration_bounds(model, &state.q, &state.qd);
             if lo.iter().chain(hi.iter()).any(|x| x.is_finite()) {
-                let (q0, qt, qn) = (chol.solve(&bias), chol.solve(&cmd), chol.solve(&null_applied));
+                let (q0, qt, qn) = (chol.solve(&bias), chol.solve(&cmd), accel_of(chol, &null_applied));
                 let asked = q0 + qt + qn;
                 // Saturation in the null space first: the joints past their bounds held at them,
                 // the tracked task kept by the others (where they are enough).
@@ -336,7 +346,7 @@ impl SrOsc {
                     null_applied *= fit_between(&(q0 + qt * limit_scale), &qn, &lo, &hi, model.dof());
                     // A joint the rest of the command drives past its bound (momentum into a
                     // limit) gets the torque that brings its acceleration to the bound.
-                    let qdd = q0 + qt * limit_scale + chol.solve(&null_applied);
+                    let qdd = q0 + qt * limit_scale + accel_of(chol, &null_applied);
                     let mut fix = JVec::zeros();
                     for i in 0..model.dof() {
                         fix[i] = qdd[i].max(lo[i]).min(hi[i]) - qdd[i];
@@ -357,6 +367,18 @@ impl SrOsc {
         d.null_command = null_applied * b.null_scale;
         let cmd = finite_or(b.command, td.dynamics.nle, &mut d);
         torque_output(cmd, d)
+    }
+}
+
+/// `A⁻¹ τ` from the Cholesky factor of `A`, without the solve where `τ` is exactly `+0` (the
+/// null-space torque where nothing is projected: outside every region, no joint-space
+/// objective). The same value either way: the factor is finite with positive pivots, so the
+/// substitutions map `+0` to `+0`.
+fn accel_of(chol: &SmallCholesky<MAX_DOF>, tau: &JVec) -> JVec {
+    if tau.iter().all(|x| x.to_bits() == 0) {
+        JVec::zeros()
+    } else {
+        chol.solve(tau)
     }
 }
 
