@@ -164,15 +164,27 @@ pub(crate) struct Partition {
 }
 
 /// The removed directions of one blend term, at most `MAX_SINGULARITIES + MAX_BLENDING`.
-pub(crate) struct Removed {
-    dirs: [Vec6; MAX_SINGULARITIES + MAX_BLENDING],
-    len: usize,
+// The large variant is not boxed: no heap allocation in a tick.
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum Removed<'a> {
+    /// No blending direction: the always-removed ones, borrowed from the partition.
+    Always(&'a [Vec6]),
+    /// The always-removed directions, then the term's blending ones.
+    With {
+        /// The directions (the first `len`).
+        dirs: [Vec6; MAX_SINGULARITIES + MAX_BLENDING],
+        /// Their number.
+        len: usize,
+    },
 }
 
-impl Removed {
+impl Removed<'_> {
     /// The directions.
     pub(crate) fn as_slice(&self) -> &[Vec6] {
-        &self.dirs[..self.len]
+        match self {
+            Removed::Always(dirs) => dirs,
+            Removed::With { dirs, len } => &dirs[..*len],
+        }
     }
 }
 
@@ -184,20 +196,29 @@ impl Partition {
     }
     /// The removed directions of subset `mask` (always-removed ones, then the blending ones
     /// whose bit is set) and its weight `w_R`.
-    pub(crate) fn subset(&self, mask: usize) -> (Removed, f64) {
+    pub(crate) fn subset(&self, mask: usize) -> (Removed<'_>, f64) {
+        let blending = &self.blending[..self.nb];
         let mut w = 1.0;
-        let mut r = Removed { dirs: [Vec6::zeros(); MAX_SINGULARITIES + MAX_BLENDING], len: self.na };
-        r.dirs[..self.na].copy_from_slice(&self.always[..self.na]);
-        for (b, (dir, beta)) in self.blending.iter().take(self.nb).enumerate() {
+        for (b, (_, beta)) in blending.iter().enumerate() {
             if mask & (1 << b) != 0 {
                 w *= 1.0 - beta;
-                r.dirs[r.len] = *dir;
-                r.len += 1;
             } else {
                 w *= beta;
             }
         }
-        (r, w)
+        if mask & self.all_mask() == 0 {
+            return (Removed::Always(&self.always[..self.na]), w);
+        }
+        let mut dirs = [Vec6::zeros(); MAX_SINGULARITIES + MAX_BLENDING];
+        dirs[..self.na].copy_from_slice(&self.always[..self.na]);
+        let mut len = self.na;
+        for (b, (dir, _)) in blending.iter().enumerate() {
+            if mask & (1 << b) != 0 {
+                dirs[len] = *dir;
+                len += 1;
+            }
+        }
+        (Removed::With { dirs, len }, w)
     }
 }
 
