@@ -542,21 +542,23 @@ fn head_crossing_passes_the_tangent_boundary() {
 }
 
 /// Saturation in the null space (`control::joint_space`, SNS): `panda-wrist-crossing` with the
-/// posture off. The undamped self-motion runs q7 into its upper limit at t ≈ 2.26 s. Before,
+/// posture off. The undamped self-motion runs q7 toward its upper limit at 2 rad/s. Before SNS,
 /// the hard bound scaled the whole task acceleration down, and the task broke: 43 mm and
 /// 999 mrad. Now the joint is held at its bound and the task re-solved with the other six:
-/// measured 0.00034 mm and 0.0014 mrad, as with the posture held (0.00029 mm, 0.0013 mrad).
-/// The joint still overshoots its limit by 7.9 mrad (124 ticks), as before: the bound's
-/// horizon comes too late for a joint arriving at 2 rad/s. Asserted: ≤ 0.01 mm and ≤ 0.01 mrad,
-/// the overshoot ≤ 0.01 rad.
+/// measured 0.00033 mm and 0.0014 mrad, as with the posture held (0.00029 mm, 0.0013 mrad).
+/// With the critically damped position bound the joint stops 0 rad past its limit (the old
+/// `2(Δ − q̇T)/T²` form overshot by 7.9 mrad, 124 ticks). Asserted: ≤ 0.01 mm and ≤ 0.01 mrad,
+/// no limit violation, and q7 within 0.05 rad of its limit (so the test exercises the bound).
 #[test]
 fn a_joint_at_its_limit_is_saturated_and_the_task_kept() {
     let mut sc = scenario("panda-wrist-crossing");
     sc.controller.posture = Some("off".into());
-    let (_, s) = run(&sc, "sr-osc", false);
+    let upper = sc.robot().unwrap().joints()[6].limits.upper;
+    let (recs, s) = run(&sc, "sr-osc", false);
     println!("{s:?}");
     assert!(!s.diverged && s.saturated_fraction == 0.0, "{s:?}");
-    assert!(s.joint_limit_violations > 0, "the self-motion no longer reaches the limit: the test tests nothing");
+    let q7 = recs.iter().map(|r| r.q[6]).fold(f64::NEG_INFINITY, f64::max);
+    assert!(q7 > upper - 0.05, "q7 peaks at {q7} against {upper}: the test no longer reaches the limit");
     assert!(s.max_position_error_m <= 1e-5 && s.max_orientation_error_rad <= 1e-5, "{s:?}");
-    assert!(s.max_limit_excess_rad <= 0.01, "{s:?}");
+    assert_eq!(s.joint_limit_violations, 0, "{s:?}");
 }

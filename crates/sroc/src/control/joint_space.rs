@@ -13,7 +13,12 @@
 //! * **Hard bounds** (the acceleration form of the bounds of Flacco, De Luca & Khatib,
 //!   "Control of redundant robots under hard joint constraints: saturation in the null space",
 //!   IEEE T-RO 31(3), 2015): over a horizon `T`,
-//!   `q̈_i ≤ min((v_max,i − q̇_i)/T, 2 (q_max,i − q_i − q̇_i T)/T²)` and symmetrically from below.
+//!   `q̈_i ≤ min((v_max,i − q̇_i)/T, (q_max,i − q_i − 2 q̇_i T)/T²)` and symmetrically from below.
+//!   Applied at equality every tick, the position bound makes the distance `Δ` to the limit obey
+//!   `Δ̈ + (2/T) Δ̇ + Δ/T² = 0`: critically damped, so a joint driven at its limit stops there.
+//!   The form used before, `2 (Δ − q̇ T)/T²` (the limit reached at `T` under constant
+//!   acceleration), gives `Δ̈ + (2/T) Δ̇ + 2Δ/T² = 0`, damping ratio `1/√2`, and overshoots: the Panda's q7,
+//!   arriving at 2 rad/s, passed its limit by 7.9 mrad.
 //! * **Saturation in the null space** (SNS, the same paper's algorithm at acceleration level,
 //!   [`saturate_in_null_space`]): when the command's joint acceleration `q̈` breaks a bound, the
 //!   joint breaking it most is set to its bound, `δ_S = q̈_S,bound − q̈_S`, and the other joints
@@ -194,10 +199,10 @@ pub(crate) fn acceleration_bounds(model: &Model, q: &JVec, qd: &JVec) -> (JVec, 
             a_lo = a_lo.max((-l.velocity - qd[i]) / t);
         }
         if l.upper.is_finite() {
-            a_hi = a_hi.min(2.0 * (l.upper - q[i] - qd[i] * t) / (t * t));
+            a_hi = a_hi.min((l.upper - q[i] - 2.0 * qd[i] * t) / (t * t));
         }
         if l.lower.is_finite() {
-            a_lo = a_lo.max(2.0 * (l.lower - q[i] - qd[i] * t) / (t * t));
+            a_lo = a_lo.max((l.lower - q[i] - 2.0 * qd[i] * t) / (t * t));
         }
         // Beyond a limit already (or too fast to stop within it) the two bounds can cross: take
         // their midpoint, the nearest consistent value.
