@@ -74,7 +74,8 @@ pub(crate) fn bound(model: &Model, kind: Limit, base: &JVec, task: &JVec, null: 
     let lim = limits(model, kind);
     let task_scale = fit_scale(base, task, &lim, n);
     let with_task = base + task * task_scale;
-    let null_scale = fit_scale(&with_task, null, &(lim * headroom), n);
+    // No null-space part (every joint 0): nothing to fit, `fit_scale` would give 1.
+    let null_scale = if null.iter().all(|x| *x == 0.0) { 1.0 } else { fit_scale(&with_task, null, &(lim * headroom), n) };
     let mut command = with_task + null * null_scale;
     let mut clamped = false;
     for i in 0..n {
