@@ -239,16 +239,31 @@ fn excess(x: f64, lo: f64, hi: f64) -> f64 {
     (x - hi).max(lo - x).max(0.0)
 }
 
+/// What [`saturate_in_null_space`] found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Saturation {
+    /// Every joint is within its bounds: nothing to change.
+    Within,
+    /// The changed `q̈`: the joints past their bounds held at them, the task acceleration kept.
+    Saturated(JVec),
+    /// The free columns lost full row rank before every joint was within its bounds.
+    Infeasible,
+}
+
 /// Saturation in the null space (module docs): `q̈` changed so that every one of the first `n`
-/// joints is within `[lo, hi]` while the task acceleration `J_C q̈` (`jc`, its first `r` rows)
-/// is kept, or `None` when that is impossible (the free columns lose full row rank before every
-/// joint is within its bounds). `Some(q̈)` unchanged when `q̈` is already within them.
+/// joints is within `[lo, hi]` while the task acceleration `J_C q̈` (`jc`, its first `r` rows;
+/// the others are ignored) is kept.
 ///
 /// Each round saturates the free joint that exceeds its bound most and solves
 /// `δ_F = −J_Fᵀ (J_F J_Fᵀ)⁻¹ J_S δ_S` (a Cholesky of the `r × r` matrix; the rows past `r` are
 /// padded with the identity). At most `n` rounds, no heap allocation.
-pub(crate) fn saturate_in_null_space(jc: &Jac, r: usize, n: usize, qdd: &JVec, lo: &JVec, hi: &JVec) -> Option<JVec> {
+pub(crate) fn saturate_in_null_space(jc: &Jac, r: usize, n: usize, qdd: &JVec, lo: &JVec, hi: &JVec) -> Saturation {
     let n = n.min(MAX_DOF);
+    let r = r.min(6);
+    let mut jr = *jc;
+    for t in r..6 {
+        jr.row_mut(t).fill(0.0);
+    }
     let mut saturated = [false; MAX_DOF];
     let mut out = *qdd;
     for k in 0..=n {
@@ -258,37 +273,32 @@ pub(crate) fn saturate_in_null_space(jc: &Jac, r: usize, n: usize, qdd: &JVec, l
             .filter(|&(_, e)| e > 0.0)
             .max_by(|a, b| a.1.total_cmp(&b.1));
         let Some((i, _)) = worst else {
-            return Some(out);
+            return if k == 0 { Saturation::Within } else { Saturation::Saturated(out) };
         };
         saturated[i] = true;
         if n - (k + 1) < r {
-            return None;
+            return Saturation::Infeasible;
         }
         // δ_S on the saturated joints (from the command asked for), J_S δ_S on the task rows.
         let mut delta = JVec::zeros();
-        let mut jf = *jc;
+        let mut jf = jr;
         for (j, _) in saturated.iter().enumerate().take(n).filter(|(_, s)| **s) {
             delta[j] = qdd[j].max(lo[j]).min(hi[j]) - qdd[j];
             jf.column_mut(j).fill(0.0);
         }
-        let push = jc * delta;
         let mut m: Mat6 = jf * jf.transpose();
         for t in r..6 {
             m[(t, t)] = 1.0;
         }
-        let mut rhs = push;
-        for t in r..6 {
-            rhs[t] = 0.0;
-        }
-        let chol = m.cholesky()?;
-        let y = chol.solve(&rhs);
-        let df = -(jf.transpose() * y);
-        out = qdd + delta + df;
+        let Some(chol) = m.cholesky() else {
+            return Saturation::Infeasible;
+        };
+        out = qdd + delta - jf.transpose() * chol.solve(&(jr * delta));
         if !out.iter().all(|x| x.is_finite()) {
-            return None;
+            return Saturation::Infeasible;
         }
     }
-    None
+    Saturation::Infeasible
 }
 
 #[cfg(test)]
@@ -362,7 +372,9 @@ mod tests {
         let lo = JVec::repeat(-10.0);
         let mut hi = JVec::repeat(10.0);
         hi[6] = 2.0;
-        let out = saturate_in_null_space(&jc, 6, 7, &qdd, &lo, &hi).expect("one joint saturated, six left for six rows");
+        let Saturation::Saturated(out) = saturate_in_null_space(&jc, 6, 7, &qdd, &lo, &hi) else {
+            panic!("one joint saturated, six left for six rows");
+        };
         assert!((out[6] - 2.0).abs() < 1e-12, "{out}");
         assert!((jc * out - jc * qdd).norm() < 1e-10 * (jc * qdd).norm());
         for i in 0..7 {
@@ -370,16 +382,24 @@ mod tests {
         }
         // Within the bounds already: unchanged.
         hi[6] = 10.0;
-        assert_eq!(saturate_in_null_space(&jc, 6, 7, &qdd, &lo, &hi), Some(qdd));
+        assert_eq!(saturate_in_null_space(&jc, 6, 7, &qdd, &lo, &hi), Saturation::Within);
         // Six joints for six rows: no joint to spare.
         let mut hi6 = JVec::repeat(5.0);
         hi6[5] = 0.0;
         let mut q6 = qdd;
         q6[6] = 0.0;
         q6[5] = 3.0;
-        assert_eq!(saturate_in_null_space(&jc, 6, 6, &q6, &lo, &hi6), None);
+        assert_eq!(saturate_in_null_space(&jc, 6, 6, &q6, &lo, &hi6), Saturation::Infeasible);
         // Five task rows (a collapsed task): six joints leave one to spare.
-        assert!(saturate_in_null_space(&jc, 5, 6, &q6, &lo, &hi6).is_some());
+        // (The sixth row of `jc` is then ignored: it must not change the result.)
+        let Saturation::Saturated(five) = saturate_in_null_space(&jc, 5, 6, &q6, &lo, &hi6) else {
+            panic!("five rows, one joint saturated, five left");
+        };
+        let mut jc5 = jc;
+        jc5.row_mut(5).fill(7.0);
+        assert_eq!(saturate_in_null_space(&jc5, 5, 6, &q6, &lo, &hi6), Saturation::Saturated(five));
+        assert!((five[5] - hi6[5]).abs() < 1e-12);
+        assert!(((jc * five).rows(0, 5) - (jc * q6).rows(0, 5)).norm() < 1e-10);
     }
 
     #[test]

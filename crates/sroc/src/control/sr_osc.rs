@@ -23,7 +23,7 @@ use super::bound::{bound, Limit};
 use super::branch::{solve_ahead, BranchTracker, Side};
 use super::hold::Compensation;
 use super::joint_space::{
-    acceleration_bounds, any_joint_limited, fit_between, limit_accel, saturate_in_null_space, LimitHandling, PostureTracker,
+    acceleration_bounds, any_joint_limited, fit_between, limit_accel, saturate_in_null_space, LimitHandling, PostureTracker, Saturation,
 };
 use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
 use super::region::{
@@ -327,15 +327,16 @@ impl SrOsc {
             let (lo, hi) = acceleration_bounds(model, &state.q, &state.qd);
             if lo.iter().chain(hi.iter()).any(|x| x.is_finite()) {
                 let (q0, qt, qn) = (chol.solve(&bias), chol.solve(&cmd), accel_of(chol, &null_applied));
-                let asked = q0 + qt + qn;
                 // Saturation in the null space first: the joints past their bounds held at them,
-                // the tracked task kept by the others (where they are enough).
-                let sns = if os_all.ok && asked.iter().take(model.dof()).zip(lo.iter().zip(hi.iter())).any(|(x, (l, h))| x < l || x > h) {
-                    saturate_in_null_space(os_all.jc(), os_all.rank(), model.dof(), &asked, &lo, &hi)
-                } else {
-                    None
+                // the tracked task (of the space built this tick: the fully collapsed one, or the
+                // whole task) kept by the others where they are enough.
+                let (jc, rank, ok) = match null_space {
+                    Some(os) => (os.jc(), os.rank(), os.ok),
+                    None => (os_task.jc(), os_task.rank(), os_task.ok),
                 };
-                if let Some(qdd) = sns {
+                let sns =
+                    if ok { saturate_in_null_space(jc, rank, model.dof(), &(q0 + qt + qn), &lo, &hi) } else { Saturation::Infeasible };
+                if let Saturation::Saturated(qdd) = sns {
                     // The whole acceleration, null part included, as one command.
                     d.limit_saturated = true;
                     cmd = td.dynamics.a * (qdd - q0);
