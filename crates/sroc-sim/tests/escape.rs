@@ -345,6 +345,16 @@ fn error_split_trades_position_for_orientation() {
         }
         last = Some((s.max_position_error_m, s.max_orientation_error_rad));
     }
+    // sr-rmrc takes the same option: measured 0.135 mm / 4.660 mrad without, 0.686 / 3.434 with.
+    sc.controller.error_length = None;
+    let (_, rmrc_plain) = run(&sc, "sr-rmrc", false);
+    sc.controller.error_length = Some(0.3);
+    let (_, rmrc_split) = run(&sc, "sr-rmrc", false);
+    assert!(
+        rmrc_split.max_orientation_error_rad < rmrc_plain.max_orientation_error_rad
+            && rmrc_split.max_position_error_m > rmrc_plain.max_position_error_m,
+        "{rmrc_plain:?} {rmrc_split:?}"
+    );
     let mut reach = scenario("ur5-elbow-reach");
     reach.robot = "../robots/ur5-discovered.toml".into();
     let (_, plain) = run(&reach, "sr-osc", false);

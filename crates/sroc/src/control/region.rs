@@ -315,7 +315,9 @@ pub(crate) fn lost_directions<D: Level>(
 /// orientation: UR5 elbow reach 11.8 → 112 mrad with `L = 0.3 m`).
 fn split_error<D: Level>(model: &Model, td: &TickData<D>, length: f64, out: &mut LostSet) {
     let (m, n, k) = (td.task.m, model.dof(), out.len);
-    if k == 0 || k > m {
+    let boundary = |l: &Lost| l.catalog.is_some_and(|c| model.singularities()[c].boundary);
+    // No SVD where every lost direction keeps its physical one.
+    if k == 0 || k > m || out.items[..k].iter().all(boundary) {
         return;
     }
     let sv = svd(&td.task.j, m, n);
@@ -338,7 +340,7 @@ fn split_error<D: Level>(model: &Model, td: &TickData<D>, length: f64, out: &mut
         }
     }
     for l in &mut out.items[..k] {
-        if l.catalog.is_some_and(|c| model.singularities()[c].boundary) {
+        if boundary(l) {
             continue;
         }
         let mut p = Vec6::zeros();
