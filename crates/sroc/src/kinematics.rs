@@ -5,7 +5,7 @@
 //! types. Nothing here allocates: a `Kinematics` is a fixed-size value.
 
 use crate::model::{FrameId, JointKind, Model};
-use crate::spatial::{iso, mul_rz, rotation, sin_cos, Iso3, JVec, Jac, Mat3, Vec3, Vec6, MAX_DOF};
+use crate::spatial::{iso, rotation, Iso3, JVec, Jac, Mat3, Vec3, Vec6, MAX_DOF};
 
 /// World poses of all joint frames at a configuration `q` (output of [`forward_kinematics`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,6 +50,11 @@ impl Point {
 
 /// Forward kinematics: `⁰T_i = ⁰T_{i−1} X_i M_i(q_i)` for every joint frame.
 ///
+/// Computed on the factored relative transforms of the dynamics kernels (the recursion of a
+/// control tick, bit for bit): `⁰R_{i−1} X_i` as a signed permutation of columns for the
+/// `Rx(0)`, `Rx(±π/2)` placements, `Rz(θ_i)` on two columns, the translation skipped where it
+/// is zero (PUMA 560: ≈ 1.5 k instructions, against ≈ 1.9 k with general 3×3 products).
+///
 /// ```
 /// use sroc::{kinematics::{forward_kinematics, Point}, model::robots};
 /// let puma = robots::puma560();
@@ -59,27 +64,8 @@ impl Point {
 /// assert!((t.translation.vector - sroc::spatial::Vec3::new(0.4115, 0.1501, 0.4331)).norm() < 1e-12);
 /// ```
 pub fn forward_kinematics(model: &Model, q: &JVec) -> Kinematics {
-    let mut k = Kinematics { n: model.dof(), q: *q, rot: [Mat3::identity(); MAX_DOF], pos: [Vec3::zeros(); MAX_DOF] };
-    // All sines and cosines first: `sin_cos` is a libm call that clobbers every vector
-    // register, so calling it inside the chain loop would spill and reload the running pose.
-    let mut sc = [(0.0, 1.0); MAX_DOF];
-    for (i, j) in model.joints().iter().enumerate() {
-        if j.kind == JointKind::Revolute {
-            sc[i] = sin_cos(q[i] + j.offset);
-        }
-    }
-    let mut r = Mat3::identity();
-    let mut p = Vec3::zeros();
-    for (i, j) in model.joints().iter().enumerate() {
-        p += r * j.x_pos;
-        r *= j.x_rot;
-        match j.kind {
-            JointKind::Revolute => r = mul_rz(&r, sc[i].0, sc[i].1),
-            JointKind::Prismatic => p += r.column(2) * (q[i] + j.offset),
-        }
-        k.rot[i] = r;
-        k.pos[i] = p;
-    }
+    let mut k = Kinematics::empty();
+    crate::dynamics::tick_kinematics_into(model, q, &mut k);
     k
 }
 

@@ -125,7 +125,7 @@ impl Controller for SrOsc {
         }
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
-        let o = self.options;
+        let o = &self.options;
         let b = self.compensation.begin(model, state, reference, &o.gains, (o.observer, o.zoh), &mut self.ws);
         let a = factor_a(&self.ws, model.dof());
         let out = self.filled_tick(model, b.state(), b.reference(), a.as_ref());
@@ -138,8 +138,7 @@ impl SrOsc {
     /// `reference`, corrected by the observer), with the Cholesky factor `a` of its `A`
     /// (`None`: not positive definite).
     fn filled_tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference, a: Option<&SmallCholesky<MAX_DOF>>) -> Output {
-        let o = self.options;
-        let SrOsc { region, branch, posture, ws: td, os_all, os_task, sigma_min, .. } = self;
+        let SrOsc { options: o, region, branch, posture, ws: td, os_all, os_task, sigma_min, .. } = self;
         let mut cat = CatalogEval::new(model, &td.kin);
         region.update_sides(model, &cat, o.workspace_limit);
         let svd_mode = !matches!(o.source, DirectionSource::Catalog) || model.singularities().is_empty();
