@@ -11,11 +11,11 @@
 //! direction is zero at first order, so an exactly singular start moves only the controllable
 //! directions).
 
-use crate::kinematics::{forward_kinematics, Point};
+use crate::kinematics::{Kinematics, Point};
 use crate::linalg::SmallCholesky;
 use crate::model::Model;
-use crate::singularity::task_jacobian;
-use crate::spatial::{orientation_error, JVec, Mat3, Mat6, Vec3, Vec6};
+use crate::singularity::{task_jacobian_into, TaskJacobian};
+use crate::spatial::{orientation_error, JVec, Jac, Mat3, Mat6, Vec3, Vec6};
 
 /// Options of [`inverse_kinematics_step`] and [`inverse_kinematics`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,41 +35,104 @@ impl Default for IkOptions {
     }
 }
 
-/// The task error `[p* − p; δΦ]` packed to the task rows at `q`, its norm, and the Jacobian step;
-/// with a `bias` `d` the step is `d + Jᵀ (J Jᵀ + λ² I)⁻¹ (e − J d)` (the least-squares step
-/// nearest `q + d`).
-fn step_at(model: &Model, q: &JVec, position: &Vec3, rotation: &Mat3, bias: Option<&JVec>, opts: &IkOptions) -> (JVec, f64) {
-    let kin = forward_kinematics(model, q);
-    let (r, p) = kin.point_frame(model, &Point::control_point(model));
-    let tj = task_jacobian(model, &kin);
-    let dp = position - p;
-    let dphi = orientation_error(&r, rotation);
-    let e6 = Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z);
-    let mut e = Vec6::zeros();
-    for k in 0..tj.m {
-        e[k] = e6[tj.rows[k]];
+/// The task linearised at one configuration, what every function here starts from: the forward
+/// kinematics, the control point's pose, the task Jacobian `J` (packed task rows) and `J Jᵀ`.
+struct Linearised {
+    kin: Kinematics,
+    rotation: Mat3,
+    position: Vec3,
+    tj: TaskJacobian,
+    /// `J Jᵀ` (the leading `m × m` block; zero past it).
+    jjt: Mat6,
+}
+
+impl Linearised {
+    /// At `q`.
+    #[inline]
+    fn at(model: &Model, q: &JVec) -> Linearised {
+        let mut lin = Linearised {
+            kin: Kinematics::empty(),
+            rotation: Mat3::identity(),
+            position: Vec3::zeros(),
+            tj: TaskJacobian { m: 0, rows: [0; 6], j: Jac::zeros(), full: Jac::zeros() },
+            jjt: Mat6::zeros(),
+        };
+        // Written in place: the values are large (≈ 2 kB), and a move is a copy.
+        crate::dynamics::tick_kinematics_into(model, q, &mut lin.kin);
+        (lin.rotation, lin.position) = lin.kin.point_frame(model, &Point::control_point(model));
+        task_jacobian_into(model, &lin.kin, &mut lin.tj);
+        // (The packed rows past m are zero, and so is the block past m × m.)
+        lin.jjt = lin.tj.j * lin.tj.j.transpose();
+        lin
     }
-    let err = e.norm();
-    let mut g: Mat6 = tj.j * tj.j.transpose();
-    for k in 0..6 {
-        if k < tj.m {
-            g[(k, k)] += opts.damping * opts.damping;
-        } else {
-            g[(k, k)] = 1.0;
+
+    /// The Cholesky factor of `J Jᵀ + λ² I` on the task rows (its solves pass the entries past
+    /// them through); `None` if it is not positive definite (`λ = 0` at a singular configuration).
+    #[inline]
+    fn factor(&self, lambda: f64) -> Option<SmallCholesky<6>> {
+        SmallCholesky::factor_shifted(&self.jjt, self.tj.m, lambda * lambda)
+    }
+
+    /// A base-frame `[v; ω]` vector packed to the task rows.
+    #[inline]
+    fn pack(&self, v: &Vec6) -> Vec6 {
+        let mut out = Vec6::zeros();
+        for k in 0..self.tj.m {
+            out[k] = v[self.tj.rows[k]];
         }
+        out
     }
-    let Some(c) = SmallCholesky::factor(&g, tj.m) else {
-        return (JVec::zeros(), err);
-    };
-    let mut dq = match bias {
-        None => tj.j.transpose() * c.solve(&e),
-        Some(d) => d + tj.j.transpose() * c.solve(&(e - tj.j * d)),
-    };
-    let big = dq.amax();
-    if big > opts.max_step {
-        dq *= opts.max_step / big;
+
+    /// The task error `[p* − p; δΦ(R, R*)]` packed to the task rows.
+    #[inline]
+    fn error(&self, position: &Vec3, rotation: &Mat3) -> Vec6 {
+        let dp = position - self.position;
+        let dphi = orientation_error(&self.rotation, rotation);
+        self.pack(&Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z))
     }
-    (dq, err)
+
+    /// The damped least-squares step toward the pose, `Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e`, or with a
+    /// `bias` `d`, `d + Jᵀ (J Jᵀ + λ² I)⁻¹ (e − J d)` (the least-squares step nearest `q + d`),
+    /// scaled down to `max_step`; zero where the damped Gram matrix cannot be factorised.
+    /// Returns the step and the norm of `e`.
+    #[inline]
+    fn step(&self, position: &Vec3, rotation: &Mat3, bias: Option<&JVec>, opts: &IkOptions) -> (JVec, f64) {
+        let e = self.error(position, rotation);
+        let err = e.norm();
+        let Some(c) = self.factor(opts.damping) else {
+            return (JVec::zeros(), err);
+        };
+        let j = &self.tj.j;
+        let mut dq = match bias {
+            None => j.transpose() * c.solve(&e),
+            Some(d) => d + j.transpose() * c.solve(&(e - j * d)),
+        };
+        let big = dq.amax();
+        if big > opts.max_step {
+            dq *= opts.max_step / big;
+        }
+        (dq, err)
+    }
+
+    /// `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ`, `q̈ = Jᵀ (J Jᵀ + λ² I)⁻¹ (ẍ − J̇ q̇)` (zero where the damped
+    /// Gram matrix cannot be factorised).
+    #[inline]
+    fn differential(&self, model: &Model, twist: &Vec6, accel: &Vec6, lambda: f64) -> (JVec, JVec) {
+        let Some(c) = self.factor(lambda) else {
+            return (JVec::zeros(), JVec::zeros());
+        };
+        let jt = self.tj.j.transpose();
+        let qd = jt * c.solve(&self.pack(twist));
+        let bias = crate::kinematics::bias_acceleration(model, &self.kin, &qd, &Point::control_point(model));
+        let qdd = jt * c.solve(&self.pack(&(accel - bias)));
+        (qd, qdd)
+    }
+}
+
+/// The damped least-squares step at `q` and the task error norm there ([`Linearised::step`]).
+#[inline]
+fn step_at(model: &Model, q: &JVec, position: &Vec3, rotation: &Mat3, bias: Option<&JVec>, opts: &IkOptions) -> (JVec, f64) {
+    Linearised::at(model, q).step(position, rotation, bias, opts)
 }
 
 /// One damped least-squares step from `q` toward the pose `(position, rotation)` of the control
@@ -176,30 +239,7 @@ pub fn inverse_kinematics(model: &Model, seed: &JVec, position: &Vec3, rotation:
 /// assert!((v - qd).amax() < 1e-9);
 /// ```
 pub fn differential_inverse_kinematics(model: &Model, q: &JVec, twist: &Vec6, accel: &Vec6, opts: &IkOptions) -> (JVec, JVec) {
-    let kin = forward_kinematics(model, q);
-    let tj = task_jacobian(model, &kin);
-    let mut g: Mat6 = tj.j * tj.j.transpose();
-    for k in 0..6 {
-        if k < tj.m {
-            g[(k, k)] += opts.damping * opts.damping;
-        } else {
-            g[(k, k)] = 1.0;
-        }
-    }
-    let Some(c) = SmallCholesky::factor(&g, tj.m) else {
-        return (JVec::zeros(), JVec::zeros());
-    };
-    let pack = |v: &Vec6| {
-        let mut out = Vec6::zeros();
-        for k in 0..tj.m {
-            out[k] = v[tj.rows[k]];
-        }
-        out
-    };
-    let qd = tj.j.transpose() * c.solve(&pack(twist));
-    let bias = crate::kinematics::bias_acceleration(model, &kin, &qd, &Point::control_point(model));
-    let qdd = tj.j.transpose() * c.solve(&pack(&(accel - bias)));
-    (qd, qdd)
+    Linearised::at(model, q).differential(model, twist, accel, opts.damping)
 }
 
 /// One tick of tracking a moving pose: the biased step of [`inverse_kinematics_step_toward`]
@@ -241,48 +281,9 @@ pub fn inverse_kinematics_track(
     opts: &IkOptions,
     diff_damping: f64,
 ) -> Tracking {
-    let kin = forward_kinematics(model, q);
-    let pt = Point::control_point(model);
-    let (r, p) = kin.point_frame(model, &pt);
-    let tj = task_jacobian(model, &kin);
-    let pack = |v: &Vec6| {
-        let mut out = Vec6::zeros();
-        for k in 0..tj.m {
-            out[k] = v[tj.rows[k]];
-        }
-        out
-    };
-    let jjt: Mat6 = tj.j * tj.j.transpose();
-    let gram = |lambda: f64| {
-        let mut g = jjt;
-        for k in 0..6 {
-            if k < tj.m {
-                g[(k, k)] += lambda * lambda;
-            } else {
-                g[(k, k)] = 1.0;
-            }
-        }
-        SmallCholesky::factor(&g, tj.m)
-    };
-    let dp = position - p;
-    let dphi = orientation_error(&r, rotation);
-    let e = pack(&Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z));
+    let lin = Linearised::at(model, q);
     let d = (toward - q) * mu.clamp(0.0, 1.0);
-    let mut dq = match gram(opts.damping) {
-        Some(c) => d + tj.j.transpose() * c.solve(&(e - tj.j * d)),
-        None => JVec::zeros(),
-    };
-    let big = dq.amax();
-    if big > opts.max_step {
-        dq *= opts.max_step / big;
-    }
-    let (qd, qdd) = match gram(diff_damping) {
-        Some(c) => {
-            let qd = tj.j.transpose() * c.solve(&pack(twist));
-            let bias = crate::kinematics::bias_acceleration(model, &kin, &qd, &pt);
-            (qd, tj.j.transpose() * c.solve(&pack(&(accel - bias))))
-        }
-        None => (JVec::zeros(), JVec::zeros()),
-    };
+    let (dq, _) = lin.step(position, rotation, Some(&d), opts);
+    let (qd, qdd) = lin.differential(model, twist, accel, diff_damping);
     Tracking { q: q + dq, qd, qdd }
 }

@@ -209,11 +209,26 @@ impl<const N: usize> SmallCholesky<N> {
     /// ```
     #[inline]
     pub fn factor(m: &SMatrix<f64, N, N>, k: usize) -> Option<Self> {
-        Self::factor_with(m, k)
+        Self::factor_with(m, k, 0.0)
+    }
+
+    /// [`SmallCholesky::factor`] of `M + δ I` (the leading `k × k` block), without forming it:
+    /// `δ` is added to each diagonal entry as it is read, so the result is bit for bit that of
+    /// the shifted matrix (damped least squares, `J Jᵀ + λ² I`).
+    ///
+    /// ```
+    /// use sroc::linalg::SmallCholesky;
+    /// let m = nalgebra::Matrix3::new(4.0, 2.0, 0.5, 2.0, 3.0, 0.1, 0.5, 0.1, 9.0);
+    /// let shifted = m + nalgebra::Matrix3::identity() * 0.25;
+    /// assert_eq!(SmallCholesky::factor_shifted(&m, 3, 0.25), SmallCholesky::factor(&shifted, 3));
+    /// ```
+    #[inline]
+    pub fn factor_shifted(m: &SMatrix<f64, N, N>, k: usize, shift: f64) -> Option<Self> {
+        Self::factor_with(m, k, shift)
     }
 
     #[inline(always)]
-    fn factor_with(m: &SMatrix<f64, N, N>, k: usize) -> Option<Self> {
+    fn factor_with(m: &SMatrix<f64, N, N>, k: usize, shift: f64) -> Option<Self> {
         let k = k.min(N);
         let mut l = [[0.0; N]; N];
         let mut inv_diag = [0.0; N];
@@ -225,7 +240,7 @@ impl<const N: usize> SmallCholesky<N> {
                 }
                 l[i][j] = s * inv_diag[j];
             }
-            let mut s = m[(i, i)];
+            let mut s = m[(i, i)] + shift;
             for p in 0..i {
                 s -= l[i][p] * l[i][p];
             }
