@@ -38,6 +38,74 @@ pub struct Svd {
 /// assert!((u * sig * v.transpose() - j.fixed_view::<2, 2>(0, 0)).norm() < 1e-12);
 /// ```
 pub fn svd(j: &Jac, m: usize, n: usize) -> Svd {
+    svd_with(j, m, n, None)
+}
+
+/// [`svd`] warm-started from the left singular vectors `u0` of a nearby matrix (the last tick's
+/// SVD of a Jacobian that moved a little): the rotations start from `B = Jᵀ U₀`, `U = U₀`
+/// instead of `B = Jᵀ`, `U = I`, so that the sweeps only remove what changed (at a control tick
+/// one or two sweeps, against six or more cold). The stopping test and the result are those of
+/// the cold SVD, to rounding (the order of the rotations differs); the columns of `U` keep the
+/// orientation (sign) of `u0`'s where the singular values are distinct.
+///
+/// `u0`'s leading `m × m` block must be orthonormal (e.g. the `u` of an [`Svd`] of the same
+/// `m`) to `10⁻⁸`, and is re-orthonormalised (Gram–Schmidt) before the sweeps; where it is not
+/// (or has non-finite entries), the cold SVD is computed.
+///
+/// ```
+/// use sroc::{linalg::{svd, svd_from}, spatial::Jac};
+/// let mut j = Jac::zeros();
+/// for r in 0..6 {
+///     for c in 0..6 {
+///         j[(r, c)] = if r == c { 1.0 + r as f64 } else { 0.1 * ((r * 7 + c * 3) % 5) as f64 };
+///     }
+/// }
+/// let last = svd(&j, 6, 6);
+/// j[(2, 3)] += 1e-3; // one tick later
+/// let (warm, cold) = (svd_from(&j, 6, 6, &last.u), svd(&j, 6, 6));
+/// assert!((warm.sigma - cold.sigma).amax() < 1e-14);
+/// let sig = nalgebra::Matrix6::from_diagonal(&warm.sigma);
+/// let v6 = warm.v.fixed_view::<6, 6>(0, 0);
+/// assert!((warm.u * sig * v6.transpose() - j.fixed_view::<6, 6>(0, 0)).amax() < 1e-13);
+/// ```
+pub fn svd_from(j: &Jac, m: usize, n: usize, u0: &Mat6) -> Svd {
+    // Modified Gram–Schmidt on the leading m × m block: the rotations of one SVD keep U
+    // orthonormal only to rounding, and a warm start chained over thousands of ticks would
+    // accumulate that (≈ 10⁻¹⁵ per tick); re-orthonormalised, each start is exact to rounding.
+    let mm = m.min(6);
+    let mut u = Mat6::identity();
+    let mut worst = 0.0f64;
+    for a in 0..mm {
+        let mut c = [0.0; 6];
+        for k in 0..mm {
+            c[k] = u0[(k, a)];
+        }
+        let len0 = c[..mm].iter().map(|x| x * x).sum::<f64>().sqrt();
+        for b in 0..a {
+            let d: f64 = (0..mm).map(|k| u[(k, b)] * c[k]).sum();
+            worst = worst.max(d.abs());
+            for k in 0..mm {
+                c[k] -= d * u[(k, b)];
+            }
+        }
+        let len = c[..mm].iter().map(|x| x * x).sum::<f64>().sqrt();
+        worst = worst.max((len0 - 1.0).abs());
+        if !(len > 0.5) {
+            return svd(j, m, n);
+        }
+        for k in 0..mm {
+            u[(k, a)] = c[k] / len;
+        }
+    }
+    if !(worst <= 1e-8) {
+        return svd(j, m, n);
+    }
+    svd_with(j, m, n, Some(&u))
+}
+
+/// [`svd`] (`u0 = None`) or [`svd_from`].
+#[inline(always)]
+fn svd_with(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>) -> Svd {
     // B = Jᵀ (n × m); rotate its columns until orthogonal: Jᵀ U = V Σ. The columns of B and U
     // are kept as fixed-length arrays with zeros past `n` (and U's past `m`): the sums and
     // rotations run over all rows, the padding adding exact zeros, so the result is that of
@@ -45,9 +113,9 @@ pub fn svd(j: &Jac, m: usize, n: usize) -> Svd {
     let mut u = Mat6::identity();
     let mut b: SMatrix<f64, MAX_DOF, 6> = SMatrix::zeros();
     if n <= 6 {
-        jacobi_rotations::<6>(j, m, n, &mut u, &mut b);
+        jacobi_rotations::<6>(j, m, n, u0, &mut u, &mut b);
     } else {
-        jacobi_rotations::<MAX_DOF>(j, m, n, &mut u, &mut b);
+        jacobi_rotations::<MAX_DOF>(j, m, n, u0, &mut u, &mut b);
     }
     let mut sigma = Vec6::zeros();
     for k in 0..m {
@@ -87,18 +155,50 @@ pub fn svd(j: &Jac, m: usize, n: usize) -> Svd {
 }
 
 /// The one-sided Jacobi rotations of [`svd`] on the columns of `B = Jᵀ` (`R ≥ n` rows, zero
-/// past `n`), accumulated in `U`; writes the rotated `B` (= `V Σ`) and `U`.
-fn jacobi_rotations<const R: usize>(j: &Jac, m: usize, n: usize, u_out: &mut Mat6, b_out: &mut SMatrix<f64, MAX_DOF, 6>) {
+/// past `n`), accumulated in `U`; writes the rotated `B` (= `V Σ`) and `U`. With a warm start
+/// `u0` ([`svd_from`]) they start from `B = Jᵀ U₀`, `U = U₀` (the leading `m × m` block).
+#[inline(always)]
+fn jacobi_rotations<const R: usize>(
+    j: &Jac,
+    m: usize,
+    n: usize,
+    u0: Option<&Mat6>,
+    u_out: &mut Mat6,
+    b_out: &mut SMatrix<f64, MAX_DOF, 6>,
+) {
     let m = m.min(6);
     let mut cols = [[0.0; R]; 6];
-    for r in 0..m {
-        for c in 0..n.min(R) {
-            cols[r][c] = j[(r, c)];
-        }
-    }
     let mut u = [[0.0; 6]; 6];
-    for (k, col) in u.iter_mut().enumerate() {
-        col[k] = 1.0;
+    match u0 {
+        None => {
+            for r in 0..m {
+                for c in 0..n.min(R) {
+                    cols[r][c] = j[(r, c)];
+                }
+            }
+            for (k, col) in u.iter_mut().enumerate() {
+                col[k] = 1.0;
+            }
+        }
+        Some(u0) => {
+            // Column a of B = Jᵀ u0_a; U's columns past m stay unit vectors.
+            for a in 0..6 {
+                if a < m {
+                    for k in 0..m {
+                        u[a][k] = u0[(k, a)];
+                    }
+                    for c in 0..n.min(R) {
+                        let mut s = 0.0;
+                        for r in 0..m {
+                            s += j[(r, c)] * u[a][r];
+                        }
+                        cols[a][c] = s;
+                    }
+                } else {
+                    u[a][a] = 1.0;
+                }
+            }
+        }
     }
     for _sweep in 0..40 {
         let mut rotated = false;
@@ -586,6 +686,9 @@ impl SmallestSingular {
 pub struct SigmaMinTracker {
     /// Last tick's `u_min` (unit over the first `m` entries).
     u: Vec6,
+    /// The left singular vectors of the last full SVD (the warm start of
+    /// [`SigmaMinTracker::full_svd`]; valid with `m > 0`).
+    u_full: Mat6,
     /// Last tick's `σ_min` (0 when there is no warm start).
     sigma: f64,
     /// Rows `m` and columns `n` it was computed for; `m = 0`: no warm start.
@@ -611,6 +714,7 @@ impl SigmaMinTracker {
             for k in 0..m {
                 self.u[k] = u[k];
             }
+            self.u_full = s.u;
             self.m = m;
             self.n = n;
             self.sigma = s.sigma_min();
@@ -622,6 +726,15 @@ impl SigmaMinTracker {
     /// to it while the last tick was there.
     pub fn last_sigma(&self) -> Option<f64> {
         (self.m > 0).then_some(self.sigma)
+    }
+
+    /// The full SVD of the leading `m × n` block of `j`, warm-started ([`svd_from`]) from the
+    /// last full SVD of the same shape when there is one (a cold [`svd`] otherwise), and reseeding
+    /// the warm start: what a tick inside a singular region computes every tick.
+    pub fn full_svd(&mut self, j: &Jac, m: usize, n: usize) -> Svd {
+        let s = if self.m == m && self.n == n { svd_from(j, m, n, &self.u_full) } else { svd(j, m, n) };
+        self.seed(&s);
+        s
     }
 
     /// `σ_min` of the leading `m × n` block of `j` (see the type's docs): the certified warm
@@ -845,7 +958,7 @@ mod tests {
                 let j = with_singular_values(&mut rng, 6, 6, &[1.0, 0.9, 0.7, 0.5, 0.3 * (1.0 + gap), 0.3]);
                 let exact = svd(&j, 6, 6);
                 // Start from the second-smallest left singular vector (as after a swap).
-                let mut t = SigmaMinTracker { u: exact.u.column(4).into_owned(), sigma: exact.sigma[4], m: 6, n: 6 };
+                let mut t = SigmaMinTracker { u: exact.u.column(4).into_owned(), sigma: exact.sigma[4], m: 6, n: 6, u_full: exact.u };
                 let got = t.track(&j, 6, 6);
                 let e = exact.sigma_min();
                 assert!((got.sigma() - e).abs() <= 1e-9 * e, "gap {gap}: {} vs {e}", got.sigma());

@@ -419,12 +419,8 @@ pub(crate) enum TrackedSvd {
 pub(crate) fn tracked_svd<D: Level>(model: &Model, td: &TickData<D>, sigma0: f64, tracker: &mut SigmaMinTracker) -> TrackedSvd {
     let (m, n) = (td.task.m, model.dof());
     let near = tracker.last_sigma().is_some_and(|s| s < SVD_CLEAR * sigma0);
-    let estimate = if near { SmallestSingular::Full(svd(&td.task.j, m, n)) } else { tracker.track(&td.task.j, m, n) };
+    let estimate = if near { SmallestSingular::Full(tracker.full_svd(&td.task.j, m, n)) } else { tracker.track(&td.task.j, m, n) };
     TrackedSvd::Full(match estimate {
-        SmallestSingular::Full(sv) if near => {
-            tracker.seed(&sv);
-            sv
-        }
         SmallestSingular::Full(sv) => sv,
         SmallestSingular::Warm { sigma, u } if sigma >= SVD_CLEAR * sigma0 => {
             let mut stand_in = Svd { m, n, u: Mat6::identity(), sigma: Vec6::zeros(), v: JMat::identity() };
@@ -434,11 +430,7 @@ pub(crate) fn tracked_svd<D: Level>(model: &Model, td: &TickData<D>, sigma0: f64
             let v = td.task.j.transpose() * u / sigma;
             return TrackedSvd::Clear(stand_in, SigmaMin { sigma, u6: td.task.unpack(&u), v, grad: JVec::zeros() });
         }
-        SmallestSingular::Warm { .. } => {
-            let sv = svd(&td.task.j, m, n);
-            tracker.seed(&sv);
-            sv
-        }
+        SmallestSingular::Warm { .. } => tracker.full_svd(&td.task.j, m, n),
     })
 }
 
