@@ -665,6 +665,10 @@ impl SmallestSingular {
 /// `J` itself, not of `G`): the state changes the cost of a tick, not its result.
 /// [`SigmaMinTracker::reset`] forgets the warm start.
 ///
+/// Near and inside a region, where the whole SVD is needed, [`SigmaMinTracker::full_svd`]
+/// warm-starts it in the same way ([`svd_from`] from the last full SVD's `U`), with the same
+/// guarantee: the cold SVD's result to rounding.
+///
 /// ```
 /// use sroc::linalg::{svd, SigmaMinTracker, SmallestSingular};
 /// use sroc::spatial::Jac;

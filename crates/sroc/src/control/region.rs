@@ -379,8 +379,10 @@ const SVD_CLEAR: f64 = (1.0 + SVD_MARGIN) * 1.01;
 /// lost, the workspace limit and the null potential do not act, so neither the full SVD nor
 /// `∇σ_min` is computed, and the returned `Svd` is a stand-in holding `σ_min` alone (every `σ_k`
 /// set to it, identity `U`, `V`), which gives [`lost_directions`] exactly what the full SVD
-/// would: no direction, and `σ_min` for the diagnostics. Otherwise the full SVD, as before
-/// (directly, without the tracker's attempt, while the last tick was below `SVD_CLEAR · σ0`).
+/// would: no direction, and `σ_min` for the diagnostics. Otherwise the full SVD (directly,
+/// without the tracker's attempt, while the last tick was below `SVD_CLEAR · σ0`), warm-started
+/// from the last full SVD's `U` ([`SigmaMinTracker::full_svd`], `linalg::svd_from`): the cold
+/// SVD's result to rounding, in one or two Jacobi sweeps instead of six or more.
 pub(crate) fn sigma_min_pair<D: Level>(
     model: &Model,
     td: &TickData<D>,
