@@ -61,8 +61,15 @@ impl Linearised {
         crate::dynamics::tick_kinematics_into(model, q, &mut lin.kin);
         (lin.rotation, lin.position) = lin.kin.point_frame(model, &Point::control_point(model));
         task_jacobian_into(model, &lin.kin, &mut lin.tj);
-        // (The packed rows past m are zero, and so is the block past m × m.)
-        lin.jjt = lin.tj.j * lin.tj.j.transpose();
+        // (The packed rows past m are zero, and so is the block past m × m.) Over the arm's own
+        // columns where it has six or fewer: the padding's zero columns would add exact zeros
+        // after the same terms, so the product is bit for bit the padded one.
+        lin.jjt = if model.dof() <= 6 {
+            let j6 = lin.tj.j.fixed_columns::<6>(0);
+            j6 * j6.transpose()
+        } else {
+            lin.tj.j * lin.tj.j.transpose()
+        };
         lin
     }
 
