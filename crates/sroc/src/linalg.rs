@@ -103,16 +103,18 @@ pub fn svd_from(j: &Jac, m: usize, n: usize, u0: &Mat6) -> Svd {
     svd_with(j, m, n, Some(&u))
 }
 
-/// [`svd`] (`u0 = None`) or [`svd_from`].
+/// The Jacobi rotations of [`svd`] and the singular values sorted descending: `(U, σ, B = V Σ)`.
 #[inline(always)]
-fn svd_with(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>) -> Svd {
+fn rotations_sorted(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>) -> (Mat6, Vec6, SMatrix<f64, MAX_DOF, 6>) {
     // B = Jᵀ (n × m); rotate its columns until orthogonal: Jᵀ U = V Σ. The columns of B and U
     // are kept as fixed-length arrays with zeros past `n` (and U's past `m`): the sums and
     // rotations run over all rows, the padding adding exact zeros, so the result is that of
     // `n` rows (and straight-line code).
     let mut u = Mat6::identity();
     let mut b: SMatrix<f64, MAX_DOF, 6> = SMatrix::zeros();
-    if n <= 6 {
+    if n <= 3 {
+        jacobi_rotations::<3>(j, m, n, u0, &mut u, &mut b);
+    } else if n <= 6 {
         jacobi_rotations::<6>(j, m, n, u0, &mut u, &mut b);
     } else {
         jacobi_rotations::<MAX_DOF>(j, m, n, u0, &mut u, &mut b);
@@ -135,6 +137,29 @@ fn svd_with(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>) -> Svd {
             b.swap_columns(k, best);
         }
     }
+    (u, sigma, b)
+}
+
+/// The left singular vectors and the singular values of the leading `m × n` block of `j`: the
+/// `u` and `sigma` of [`svd`], bit for bit, without the right singular vectors (what a lost
+/// direction needs).
+///
+/// ```
+/// use sroc::{linalg::{left_singular, svd}, spatial::Jac};
+/// let j = Jac::from_fn(|r, c| if r < 3 && c < 4 { ((r * 5 + c * 3) % 7) as f64 - 2.5 } else { 0.0 });
+/// let (u, sigma) = left_singular(&j, 3, 4);
+/// let full = svd(&j, 3, 4);
+/// assert_eq!((u, sigma), (full.u, full.sigma));
+/// ```
+pub fn left_singular(j: &Jac, m: usize, n: usize) -> (Mat6, Vec6) {
+    let (u, sigma, _) = rotations_sorted(j, m, n, None);
+    (u, sigma)
+}
+
+/// [`svd`] (`u0 = None`) or [`svd_from`].
+#[inline(always)]
+fn svd_with(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>) -> Svd {
+    let (u, sigma, b) = rotations_sorted(j, m, n, u0);
     let r = m.min(n);
     let mut v = JMat::zeros();
     let scale = sigma[0].max(f64::MIN_POSITIVE);

@@ -12,7 +12,7 @@
 //! Everything here is allocation-free.
 
 use crate::kinematics::{forward_kinematics, jacobian, Expressed, Kinematics, Point};
-use crate::linalg::{svd, Svd};
+use crate::linalg::{left_singular, svd, Svd};
 use crate::model::{FrameId, JointKind, LostDirection, Measure, Model, SingularityDecl, SingularityType, MAX_SINGULARITIES};
 use crate::spatial::{twist_rotation, JVec, Jac, Vec3, Vec6, MAX_DOF};
 
@@ -408,9 +408,9 @@ pub fn direction_base(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> V
             let full = jacobian(model, kin, &Point::control_point(model), Expressed::Base);
             let mut b = Jac::zeros();
             b.fixed_view_mut::<3, MAX_DOF>(0, 0).copy_from(&full.fixed_rows::<3>(0));
-            let s = svd(&b, 3, joints);
+            let (u, _) = left_singular(&b, 3, joints);
             // Column 2 of U: the smallest singular value of the 3-row block (zero if joints < 3).
-            let u = s.u.column(2);
+            let u = u.column(2);
             Vec6::new(u[0], u[1], u[2], 0.0, 0.0, 0.0)
         }
         LostDirection::Svd => {
