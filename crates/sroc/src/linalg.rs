@@ -107,15 +107,17 @@ pub fn svd_from(j: &Jac, m: usize, n: usize, u0: &Mat6) -> Svd {
 #[inline(always)]
 fn rotations_sorted(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>) -> (Mat6, Vec6, SMatrix<f64, MAX_DOF, 6>) {
     // B = Jᵀ (n × m); rotate its columns until orthogonal: Jᵀ U = V Σ. The columns of B and U
-    // are kept as fixed-length arrays with zeros past `n` (and U's past `m`): the sums and
-    // rotations run over all rows, the padding adding exact zeros, so the result is that of
-    // `n` rows (and straight-line code).
+    // are kept as fixed-length arrays (3, 6, 7 or MAX_DOF entries) with zeros past `n` (and U's
+    // past `m`): the sums and rotations run over all rows, the padding adding exact zeros, so the
+    // result is that of `n` rows, bit for bit whatever the length (and straight-line code).
     let mut u = Mat6::identity();
     let mut b: SMatrix<f64, MAX_DOF, 6> = SMatrix::zeros();
     if n <= 3 {
         jacobi_rotations::<3>(j, m, n, u0, &mut u, &mut b);
     } else if n <= 6 {
         jacobi_rotations::<6>(j, m, n, u0, &mut u, &mut b);
+    } else if n == 7 {
+        jacobi_rotations::<7>(j, m, n, u0, &mut u, &mut b);
     } else {
         jacobi_rotations::<MAX_DOF>(j, m, n, u0, &mut u, &mut b);
     }
