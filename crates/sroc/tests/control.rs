@@ -251,8 +251,8 @@ fn commands_are_bounded_at_simultaneous_singularities() {
 }
 
 /// The velocity-level ticks' `TickData<KinematicOnly>` holds bit for bit the kinematic part of
-/// the torque ticks' `TickData` (same forward kinematics without the CRBA and the RNEA), so that
-/// skipping the dynamics changes no velocity command.
+/// the torque ticks' `TickData` (same forward kinematics without the CRBA, the RNEA and `J̇ q̇`),
+/// so that skipping the dynamics changes no velocity command.
 #[test]
 fn kinematic_only_tick_data_is_the_kinematic_part_of_the_full_one() {
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
@@ -275,9 +275,7 @@ fn kinematic_only_tick_data_is_the_kinematic_part_of_the_full_one() {
             }
             assert_eq!(full.task(), kin.task(), "{name}");
             for (a, b) in [
-                (full.jdot_qd(), kin.jdot_qd()),
                 (full.error(), kin.error()),
-                (full.xdd_star(), kin.xdd_star()),
                 (full.velocity_command(), kin.velocity_command()),
                 (full.task_velocity(), kin.task_velocity()),
             ] {

@@ -17,29 +17,27 @@ use nalgebra::SMatrix;
 pub type JacT = SMatrix<f64, MAX_DOF, 6>;
 
 /// Quantities a controller needs at a state, computed once per tick: the kinematic part every
-/// controller reads (forward kinematics, task Jacobian, `J̇ q̇`, pose error, `ẍ*`, velocity
-/// command, task velocity, reference), and the joint-space dynamics of its [`Level`] `D`:
+/// controller reads (forward kinematics, task Jacobian, pose error, velocity command, task
+/// velocity, reference), and the dynamics of its [`Level`] `D`:
 ///
-/// * [`JointDynamics`] (the default, `TickData` alone): also `A(q)` and `b + g + B q̇`, for the
-///   torque controllers ([`TickData::inertia`], [`TickData::nle`]);
+/// * [`JointDynamics`] (the default, `TickData` alone): also `A(q)`, `b + g + B q̇`, `J̇ q̇` and
+///   `ẍ*`, for the torque controllers ([`TickData::inertia`], [`TickData::nle`],
+///   [`TickData::jdot_qd`], [`TickData::xdd_star`]);
 /// * [`KinematicOnly`]: nothing more, for the velocity-level controllers (`sr-rmrc`,
-///   `dls-rmrc`), whose commands never read the dynamics: their ticks skip the CRBA and the
-///   RNEA.
+///   `dls-rmrc`), whose commands read neither the dynamics nor the task acceleration: their
+///   ticks skip the CRBA, the RNEA and the `J̇ q̇` recursion.
 ///
-/// `inertia()` and `nle()` exist only on a `TickData<JointDynamics>`, whose `fill` computes them
-/// with the rest; code that reads them cannot be given a `TickData` without them.
+/// `inertia()`, `nle()`, `jdot_qd()` and `xdd_star()` exist only on a `TickData<JointDynamics>`,
+/// whose `fill` computes them with the rest; code that reads them cannot be given a `TickData`
+/// without them.
 #[derive(Debug, Clone, Copy)]
 pub struct TickData<D: Level = JointDynamics> {
     /// Forward kinematics.
     pub(crate) kin: Kinematics,
     /// Task Jacobian (packed task rows).
     pub(crate) task: TaskJacobian,
-    /// `J̇ q̇` in packed task coordinates.
-    pub(crate) jdot_qd: Vec6,
     /// Pose error `[p_d − p; δΦ]` (base frame, all six rows).
     pub(crate) error: Vec6,
-    /// `ẍ*` in packed task coordinates.
-    pub(crate) xdd_star: Vec6,
     /// Commanded velocity `ẋ_d + (K_p/K_v) e` (base frame, all six rows).
     pub(crate) velocity_command: Vec6,
     /// Measured task velocity `J q̇` (base frame, all six rows).
@@ -63,6 +61,11 @@ mod sealed {
         /// Fills `kin` with the forward kinematics at `state.q` and `self` with the level's
         /// joint-space dynamics at `state`.
         fn fill_model(&mut self, model: &Model, state: &JointState, kin: &mut Kinematics);
+        /// Fills the level's task-acceleration terms at `state` (`J̇ q̇` of the task rows), after
+        /// the forward kinematics and the task Jacobian.
+        fn fill_task_bias(&mut self, model: &Model, kin: &Kinematics, qd: &crate::spatial::JVec, task: &crate::singularity::TaskJacobian);
+        /// Sets the level's commanded task acceleration from the base-frame `ẍ*` (all six rows).
+        fn set_task_accel(&mut self, xdd: &crate::spatial::Vec6, task: &crate::singularity::TaskJacobian);
     }
 }
 
@@ -77,6 +80,10 @@ impl sealed::Sealed for KinematicOnly {
     fn fill_model(&mut self, model: &Model, state: &JointState, kin: &mut Kinematics) {
         tick_kinematics_into(model, &state.q, kin);
     }
+    #[inline(always)]
+    fn fill_task_bias(&mut self, _: &Model, _: &Kinematics, _: &JVec, _: &TaskJacobian) {}
+    #[inline(always)]
+    fn set_task_accel(&mut self, _: &Vec6, _: &TaskJacobian) {}
 }
 
 impl Level for KinematicOnly {}
@@ -91,12 +98,16 @@ pub struct JointDynamics {
     pub(crate) a: JMat,
     /// `b + g + B q̇` (less the observer's estimate once corrected).
     pub(crate) nle: JVec,
+    /// `J̇ q̇` in packed task coordinates.
+    pub(crate) jdot_qd: Vec6,
+    /// `ẍ*` in packed task coordinates.
+    pub(crate) xdd_star: Vec6,
 }
 
 impl Default for JointDynamics {
-    /// `A = I`, `b + g = 0`, to be filled by [`TickData::fill`].
+    /// `A = I`, `b + g = 0`, `J̇ q̇ = ẍ* = 0`, to be filled by [`TickData::fill`].
     fn default() -> Self {
-        JointDynamics { a: JMat::identity(), nle: JVec::zeros() }
+        JointDynamics { a: JMat::identity(), nle: JVec::zeros(), jdot_qd: Vec6::zeros(), xdd_star: Vec6::zeros() }
     }
 }
 
@@ -105,6 +116,20 @@ impl sealed::Sealed for JointDynamics {
     fn fill_model(&mut self, model: &Model, state: &JointState, kin: &mut Kinematics) {
         kinematics_and_dynamics_into(model, &state.q, &state.qd, kin, &mut self.a, &mut self.nle);
         self.nle += model.friction_torque(&state.qd);
+    }
+    #[inline(always)]
+    fn fill_task_bias(&mut self, model: &Model, kin: &Kinematics, qd: &JVec, task: &TaskJacobian) {
+        let bias = bias_acceleration(model, kin, qd, &Point::control_point(model));
+        self.jdot_qd = Vec6::zeros();
+        for k in 0..task.m {
+            self.jdot_qd[k] = bias[task.rows[k]];
+        }
+    }
+    #[inline(always)]
+    fn set_task_accel(&mut self, xdd: &Vec6, task: &TaskJacobian) {
+        for k in 0..6 {
+            self.xdd_star[k] = if k < task.m { xdd[task.rows[k]] } else { 0.0 };
+        }
     }
 }
 
@@ -134,9 +159,7 @@ impl<D: Level> Default for TickData<D> {
         TickData {
             kin: Kinematics::empty(),
             task: TaskJacobian { m: 0, rows: [0; 6], j: Jac::zeros(), full: Jac::zeros() },
-            jdot_qd: Vec6::zeros(),
             error: Vec6::zeros(),
-            xdd_star: Vec6::zeros(),
             velocity_command: Vec6::zeros(),
             xd: Vec6::zeros(),
             reference: TaskReference::at(Vec3::zeros(), Mat3::identity()),
@@ -154,17 +177,9 @@ impl<D: Level> TickData<D> {
     pub fn task(&self) -> &TaskJacobian {
         &self.task
     }
-    /// `J̇ q̇` in packed task coordinates.
-    pub fn jdot_qd(&self) -> &Vec6 {
-        &self.jdot_qd
-    }
     /// Pose error `[p_d − p; δΦ]` (base frame, all six rows).
     pub fn error(&self) -> &Vec6 {
         &self.error
-    }
-    /// `ẍ* = ẍ_d + K_v (ẋ_d − ẋ) + K_p e` in packed task coordinates.
-    pub fn xdd_star(&self) -> &Vec6 {
-        &self.xdd_star
     }
     /// Commanded velocity `ẋ_d + (K_p/K_v) e` (base frame, all six rows).
     pub fn velocity_command(&self) -> &Vec6 {
@@ -181,6 +196,14 @@ impl<D: Level> TickData<D> {
 }
 
 impl TickData<JointDynamics> {
+    /// `J̇ q̇` in packed task coordinates.
+    pub fn jdot_qd(&self) -> &Vec6 {
+        &self.dynamics.jdot_qd
+    }
+    /// `ẍ* = ẍ_d + K_v (ẋ_d − ẋ) + K_p e` in packed task coordinates.
+    pub fn xdd_star(&self) -> &Vec6 {
+        &self.dynamics.xdd_star
+    }
     /// Joint-space inertia `A(q)` (padded with identity past `n`).
     pub fn inertia(&self) -> &JMat {
         &self.dynamics.a
@@ -224,11 +247,7 @@ impl<D: Level> TickData<D> {
         let dphi = orientation_error(&r, &reference.rotation);
         let dp = reference.position - p;
         self.error = Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z);
-        let bias = bias_acceleration(model, &self.kin, &state.qd, &pt);
-        self.jdot_qd = Vec6::zeros();
-        for k in 0..self.task.m {
-            self.jdot_qd[k] = bias[self.task.rows[k]];
-        }
+        self.dynamics.fill_task_bias(model, &self.kin, &state.qd, &self.task);
         self.reference = *reference;
         self.command(gains);
     }
@@ -239,9 +258,7 @@ impl<D: Level> TickData<D> {
     pub(crate) fn command(&mut self, gains: &Gains) {
         let r = &self.reference;
         let xdd = r.accel + gains.kv.component_mul(&(r.twist - self.xd)) + gains.kp.component_mul(&self.error);
-        for k in 0..6 {
-            self.xdd_star[k] = if k < self.task.m { xdd[self.task.rows[k]] } else { 0.0 };
-        }
+        self.dynamics.set_task_accel(&xdd, &self.task);
         let mut vel = r.twist;
         for k in 0..6 {
             vel[k] += gains.kp[k] / gains.kv[k].max(1e-9) * self.error[k];
@@ -594,8 +611,8 @@ pub(crate) fn task_torque<P: Projection>(td: &TickData, os: &OperationalSpace<P>
     // With the whole task `Sᵀ x = x` (and `Λ_C f` needs no mask: `r = m`, packed entries past `m`
     // are zero).
     let (accel, bias) = match os.basis {
-        Basis::Whole => (os.apply_lambda_unmasked(&td.xdd_star), os.apply_lambda_unmasked(&td.jdot_qd)),
-        Basis::Retained => (os.apply_lambda(&os.s.tr_mul(&td.xdd_star)), os.apply_lambda(&os.s.tr_mul(&td.jdot_qd))),
+        Basis::Whole => (os.apply_lambda_unmasked(&td.dynamics.xdd_star), os.apply_lambda_unmasked(&td.dynamics.jdot_qd)),
+        Basis::Retained => (os.apply_lambda(&os.s.tr_mul(&td.dynamics.xdd_star)), os.apply_lambda(&os.s.tr_mul(&td.dynamics.jdot_qd))),
     };
     TaskTorque { accel: jct * accel, bias: -(jct * bias) }
 }
