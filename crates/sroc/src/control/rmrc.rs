@@ -42,6 +42,8 @@ pub struct SrRmrc {
     escape_velocity: JVec,
     /// Robots without a catalog: the warm start of `σ_min` (cost only, not the command).
     sigma_min: SigmaMinTracker,
+    /// Workspace: the tick's kinematic quantities, written in place each tick.
+    ws: TickData<KinematicOnly>,
 }
 
 impl SrRmrc {
@@ -53,6 +55,7 @@ impl SrRmrc {
             branch: BranchTracker::default(),
             escape_velocity: JVec::zeros(),
             sigma_min: SigmaMinTracker::default(),
+            ws: TickData::default(),
         }
     }
     /// A controller with the given options, validated.
@@ -78,13 +81,15 @@ pub struct DlsRmrc {
     /// Options.
     pub options: RmrcOptions,
     sigma_min: SigmaMinTracker,
+    /// Workspace: the tick's kinematic quantities, written in place each tick.
+    ws: TickData<KinematicOnly>,
 }
 
 impl DlsRmrc {
     /// A controller with the given options, validated.
     pub fn new(options: RmrcOptions) -> Result<Self, OptionsError> {
         options.validate()?;
-        Ok(DlsRmrc { options, sigma_min: SigmaMinTracker::default() })
+        Ok(DlsRmrc { options, sigma_min: SigmaMinTracker::default(), ws: TickData::default() })
     }
     /// Forgets the warm start of `σ_min`: the next tick computes it by a full SVD.
     pub fn reset(&mut self) {
@@ -98,13 +103,19 @@ const NULL_VELOCITY_STEP: f64 = 0.05;
 /// velocity-commanded arm can follow (its feasibility test, see `control::branch`).
 const SERVO_ACCELERATION: f64 = 100.0;
 
-/// The [`TickData`] of a velocity-level tick: its kinematic part only ([`KinematicOnly`]), since
-/// nothing a resolved-rate command is made of reads `A` or `b + g` (the simulator's joint servo
-/// behind a velocity command computes its own).
-fn velocity_tick_data(model: &Model, state: &JointState, reference: &TaskReference, gains: &Gains) -> TickData<KinematicOnly> {
-    let mut td = TickData::<KinematicOnly>::default();
-    td.fill(model, state, reference, gains);
-    td
+/// The [`TickData`] of a velocity-level tick, filled in the controller's workspace `ws`: its
+/// kinematic part only ([`KinematicOnly`]), since nothing a resolved-rate command is made of
+/// reads `A`, `b + g` or `J̇ q̇` (the simulator's joint servo behind a velocity command computes
+/// its own).
+fn velocity_tick_data<'a>(
+    model: &Model,
+    state: &JointState,
+    reference: &TaskReference,
+    gains: &Gains,
+    ws: &'a mut TickData<KinematicOnly>,
+) -> &'a mut TickData<KinematicOnly> {
+    ws.fill(model, state, reference, gains);
+    ws
 }
 
 /// One resolved-rate solve in the retained basis `s` (`r` columns).
@@ -158,23 +169,24 @@ impl Controller for SrRmrc {
         }
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
-        let o = self.options;
-        let mut td = velocity_tick_data(model, state, reference, &o.gains);
+        let SrRmrc { options, region, branch, escape_velocity, sigma_min, ws } = self;
+        let o = &*options;
+        let td = velocity_tick_data(model, state, reference, &o.gains, ws);
         let mut cat = CatalogEval::new(model, &td.kin);
-        self.region.update_sides(model, &cat, o.workspace_limit);
-        self.region.recheck_and_limit(model, &mut td, state, reference, &o.gains, o.workspace_limit, BandShape::Smoothstep, &mut cat);
+        region.update_sides(model, &cat, o.workspace_limit);
+        region.recheck_and_limit(model, td, state, reference, &o.gains, o.workspace_limit, BandShape::Smoothstep, &mut cat);
         let mut d = base_diagnostics(&td);
         // Robots without a catalog: lost directions from the SVD, skipped where the warm-started
         // σ_min is clear of the region (the full SVD only near it; `tracked_svd`).
         let sv = if model.singularities().is_empty() {
-            Some(match tracked_svd(model, &td, DEFAULT_SIGMA0, &mut self.sigma_min) {
+            Some(match tracked_svd(model, &td, DEFAULT_SIGMA0, sigma_min) {
                 TrackedSvd::Clear(sv, _) | TrackedSvd::Full(sv) => sv,
             })
         } else {
             None
         };
         let lost = lost_directions(model, &td, o.transition, o.error_split, DEFAULT_SIGMA0, &mut cat, sv.as_ref(), &mut d);
-        self.region.forget_departed(&lost);
+        region.forget_departed(&lost);
         let mut v0 = JVec::zeros();
         if let NullMotion::On { gain, .. } = o.null_motion {
             let mut all = [Vec6::zeros(); super::MAX_SINGULARITIES];
@@ -199,8 +211,8 @@ impl Controller for SrRmrc {
                     }
                     continue;
                 }
-                self.region.decide_sense(model, &cat, &td, l, null_push);
-                let sense = self.region.potential_sense(model, k);
+                region.decide_sense(model, &cat, &td, l, null_push);
+                let sense = region.potential_sense(model, k);
                 v0 -= potential_gradient(model, &td, k, &mut cat, &l.dir_base, gain, sense) * w;
             }
             match (branch_part, o.escape) {
@@ -210,26 +222,26 @@ impl Controller for SrRmrc {
                     let available = JVec::repeat(SERVO_ACCELERATION);
                     let decl = &model.singularities()[k];
                     let side = Some(Side { decl, now: cat.values[k] });
-                    if let Some(t) = self.branch.update(model, &state.q, reference, &null_dir, &available, side) {
+                    if let Some(t) = branch.update(model, &state.q, reference, &null_dir, &available, side) {
                         // Ramp from the last commanded escape velocity, so that the joint
                         // servo behind the command is never asked for a step.
-                        let mut step = (t.qd + (t.q - state.q) * kb) * w - self.escape_velocity;
+                        let mut step = (t.qd + (t.q - state.q) * kb) * w - *escape_velocity;
                         let big = step.amax();
                         if big > NULL_VELOCITY_STEP {
                             step *= NULL_VELOCITY_STEP / big;
                         }
-                        self.escape_velocity += step;
-                        v0 += self.escape_velocity;
+                        *escape_velocity += step;
+                        v0 += *escape_velocity;
                     }
                 }
                 _ => {
-                    self.branch.reset();
-                    self.escape_velocity = JVec::zeros();
+                    branch.reset();
+                    *escape_velocity = JVec::zeros();
                 }
             }
         } else {
-            self.branch.reset();
-            self.escape_velocity = JVec::zeros();
+            branch.reset();
+            *escape_velocity = JVec::zeros();
         }
         let x = td.pack(&td.velocity_command);
         let parts = lost.partition();
@@ -270,13 +282,14 @@ impl Controller for DlsRmrc {
         "dls-rmrc"
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
-        let td = velocity_tick_data(model, state, reference, &self.options.gains);
-        let mut d = base_diagnostics(&td);
-        let sig = self.sigma_min.track(&td.task.j, td.task.m, model.dof()).sigma();
+        let DlsRmrc { options, sigma_min, ws } = self;
+        let td = velocity_tick_data(model, state, reference, &options.gains, ws);
+        let mut d = base_diagnostics(td);
+        let sig = sigma_min.track(&td.task.j, td.task.m, model.dof()).sigma();
         d.sigma_min = sig;
         let (s, r) = retained_basis(td.task.m, &[]);
         let x = td.pack(&td.velocity_command);
-        let sol = rmrc_solve(&td, &s, r, self.options.damping.lambda_sq(sig), &x, &JVec::zeros());
+        let sol = rmrc_solve(td, &s, r, options.damping.lambda_sq(sig), &x, &JVec::zeros());
         d.condition = sol.condition;
         d.health = health_of(sol.ok, sol.condition);
         let b = bound(model, Limit::Velocity, &JVec::zeros(), &sol.qd, &JVec::zeros(), 1.0);
