@@ -165,18 +165,87 @@ fn rot3_t(r: &Mat3, v: &V3) -> V3 {
     ]
 }
 
+/// A scalar, or a pair of them operated on lane by lane ([`P2`]): what [`Link::rot`] and
+/// [`Link::wrench_to_parent`] act on.
+trait Lane: Copy + std::ops::Add<Output = Self> + std::ops::Sub<Output = Self> + std::ops::Neg<Output = Self> + std::ops::Mul<f64, Output = Self> {}
+
+impl Lane for f64 {}
+
+/// Two lanes of one quantity (two wrenches carried down the chain together, one packed SSE2
+/// operation per flop).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct P2([f64; 2]);
+
+impl std::ops::Add for P2 {
+    type Output = P2;
+    #[inline(always)]
+    fn add(self, o: P2) -> P2 {
+        P2([self.0[0] + o.0[0], self.0[1] + o.0[1]])
+    }
+}
+
+impl std::ops::Sub for P2 {
+    type Output = P2;
+    #[inline(always)]
+    fn sub(self, o: P2) -> P2 {
+        P2([self.0[0] - o.0[0], self.0[1] - o.0[1]])
+    }
+}
+
+impl std::ops::Neg for P2 {
+    type Output = P2;
+    #[inline(always)]
+    fn neg(self) -> P2 {
+        P2([-self.0[0], -self.0[1]])
+    }
+}
+
+impl std::ops::Mul<f64> for P2 {
+    type Output = P2;
+    #[inline(always)]
+    fn mul(self, s: f64) -> P2 {
+        P2([self.0[0] * s, self.0[1] * s])
+    }
+}
+
+impl Lane for P2 {}
+
+/// `p × v` for a constant `p` (9 flops).
+#[inline(always)]
+fn cross_pv<T: Lane>(p: &V3, v: &[T; 3]) -> [T; 3] {
+    [v[2] * p[1] - v[1] * p[2], v[0] * p[2] - v[2] * p[0], v[1] * p[0] - v[0] * p[1]]
+}
+
 impl Link {
     /// `R v = X (Rz v)`: 6 flops plus `X` (0 for a signed permutation, 15 otherwise).
     #[inline(always)]
-    fn rot(&self, x: &Mat3, v: &V3) -> V3 {
+    fn rot<T: Lane>(&self, x: &Mat3, v: &[T; 3]) -> [T; 3] {
         let (s, c) = (self.s, self.c);
-        let u = [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]];
+        let u = [v[0] * c - v[1] * s, v[0] * s + v[1] * c, v[2]];
         match self.x {
             XKind::Identity => u,
             XKind::RxPos => [u[0], -u[2], u[1]],
             XKind::RxNeg => [u[0], u[2], -u[1]],
-            XKind::General => rot3(x, &u),
+            XKind::General => [
+                u[0] * x[(0, 0)] + u[1] * x[(0, 1)] + u[2] * x[(0, 2)],
+                u[0] * x[(1, 0)] + u[1] * x[(1, 1)] + u[2] * x[(1, 2)],
+                u[0] * x[(2, 0)] + u[1] * x[(2, 1)] + u[2] * x[(2, 2)],
+            ],
         }
+    }
+
+    /// A wrench `(f, m)` in this joint's frame, moment about its origin, re-expressed in the
+    /// parent joint frame, moment about the parent's origin: `f' = R f`, `m' = R m + p × f'`
+    /// (the `p × f'` term skipped for `p = 0`).
+    #[inline(always)]
+    fn wrench_to_parent<T: Lane>(&self, x: &Mat3, f: &[T; 3], m: &[T; 3]) -> ([T; 3], [T; 3]) {
+        let f = self.rot(x, f);
+        let mut m = self.rot(x, m);
+        if !self.p_zero {
+            let pf = cross_pv(&self.p, &f);
+            m = [m[0] + pf[0], m[1] + pf[1], m[2] + pf[2]];
+        }
+        (f, m)
     }
 
     /// `Rᵀ v = Rzᵀ (Xᵀ v)`.
@@ -211,18 +280,34 @@ impl Link {
     }
 }
 
-fn rnea_impl(model: &Model, q: &JVec, qd: &JVec, qdd: &JVec, gravity: &Vec3) -> JVec {
+fn rnea_impl(model: &Model, q: &JVec, qd: &JVec, qdd: Option<&JVec>, gravity: &Vec3) -> JVec {
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
     rnea_rel(model, &rel, qd, qdd, gravity)
 }
 
+/// The RNEA on relative transforms; `qdd = None` is `q̈ = 0` (the bias terms), with the `q̈`
+/// terms left out rather than added as zeros.
 #[inline(always)]
-fn rnea_rel(model: &Model, rel: &Relative, qd: &JVec, qdd: &JVec, gravity: &Vec3) -> JVec {
+fn rnea_rel(model: &Model, rel: &Relative, qd: &JVec, qdd: Option<&JVec>, gravity: &Vec3) -> JVec {
     let n = model.dof().min(MAX_DOF);
+    let mut links = ([[0.0; 3]; MAX_DOF], [[0.0; 3]; MAX_DOF]);
+    rnea_forward(model, n, rel, qd, qdd, gravity, &mut links);
+    let mut tau = JVec::zeros();
+    backward_pass::<false>(model, n, rel, Some((&links, qdd, &mut tau)), |_, _, _| ());
+    tau
+}
+
+/// The net force `Fᵢ` and moment `Nᵢ` (about the centre of mass) of every link, frame `i`: the
+/// RNEA's forward pass (see [`rnea`]).
+type LinkWrenches = ([V3; MAX_DOF], [V3; MAX_DOF]);
+
+/// The RNEA's forward pass (velocities and accelerations base to tip, then each link's net
+/// wrench, written to `links` for `i < n`); `qdd = None` is `q̈ = 0`.
+#[inline(always)]
+fn rnea_forward(model: &Model, n: usize, rel: &Relative, qd: &JVec, qdd: Option<&JVec>, gravity: &Vec3, links: &mut LinkWrenches) {
     let joints = model.joints();
-    let mut force = [[0.0; 3]; MAX_DOF];
-    let mut moment = [[0.0; 3]; MAX_DOF];
+    let (force, moment) = links;
     let (mut w, mut wd, mut vd) = ([0.0; 3], [0.0; 3], [-gravity.x, -gravity.y, -gravity.z]);
     for i in 0..n {
         let j = &joints[i];
@@ -236,14 +321,20 @@ fn rnea_rel(model: &Model, rel: &Relative, qd: &JVec, qdd: &JVec, gravity: &Vec3
         match j.kind {
             JointKind::Revolute => {
                 w = [w_in[0], w_in[1], w_in[2] + qd[i]];
-                wd = [wd_in[0] + w_in[1] * qd[i], wd_in[1] - w_in[0] * qd[i], wd_in[2] + qdd[i]];
+                wd = [wd_in[0] + w_in[1] * qd[i], wd_in[1] - w_in[0] * qd[i], wd_in[2]];
+                if let Some(qdd) = qdd {
+                    wd[2] += qdd[i];
+                }
                 vd = vd_new;
             }
             JointKind::Prismatic => {
                 w = w_in;
                 wd = wd_in;
                 // 2 ω × (q̇ z) + q̈ z
-                vd = [vd_new[0] + 2.0 * w[1] * qd[i], vd_new[1] - 2.0 * w[0] * qd[i], vd_new[2] + qdd[i]];
+                vd = [vd_new[0] + 2.0 * w[1] * qd[i], vd_new[1] - 2.0 * w[0] * qd[i], vd_new[2]];
+                if let Some(qdd) = qdd {
+                    vd[2] += qdd[i];
+                }
             }
         }
         let b = &j.inertia;
@@ -253,28 +344,6 @@ fn rnea_rel(model: &Model, rel: &Relative, qd: &JVec, qdd: &JVec, gravity: &Vec3
         let ic = &b.inertia;
         moment[i] = add3(&rot3(ic, &wd), &cross(&w, &rot3(ic, &w)));
     }
-    let mut tau = JVec::zeros();
-    // f, m: the wrench of link i+1 on link i, in frame i (moment about frame i's origin).
-    let (mut f, mut m) = ([0.0; 3], [0.0; 3]);
-    for i in (0..n).rev() {
-        let j = &joints[i];
-        let c = [j.inertia.com.x, j.inertia.com.y, j.inertia.com.z];
-        let fi = add3(&force[i], &f);
-        let mi = add3(&add3(&moment[i], &m), &cross(&c, &force[i]));
-        tau[i] = match j.kind {
-            JointKind::Revolute => mi[2],
-            JointKind::Prismatic => fi[2],
-        } + j.armature * qdd[i];
-        if i > 0 {
-            let l = &rel.l[i];
-            f = l.rot(&j.x_rot, &fi);
-            m = l.rot(&j.x_rot, &mi);
-            if !l.p_zero {
-                m = add3(&m, &cross(&l.p, &f));
-            }
-        }
-    }
-    tau
 }
 
 /// Recursive Newton–Euler inverse dynamics: `τ = A(q) q̈ + b(q, q̇) + g(q)` (armature included,
@@ -296,23 +365,22 @@ fn rnea_rel(model: &Model, rel: &Relative, qd: &JVec, qdd: &JVec, gravity: &Vec3
 /// assert!((g[1] + 36.9858).abs() < 1e-4 && (g[2] - 0.2489).abs() < 1e-4);
 /// ```
 pub fn rnea(model: &Model, q: &JVec, qd: &JVec, qdd: &JVec) -> JVec {
-    rnea_impl(model, q, qd, qdd, &model.gravity())
+    rnea_impl(model, q, qd, Some(qdd), &model.gravity())
 }
 
 /// Gravity torques `g(q)`: the torques that hold the arm still, `rnea(q, 0, 0)`.
 pub fn gravity_torque(model: &Model, q: &JVec) -> JVec {
-    let z = JVec::zeros();
-    rnea_impl(model, q, &z, &z, &model.gravity())
+    rnea_impl(model, q, &JVec::zeros(), None, &model.gravity())
 }
 
 /// Coriolis and centrifugal torques `b(q, q̇) = C(q, q̇) q̇`: `rnea(q, q̇, 0)` with gravity off.
 pub fn coriolis_torque(model: &Model, q: &JVec, qd: &JVec) -> JVec {
-    rnea_impl(model, q, qd, &JVec::zeros(), &Vec3::zeros())
+    rnea_impl(model, q, qd, None, &Vec3::zeros())
 }
 
 /// Nonlinear effects `b(q, q̇) + g(q)` in one pass: `rnea(q, q̇, 0)`.
 pub fn nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> JVec {
-    rnea_impl(model, q, qd, &JVec::zeros(), &model.gravity())
+    rnea_impl(model, q, qd, None, &model.gravity())
 }
 
 /// Forward kinematics, `A(q)` and `b(q, q̇) + g(q)` from one computation of the relative joint
@@ -352,8 +420,21 @@ pub(crate) fn kinematics_and_dynamics_into(
     relative(model, q, &mut rel);
     world_frames(model, q, &rel, kin);
     *a = JMat::identity();
-    crba_rel_into(model, &rel, a);
-    *nle = rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity());
+    crba_nle_rel_into(model, &rel, qd, a, nle);
+}
+
+/// `A` (into the leading `n×n` block of `a`) and `b + g` (into `nle`) on relative transforms:
+/// the RNEA's forward pass, then its backward pass and the CRBA in one ([`backward_pass`]).
+#[inline(always)]
+fn crba_nle_rel_into(model: &Model, rel: &Relative, qd: &JVec, a: &mut JMat, nle: &mut JVec) {
+    let n = model.dof().min(MAX_DOF);
+    let mut links = ([[0.0; 3]; MAX_DOF], [[0.0; 3]; MAX_DOF]);
+    rnea_forward(model, n, rel, qd, None, &model.gravity(), &mut links);
+    *nle = JVec::zeros();
+    backward_pass::<true>(model, n, rel, Some((&links, None, nle)), |k, i, v| {
+        a[(k, i)] = v;
+        a[(i, k)] = v;
+    });
 }
 
 /// The forward kinematics of [`kinematics_and_dynamics_into`] alone, bit for bit the same
@@ -404,7 +485,9 @@ fn world_frames(model: &Model, q: &JVec, rel: &Relative, kin: &mut crate::kinema
 pub fn mass_matrix_and_nonlinear_effects(model: &Model, q: &JVec, qd: &JVec) -> (JMat, JVec) {
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
     relative(model, q, &mut rel);
-    (crba_rel(model, &rel), rnea_rel(model, &rel, qd, &JVec::zeros(), &model.gravity()))
+    let (mut a, mut nle) = (JMat::identity(), JVec::zeros());
+    crba_nle_rel_into(model, &rel, qd, &mut a, &mut nle);
+    (a, nle)
 }
 
 /// Composite-rigid-body algorithm: the joint-space inertia `A(q)` (kinetic-energy matrix),
@@ -488,34 +571,159 @@ impl Body {
     }
 }
 
-#[inline(always)]
-fn crba_rel(model: &Model, rel: &Relative) -> JMat {
-    let mut a = JMat::identity();
-    crba_rel_into(model, rel, &mut a);
-    a
-}
-
 /// The CRBA on relative transforms, writing the leading `n×n` block of `a` (the rest is left
 /// as it is; callers start from the identity).
 #[inline(always)]
 fn crba_rel_into(model: &Model, rel: &Relative, a: &mut JMat) {
-    // `n ≤ MAX_DOF` (a model invariant) stated, so that no index below needs a bounds check.
     let n = model.dof().min(MAX_DOF);
+    backward_pass::<true>(model, n, rel, None, |k, i, v| {
+        a[(k, i)] = v;
+        a[(i, k)] = v;
+    });
+}
+
+/// Wrench lanes of [`backward_pass`]: lane `i < n` the CRBA's column `i`, lane `n` the RNEA's
+/// wrench (`MAX_DOF + 1` lanes, in pairs).
+const PAIRS: usize = MAX_DOF / 2 + 1;
+
+/// The wrenches `(f, m)` of [`backward_pass`], component by component: `v[c][i]` is component
+/// `c` (`f.x, f.y, f.z, m.x, m.y, m.z`) of lane `i`, so that lanes `2p`, `2p + 1` are one [`P2`]
+/// per component.
+struct Lanes {
+    v: [[f64; 2 * PAIRS]; 6],
+}
+
+impl Lanes {
+    #[inline(always)]
+    fn get(&self, i: usize) -> (V3, V3) {
+        let v = &self.v;
+        ([v[0][i], v[1][i], v[2][i]], [v[3][i], v[4][i], v[5][i]])
+    }
+
+    #[inline(always)]
+    fn put(&mut self, i: usize, f: &V3, m: &V3) {
+        for (c, x) in f.iter().chain(m).enumerate() {
+            self.v[c][i] = *x;
+        }
+    }
+
+    /// Lanes `2p`, `2p + 1` (`p < PAIRS`) moved into the parent frame of `l`.
+    #[inline(always)]
+    fn to_parent(&mut self, l: &Link, x: &Mat3, p: usize) {
+        let v = &mut self.v;
+        let i = 2 * p.min(PAIRS - 1);
+        let g = |c: &[f64; 2 * PAIRS]| P2([c[i], c[i + 1]]);
+        let (f, m) = l.wrench_to_parent(x, &[g(&v[0]), g(&v[1]), g(&v[2])], &[g(&v[3]), g(&v[4]), g(&v[5])]);
+        for (c, w) in v.iter_mut().zip(f.iter().chain(&m)) {
+            (c[i], c[i + 1]) = (w.0[0], w.0[1]);
+        }
+    }
+}
+
+/// The tip-to-base pass shared by the CRBA and the RNEA: the CRBA's composite inertias and
+/// columns (`COLUMNS`, each `A_ki`, `k ≤ i`, handed to `set(k, i, A_ki)`) and the RNEA's backward
+/// pass (`rnea = Some((link wrenches of the forward pass, q̈, τ))`, writing `τ`).
+///
+/// Both carry wrenches down the chain by the same map (`f' = R f`, `m' = R m + p × f'`,
+/// [`Link::wrench_to_parent`]): column `i` of the CRBA is the wrench `Iᶜᵢ Sᵢ` (frame `i`), read off
+/// as `A_ki = S_kᵀ (the wrench in frame k)` on its way to the base; the RNEA's is
+/// `fᵢ = Fᵢ + R fᵢ₊₁`, `nᵢ = Nᵢ + cᵢ × Fᵢ + (R nᵢ₊₁ + pᵢ₊₁ × R fᵢ₊₁)`, `τᵢ = nᵢ·z + G²J_m q̈ᵢ`
+/// (`fᵢ·z` for a prismatic joint). So all of them move together, one joint at a time: the lanes
+/// `k..=n` (columns `k..n` and the RNEA's) from frame `k` to frame `k − 1`, two lanes per packed
+/// operation, with one dispatch on the joint's transform for them all (rather than one scalar
+/// wrench at a time: `n(n−1)/2` of them).
+#[inline(always)]
+fn backward_pass<const COLUMNS: bool>(
+    model: &Model,
+    n: usize,
+    rel: &Relative,
+    mut rnea: Option<(&LinkWrenches, Option<&JVec>, &mut JVec)>,
+    mut set: impl FnMut(usize, usize, f64),
+) {
     if n == 0 {
         return;
     }
     let joints = model.joints();
-    // Composite inertias (each written before it is read; the tip's is its body's).
-    let (mut mass, mut h, mut io) = ([0.0; MAX_DOF], [[0.0; 3]; MAX_DOF], [[0.0; 6]; MAX_DOF]);
-    let tip = &joints[n - 1].body;
-    (mass[n - 1], h[n - 1], io[n - 1]) = (tip.mass, tip.h, tip.io);
-    // Composite inertias, tip to base, each in its own joint frame.
-    for i in (1..n).rev() {
-        let l = &rel.l[i];
-        let xr = &joints[i].x_rot;
-        let m = mass[i];
-        let hr = l.rot(xr, &h[i]);
-        let mut ir = l.rot_sym(xr, &io[i]);
+    let mut lanes = Lanes { v: [[0.0; 2 * PAIRS]; 6] };
+    // The RNEA's wrench: lane n beside the columns, or, with no columns to pair it with, scalars.
+    let mut alone = ([0.0; 3], [0.0; 3]);
+    let mut comp = Composite::of(&joints[n - 1].body);
+    for k in (0..n).rev() {
+        let j = &joints[k];
+        if COLUMNS {
+            // Iᶜ S: revolute (z × h, I_O z), z × h = (−h.y, h.x, 0); prismatic (m z, h × z).
+            let (h, io) = (&comp.h, &comp.io);
+            let (f, m) = match j.kind {
+                JointKind::Revolute => ([-h[1], h[0], 0.0], [io[4], io[5], io[2]]),
+                JointKind::Prismatic => ([0.0, 0.0, comp.mass], [h[1], -h[0], 0.0]),
+            };
+            set(k, k, project3(j.kind, &f, &m) + j.armature);
+            lanes.put(k, &f, &m);
+        }
+        if let Some((links, qdd, tau)) = &mut rnea {
+            let (f, m) = if COLUMNS { lanes.get(n) } else { alone };
+            let (force, moment) = (&links.0[k], &links.1[k]);
+            let c = [j.inertia.com.x, j.inertia.com.y, j.inertia.com.z];
+            let fi = add3(force, &f);
+            let mi = add3(&add3(moment, &m), &cross(&c, force));
+            tau[k] = project3(j.kind, &fi, &mi);
+            if let Some(qdd) = qdd {
+                tau[k] += j.armature * qdd[k];
+            }
+            if COLUMNS {
+                lanes.put(n, &fi, &mi);
+            } else {
+                alone = (fi, mi);
+            }
+        }
+        if k == 0 {
+            break;
+        }
+        let l = &rel.l[k];
+        let parent = &joints[k - 1];
+        if !COLUMNS {
+            alone = l.wrench_to_parent(&j.x_rot, &alone.0, &alone.1);
+            continue;
+        }
+        let hi = if rnea.is_some() { n / 2 } else { (n - 1) / 2 };
+        for p in k / 2..=hi {
+            lanes.to_parent(l, &j.x_rot, p);
+        }
+        // A_{k−1,i}, i ≥ k: the component joint k − 1 projects on.
+        let c = match parent.kind {
+            JointKind::Revolute => 5,
+            JointKind::Prismatic => 2,
+        };
+        for i in k..n {
+            set(k - 1, i, lanes.v[c][i]);
+        }
+        comp = comp.into_parent(l, &j.x_rot, &parent.body);
+    }
+}
+
+/// The composite inertia `(m, h = m c, I_O)` of the subtree `i..n`, about joint frame `i`'s
+/// origin, in frame `i`.
+#[derive(Clone, Copy)]
+struct Composite {
+    mass: f64,
+    h: V3,
+    io: Sym3,
+}
+
+impl Composite {
+    /// A single body's.
+    #[inline(always)]
+    fn of(b: &Body) -> Composite {
+        Composite { mass: b.mass, h: b.h, io: b.io }
+    }
+
+    /// Composite `i − 1` from this one, composite `i` (`l`, `x_rot`: joint `i`'s relative
+    /// transform): this one moved into frame `i − 1` plus `body`, body `i − 1`.
+    #[inline(always)]
+    fn into_parent(&self, l: &Link, xr: &Mat3, body: &Body) -> Composite {
+        let m = self.mass;
+        let hr = l.rot(xr, &self.h);
+        let mut ir = l.rot_sym(xr, &self.io);
         let mut hp = hr;
         if !l.p_zero {
             // I' = R I Rᵀ − (u pᵀ + p uᵀ) + d E with u = R h + m p / 2, d = 2 (R h)·p + m |p|².
@@ -526,46 +734,7 @@ fn crba_rel_into(model: &Model, rel: &Relative, a: &mut JMat) {
             ir = [ir[0] + (d - s(0, 0)), ir[1] + (d - s(1, 1)), ir[2] + (d - s(2, 2)), ir[3] - s(0, 1), ir[4] - s(0, 2), ir[5] - s(1, 2)];
             hp = [hr[0] + p[0] * m, hr[1] + p[1] * m, hr[2] + p[2] * m];
         }
-        let body = &joints[i - 1].body;
-        io[i - 1] = std::array::from_fn(|k| body.io[k] + ir[k]);
-        mass[i - 1] = body.mass + m;
-        h[i - 1] = add3(&body.h, &hp);
-    }
-    // Column i: the wrench Iᶜᵢ Sᵢ in frame i, carried down the chain; A_ki = S_kᵀ (wrench in k).
-    for i in 0..n {
-        let hi = &h[i];
-        let (mut f, mut mo) = match joints[i].kind {
-            // Iᶜ z = (z × h, I_O z), z × h = (−h.y, h.x, 0)
-            JointKind::Revolute => ([-hi[1], hi[0], 0.0], [io[i][4], io[i][5], io[i][2]]),
-            JointKind::Prismatic => ([0.0, 0.0, mass[i]], [hi[1], -hi[0], 0.0]),
-        };
-        a[(i, i)] = project3(joints[i].kind, &f, &mo) + joints[i].armature;
-        if i == 0 {
-            continue;
-        }
-        for k in (1..i).rev() {
-            let l = &rel.l[k + 1];
-            let xr = &joints[k + 1].x_rot;
-            f = l.rot(xr, &f);
-            mo = l.rot(xr, &mo);
-            if !l.p_zero {
-                mo = add3(&mo, &cross(&l.p, &f));
-            }
-            let v = project3(joints[k].kind, &f, &mo);
-            a[(k, i)] = v;
-            a[(i, k)] = v;
-        }
-        // Into the base frame only the component joint 1 projects on is needed.
-        let l = &rel.l[1];
-        let xr = &joints[1].x_rot;
-        let f0 = l.rot(xr, &f);
-        let mut m0 = l.rot(xr, &mo);
-        if !l.p_zero {
-            m0 = add3(&m0, &cross(&l.p, &f0));
-        }
-        let v = project3(joints[0].kind, &f0, &m0);
-        a[(0, i)] = v;
-        a[(i, 0)] = v;
+        Composite { mass: body.mass + m, h: add3(&body.h, &hp), io: std::array::from_fn(|k| body.io[k] + ir[k]) }
     }
 }
 
@@ -598,16 +767,34 @@ pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Resul
     forward_dynamics_rel(model, &rel, qd, tau)
 }
 
+/// Forward dynamics on relative transforms. The RNEA's backward pass (`q̈ = 0`) and the CRBA's
+/// composite-inertia pass both run tip to base on the same transforms, so they share one loop;
+/// the CRBA writes only the lower triangle of `A`, all the Cholesky factorisation reads.
 #[inline(always)]
 fn forward_dynamics_rel(model: &Model, rel: &Relative, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
-    let n = model.dof().min(MAX_DOF);
-    let nle = rnea_rel(model, rel, qd, &JVec::zeros(), &model.gravity());
+    // The common arms' joint counts as constants: the loops' bounds and indices are then known.
+    match model.dof() {
+        6 => forward_dynamics_n(model, 6, rel, qd, tau),
+        7 => forward_dynamics_n(model, 7, rel, qd, tau),
+        n => forward_dynamics_n(model, n.min(MAX_DOF), rel, qd, tau),
+    }
+}
+
+/// [`forward_dynamics_rel`] for a model of `n = model.dof() ≤ MAX_DOF` joints.
+#[inline(always)]
+fn forward_dynamics_n(model: &Model, n: usize, rel: &Relative, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+    if n == 0 {
+        return Ok(JVec::zeros());
+    }
+    let mut links = ([[0.0; 3]; MAX_DOF], [[0.0; 3]; MAX_DOF]);
+    rnea_forward(model, n, rel, qd, None, &model.gravity(), &mut links);
+    let mut a = JMat::identity();
+    let mut nle = JVec::zeros();
+    backward_pass::<true>(model, n, rel, Some((&links, None, &mut nle)), |k, i, v| a[(i, k)] = v);
     let mut rhs = JVec::zeros();
     for (i, j) in model.joints().iter().enumerate().take(n) {
         rhs[i] = (tau[i] - nle[i]) - j.viscous * qd[i];
     }
-    let mut a = JMat::identity();
-    crba_rel_into(model, rel, &mut a);
     let qdd = chol_solve(&mut a, n, &rhs).ok_or(DynamicsError::SingularInertia)?;
     if qdd.iter().all(|x| x.is_finite()) {
         Ok(qdd)
