@@ -120,7 +120,13 @@ const LINK0: Link = Link { x: XKind::Identity, s: 0.0, c: 0.0, p: [0.0; 3], p_ze
 /// `(sin θ, cos θ)` of a revolute joint or the translation of a prismatic one.
 #[inline(always)]
 fn relative(model: &Model, q: &JVec, rel: &mut Relative) {
-    for (i, (l, j)) in rel.l.iter_mut().zip(model.joints()).enumerate() {
+    relative_n(model, model.dof(), q, rel);
+}
+
+/// [`relative`] for a model of `n = model.dof()` joints (`n` a constant where the caller knows it).
+#[inline(always)]
+fn relative_n(model: &Model, n: usize, q: &JVec, rel: &mut Relative) {
+    for (i, (l, j)) in rel.l.iter_mut().zip(model.joints()).enumerate().take(n) {
         *l = j.link;
         match j.kind {
             JointKind::Revolute => (l.s, l.c) = sin_cos(q[i] + j.offset),
@@ -761,31 +767,32 @@ fn project3(kind: JointKind, f: &[f64; 3], m: &[f64; 3]) -> f64 {
 /// ```
 #[inline]
 pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
-    // One set of relative transforms (one sin/cos per joint) serves both passes.
-    let mut rel = Relative { l: [LINK0; MAX_DOF] };
-    relative(model, q, &mut rel);
-    forward_dynamics_rel(model, &rel, qd, tau)
+    forward_dynamics_q(model, q, qd, tau)
 }
 
-/// Forward dynamics on relative transforms. The RNEA's backward pass (`q̈ = 0`) and the CRBA's
-/// composite-inertia pass both run tip to base on the same transforms, so they share one loop;
-/// the CRBA writes only the lower triangle of `A`, all the Cholesky factorisation reads.
+/// [`forward_dynamics`], dispatched on the joint count.
 #[inline(always)]
-fn forward_dynamics_rel(model: &Model, rel: &Relative, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
-    // The common arms' joint counts as constants: the loops' bounds and indices are then known.
+fn forward_dynamics_q(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+    // The common arms' joint counts as constants: the loops' bounds are then known.
     match model.dof() {
-        6 => forward_dynamics_n(model, 6, rel, qd, tau),
-        7 => forward_dynamics_n(model, 7, rel, qd, tau),
-        n => forward_dynamics_n(model, n.min(MAX_DOF), rel, qd, tau),
+        6 => forward_dynamics_n(model, 6, q, qd, tau),
+        7 => forward_dynamics_n(model, 7, q, qd, tau),
+        n => forward_dynamics_n(model, n.min(MAX_DOF), q, qd, tau),
     }
 }
 
-/// [`forward_dynamics_rel`] for a model of `n = model.dof() ≤ MAX_DOF` joints.
+/// [`forward_dynamics`] for a model of `n = model.dof() ≤ MAX_DOF` joints. One set of relative
+/// transforms (one sine/cosine per joint) serves every pass; the RNEA's backward pass (`q̈ = 0`)
+/// and the CRBA run as one tip-to-base pass ([`backward_pass`]), which writes only the lower
+/// triangle of `A`, all the Cholesky factorisation reads.
 #[inline(always)]
-fn forward_dynamics_n(model: &Model, n: usize, rel: &Relative, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+fn forward_dynamics_n(model: &Model, n: usize, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
     if n == 0 {
         return Ok(JVec::zeros());
     }
+    let mut rel = Relative { l: [LINK0; MAX_DOF] };
+    relative_n(model, n, q, &mut rel);
+    let rel = &rel;
     let mut links = ([[0.0; 3]; MAX_DOF], [[0.0; 3]; MAX_DOF]);
     rnea_forward(model, n, rel, qd, None, &model.gravity(), &mut links);
     let mut a = JMat::identity();
@@ -838,9 +845,7 @@ impl<'a> ForwardDynamics<'a> {
     /// `q̈ = A(q)⁻¹ (τ − b(q, q̇) − g(q) − B q̇)`, as [`forward_dynamics`].
     #[inline]
     pub fn eval(&self, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
-        let mut rel = Relative { l: [LINK0; MAX_DOF] };
-        relative(self.model, q, &mut rel);
-        forward_dynamics_rel(self.model, &rel, qd, tau)
+        forward_dynamics_q(self.model, q, qd, tau)
     }
 }
 
