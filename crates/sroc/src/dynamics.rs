@@ -7,9 +7,12 @@
 //! The configuration-independent quantities — the kind of each placement `X_i` (a signed
 //! permutation or general) and translation, each body's inertia about its joint origin — are
 //! model constants, computed once by the model builder, not per call.
+//! The CRBA's columns and the RNEA's backward pass move wrenches down the chain by the same map,
+//! so they run as one tip-to-base pass (`backward_pass`) that carries them all together, two
+//! wrenches per packed (SSE2) operation.
 //! At 6 and 7 joints CRBA + Cholesky takes fewer instructions than the ABA here (callgrind,
-//! PUMA 560: ≈ 5.2 k vs 6.3 k per forward-dynamics evaluation; Panda: 6.5 k vs 7.5 k), so the
-//! plant integrates it.
+//! PUMA 560: ≈ 5.3 k vs 6.3 k per forward-dynamics evaluation; Panda: ≈ 6.3 k vs 7.5 k; the ABA's
+//! figures from before that shared pass, which it does not use), so the plant integrates it.
 //!
 //! Equation of motion (the plant): `A(q) q̈ + b(q, q̇) + g(q) + τ_f(q̇) = τ`, with `A` including
 //! the rotor armature `G² J_m` on its diagonal, `b` the Coriolis/centrifugal torques, `g` the
@@ -120,23 +123,32 @@ const LINK0: Link = Link { x: XKind::Identity, s: 0.0, c: 0.0, p: [0.0; 3], p_ze
 /// `(sin θ, cos θ)` of a revolute joint or the translation of a prismatic one.
 #[inline(always)]
 fn relative(model: &Model, q: &JVec, rel: &mut Relative) {
-    relative_n(model, model.dof(), q, rel);
+    for (i, (l, j)) in rel.l.iter_mut().zip(model.joints()).enumerate() {
+        *l = joint_link(j, q[i]);
+    }
 }
 
 /// [`relative`] for a model of `n = model.dof()` joints (`n` a constant where the caller knows it).
 #[inline(always)]
 fn relative_n(model: &Model, n: usize, q: &JVec, rel: &mut Relative) {
     for (i, (l, j)) in rel.l.iter_mut().zip(model.joints()).enumerate().take(n) {
-        *l = j.link;
-        match j.kind {
-            JointKind::Revolute => (l.s, l.c) = sin_cos(q[i] + j.offset),
-            JointKind::Prismatic => {
-                let p = j.x_pos + j.x_rot.column(2) * (q[i] + j.offset);
-                l.p = [p.x, p.y, p.z];
-                l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
-            }
+        *l = joint_link(j, q[i]);
+    }
+}
+
+/// Joint `j`'s relative transform at its coordinate `q`.
+#[inline(always)]
+fn joint_link(j: &crate::model::Joint, q: f64) -> Link {
+    let mut l = j.link;
+    match j.kind {
+        JointKind::Revolute => (l.s, l.c) = sin_cos(q + j.offset),
+        JointKind::Prismatic => {
+            let p = j.x_pos + j.x_rot.column(2) * (q + j.offset);
+            l.p = [p.x, p.y, p.z];
+            l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
         }
     }
+    l
 }
 
 type V3 = [f64; 3];
@@ -173,7 +185,10 @@ fn rot3_t(r: &Mat3, v: &V3) -> V3 {
 
 /// A scalar, or a pair of them operated on lane by lane ([`P2`]): what [`Link::rot`] and
 /// [`Link::wrench_to_parent`] act on.
-trait Lane: Copy + std::ops::Add<Output = Self> + std::ops::Sub<Output = Self> + std::ops::Neg<Output = Self> + std::ops::Mul<f64, Output = Self> {}
+trait Lane:
+    Copy + std::ops::Add<Output = Self> + std::ops::Sub<Output = Self> + std::ops::Neg<Output = Self> + std::ops::Mul<f64, Output = Self>
+{
+}
 
 impl Lane for f64 {}
 
@@ -426,7 +441,8 @@ pub(crate) fn kinematics_and_dynamics_into(
     relative(model, q, &mut rel);
     world_frames(model, q, &rel, kin);
     *a = JMat::identity();
-    crba_nle_rel_into(model, &rel, qd, a, nle);
+    crba_rel_into(model, &rel, a);
+    *nle = rnea_rel(model, &rel, qd, None, &model.gravity());
 }
 
 /// `A` (into the leading `n×n` block of `a`) and `b + g` (into `nle`) on relative transforms:
@@ -615,7 +631,7 @@ impl Lanes {
 
     /// Lanes `2p`, `2p + 1` (`p < PAIRS`) moved into the parent frame of `l`.
     #[inline(always)]
-    fn to_parent(&mut self, l: &Link, x: &Mat3, p: usize) {
+    fn move_to_parent(&mut self, l: &Link, x: &Mat3, p: usize) {
         let v = &mut self.v;
         let i = 2 * p.min(PAIRS - 1);
         let g = |c: &[f64; 2 * PAIRS]| P2([c[i], c[i + 1]]);
@@ -693,7 +709,7 @@ fn backward_pass<const COLUMNS: bool>(
         }
         let hi = if rnea.is_some() { n / 2 } else { (n - 1) / 2 };
         for p in k / 2..=hi {
-            lanes.to_parent(l, &j.x_rot, p);
+            lanes.move_to_parent(l, &j.x_rot, p);
         }
         // A_{k−1,i}, i ≥ k: the component joint k − 1 projects on.
         let c = match parent.kind {
@@ -703,7 +719,7 @@ fn backward_pass<const COLUMNS: bool>(
         for i in k..n {
             set(k - 1, i, lanes.v[c][i]);
         }
-        comp = comp.into_parent(l, &j.x_rot, &parent.body);
+        comp = comp.parent_composite(l, &j.x_rot, &parent.body);
     }
 }
 
@@ -726,7 +742,7 @@ impl Composite {
     /// Composite `i − 1` from this one, composite `i` (`l`, `x_rot`: joint `i`'s relative
     /// transform): this one moved into frame `i − 1` plus `body`, body `i − 1`.
     #[inline(always)]
-    fn into_parent(&self, l: &Link, xr: &Mat3, body: &Body) -> Composite {
+    fn parent_composite(&self, l: &Link, xr: &Mat3, body: &Body) -> Composite {
         let m = self.mass;
         let hr = l.rot(xr, &self.h);
         let mut ir = l.rot_sym(xr, &self.io);
