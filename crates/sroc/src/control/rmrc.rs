@@ -175,17 +175,17 @@ impl Controller for SrRmrc {
         let mut cat = CatalogEval::new(model, &td.kin);
         region.update_sides(model, &cat, o.workspace_limit);
         region.recheck_and_limit(model, td, state, reference, &o.gains, o.workspace_limit, BandShape::Smoothstep, &mut cat);
-        let mut d = base_diagnostics(&td);
+        let mut d = base_diagnostics(td);
         // Robots without a catalog: lost directions from the SVD, skipped where the warm-started
         // σ_min is clear of the region (the full SVD only near it; `tracked_svd`).
         let sv = if model.singularities().is_empty() {
-            Some(match tracked_svd(model, &td, DEFAULT_SIGMA0, sigma_min) {
+            Some(match tracked_svd(model, td, DEFAULT_SIGMA0, sigma_min) {
                 TrackedSvd::Clear(sv, _) | TrackedSvd::Full(sv) => sv,
             })
         } else {
             None
         };
-        let lost = lost_directions(model, &td, o.transition, o.error_split, DEFAULT_SIGMA0, &mut cat, sv.as_ref(), &mut d);
+        let lost = lost_directions(model, td, o.transition, o.error_split, DEFAULT_SIGMA0, &mut cat, sv.as_ref(), &mut d);
         region.forget_departed(&lost);
         let mut v0 = JVec::zeros();
         if let NullMotion::On { gain, .. } = o.null_motion {
@@ -197,7 +197,7 @@ impl Controller for SrRmrc {
             let null_push = |joint: usize| {
                 let mut push = JVec::zeros();
                 push[joint] = 1.0;
-                let sol = rmrc_solve(&td, &s_all, r_all, 0.0, &Vec6::zeros(), &push);
+                let sol = rmrc_solve(td, &s_all, r_all, 0.0, &Vec6::zeros(), &push);
                 sol.ok.then_some(sol.null)
             };
             let mut branch_part: Option<(f64, JVec, usize)> = None;
@@ -211,9 +211,9 @@ impl Controller for SrRmrc {
                     }
                     continue;
                 }
-                region.decide_sense(model, &cat, &td, l, null_push);
+                region.decide_sense(model, &cat, td, l, null_push);
                 let sense = region.potential_sense(model, k);
-                v0 -= potential_gradient(model, &td, k, &mut cat, &l.dir_base, gain, sense) * w;
+                v0 -= potential_gradient(model, td, k, &mut cat, &l.dir_base, gain, sense) * w;
             }
             match (branch_part, o.escape) {
                 (Some((w, null_dir, k)), Escape::Branch { gain: kb, .. }) => {
@@ -252,7 +252,7 @@ impl Controller for SrRmrc {
         for mask in 0..=parts.all_mask() {
             let (removed, w) = parts.subset(mask);
             let (s, r) = retained_basis(td.task.m, removed.as_slice());
-            let sol = rmrc_solve(&td, &s, r, 0.0, &x, &v0);
+            let sol = rmrc_solve(td, &s, r, 0.0, &x, &v0);
             worst = worst.max(sol.condition);
             ok_all &= sol.ok;
             if w > top_weight {
