@@ -124,7 +124,7 @@ const LINK0: Link = Link { x: XKind::Identity, s: 0.0, c: 0.0, p: [0.0; 3], p_ze
 #[inline(always)]
 fn relative(model: &Model, q: &JVec, rel: &mut Relative) {
     for (i, (l, j)) in rel.l.iter_mut().zip(model.joints()).enumerate() {
-        *l = joint_link(j, q[i]);
+        joint_link(l, j, q[i]);
     }
 }
 
@@ -132,14 +132,15 @@ fn relative(model: &Model, q: &JVec, rel: &mut Relative) {
 #[inline(always)]
 fn relative_n(model: &Model, n: usize, q: &JVec, rel: &mut Relative) {
     for (i, (l, j)) in rel.l.iter_mut().zip(model.joints()).enumerate().take(n) {
-        *l = joint_link(j, q[i]);
+        joint_link(l, j, q[i]);
     }
 }
 
-/// Joint `j`'s relative transform at its coordinate `q`.
+/// Writes joint `j`'s relative transform at its coordinate `q` into `l` (in place: the forward
+/// kinematics of a tick compiles to tighter code than with a `Link` built and moved).
 #[inline(always)]
-fn joint_link(j: &crate::model::Joint, q: f64) -> Link {
-    let mut l = j.link;
+fn joint_link(l: &mut Link, j: &crate::model::Joint, q: f64) {
+    *l = j.link;
     match j.kind {
         JointKind::Revolute => (l.s, l.c) = sin_cos(q + j.offset),
         JointKind::Prismatic => {
@@ -148,7 +149,6 @@ fn joint_link(j: &crate::model::Joint, q: f64) -> Link {
             l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
         }
     }
-    l
 }
 
 type V3 = [f64; 3];
