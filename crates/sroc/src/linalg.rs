@@ -1016,4 +1016,35 @@ mod tests {
         t.reset();
         assert_eq!(t, SigmaMinTracker::default());
     }
+
+    /// A warm start that is not orthonormal (zero, scaled, non-finite) gives the cold SVD bit for
+    /// bit; one from an unrelated orthonormal `U` still converges to it (to rounding); random
+    /// shapes up to 6 × 8 agree with the cold SVD from the last step's `U`.
+    #[test]
+    fn svd_from_falls_back_or_converges_whatever_the_start() {
+        let mut rng = Rng(7);
+        let j = rng.jac(6, 7, 1.0);
+        let cold = svd(&j, 6, 7);
+        let mut nan = Mat6::identity();
+        nan[(1, 1)] = f64::NAN;
+        for bad in [Mat6::zeros(), Mat6::identity() * 2.0, nan] {
+            assert_eq!(svd_from(&j, 6, 7, &bad), cold);
+        }
+        let unrelated = svd(&rng.jac(6, 6, 1.0), 6, 6).u;
+        let s = svd_from(&j, 6, 7, &unrelated);
+        assert!((s.sigma - cold.sigma).amax() < 1e-13 * cold.sigma[0]);
+        for (m, n) in [(3, 3), (3, 6), (5, 6), (6, 6), (6, 7), (6, 8)] {
+            let mut j = rng.jac(m, n, 1.0);
+            let mut u = svd(&j, m, n).u;
+            for _ in 0..50 {
+                j += rng.jac(m, n, 1e-3);
+                let (warm, cold) = (svd_from(&j, m, n, &u), svd(&j, m, n));
+                assert!((warm.sigma - cold.sigma).amax() <= 1e-13 * cold.sigma[0], "{m}×{n}");
+                let v = warm.v.fixed_view::<MAX_DOF, 6>(0, 0);
+                let back = warm.u * Mat6::from_diagonal(&warm.sigma) * v.transpose();
+                assert!((back.fixed_view::<6, MAX_DOF>(0, 0) - j).amax() < 1e-13, "{m}×{n}: U Σ Vᵀ ≠ J");
+                u = warm.u;
+            }
+        }
+    }
 }
