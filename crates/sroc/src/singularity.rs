@@ -385,6 +385,13 @@ pub fn measure_gradient(model: &Model, kin: &Kinematics, d: &SingularityDecl) ->
 
 /// The lost direction of a declared singularity as a unit `[v; ω]` 6-vector in the base frame.
 pub fn direction_base(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> Vec6 {
+    direction_base_with(model, kin, d, None)
+}
+
+/// [`direction_base`] given, where the caller has it, the control point's base-frame Jacobian at
+/// `kin` (a tick's `task.full`), which a [`LostDirection::LinearBlock`] direction then reads
+/// instead of computing it again.
+pub(crate) fn direction_base_with(model: &Model, kin: &Kinematics, d: &SingularityDecl, full: Option<&Jac>) -> Vec6 {
     match d.direction {
         LostDirection::InFrame(v) => twist_rotation(&kin.frame(model, d.frame).0) * v,
         LostDirection::ScrewInFrame(v) => {
@@ -405,7 +412,14 @@ pub fn direction_base(model: &Model, kin: &Kinematics, d: &SingularityDecl) -> V
             Vec6::new(u.x, u.y, u.z, 0.0, 0.0, 0.0)
         }
         LostDirection::LinearBlock { joints } => {
-            let full = jacobian(model, kin, &Point::control_point(model), Expressed::Base);
+            let computed;
+            let full = match full {
+                Some(j) => j,
+                None => {
+                    computed = jacobian(model, kin, &Point::control_point(model), Expressed::Base);
+                    &computed
+                }
+            };
             let mut b = Jac::zeros();
             b.fixed_view_mut::<3, MAX_DOF>(0, 0).copy_from(&full.fixed_rows::<3>(0));
             let (u, _) = left_singular(&b, 3, joints);

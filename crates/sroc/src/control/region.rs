@@ -20,8 +20,8 @@ use crate::inverse_kinematics::{inverse_kinematics_step, IkOptions};
 use crate::kinematics::{forward_kinematics, Kinematics};
 use crate::linalg::{svd, SigmaMinTracker, SmallCholesky, SmallestSingular, Svd};
 use crate::model::{Model, SingularityType};
-use crate::singularity::{direction_base, measure_gradient, measure_value, singular_value_gradient};
-use crate::spatial::{JMat, JVec, Mat6, Vec6};
+use crate::singularity::{direction_base_with, measure_gradient, measure_value, singular_value_gradient};
+use crate::spatial::{JMat, JVec, Jac, Mat6, Vec6};
 
 /// Largest number of directions blended at once (the others count as removed).
 pub(crate) const MAX_BLENDING: usize = 2;
@@ -84,9 +84,10 @@ impl CatalogEval {
         }
         CatalogEval { values, dirs: [None; MAX_SINGULARITIES], grads: [None; MAX_SINGULARITIES], braking: [0.0; MAX_SINGULARITIES] }
     }
-    /// Lost direction of singularity `k`, base frame.
-    pub(crate) fn direction(&mut self, model: &Model, kin: &Kinematics, k: usize) -> Vec6 {
-        *self.dirs[k].get_or_insert_with(|| direction_base(model, kin, &model.singularities()[k]))
+    /// Lost direction of singularity `k`, base frame (`full`: the control point's base-frame
+    /// Jacobian at `kin`, the tick's `task.full`).
+    pub(crate) fn direction(&mut self, model: &Model, kin: &Kinematics, full: &Jac, k: usize) -> Vec6 {
+        *self.dirs[k].get_or_insert_with(|| direction_base_with(model, kin, &model.singularities()[k], Some(full)))
     }
     /// `∇s_k`.
     pub(crate) fn gradient(&mut self, model: &Model, kin: &Kinematics, k: usize) -> JVec {
@@ -270,7 +271,7 @@ pub(crate) fn lost_directions<D: Level>(
             d.active[k] = s.abs() <= decl.threshold;
             let beta = weight(s.abs(), decl.threshold + cat.braking[k]);
             if beta < 1.0 {
-                let dir_base = cat.direction(model, &td.kin, k);
+                let dir_base = cat.direction(model, &td.kin, &td.task.full, k);
                 let dir = td.pack(&dir_base);
                 if dir.norm() > 1e-9 {
                     out.push(Lost { dir: dir.normalize(), dir_base, beta, catalog: Some(k) });
@@ -812,7 +813,7 @@ impl RegionTracker {
                 continue;
             };
             let grad = cat.gradient(model, &td.kin, k) * self.side[k];
-            let u6 = cat.direction(model, &td.kin, k);
+            let u6 = cat.direction(model, &td.kin, &td.task.full, k);
             let u = td.pack(&u6);
             if u.norm() < 1e-9 {
                 continue;
