@@ -80,7 +80,9 @@ pub struct Plant {
 impl Plant {
     /// Advances by `h` seconds under constant torque `tau`; returns `q̈` at the start of the
     /// step. Semi-implicit Euler makes one forward-dynamics evaluation
-    /// ([`sroc::dynamics::forward_dynamics`]: CRBA + Cholesky), RK4 four ([`ForwardDynamics`]).
+    /// ([`sroc::dynamics::forward_dynamics`]: CRBA + Cholesky), RK4 four ([`ForwardDynamics`]:
+    /// the joint angles' sines and cosines once, at the step's start, the later stages' by angle
+    /// addition, [`ForwardDynamics::eval_shifted`]).
     /// No heap allocation.
     pub fn step(&mut self, tau: &JVec, h: f64) -> Result<JVec, DynamicsError> {
         let m = &self.model;
@@ -104,20 +106,20 @@ impl Plant {
             self.q = q + self.qd * h;
             return Ok(a1);
         }
-        // RK4: four evaluations.
+        // RK4: four evaluations, the joint angles' sines and cosines computed once, at q; the
+        // later stages, at q + δ with δ = q̇ h/2, v₂ h/2, v₃ h, take theirs by angle addition
+        // (`ForwardDynamics::eval_shifted`: the same to rounding, a fraction of the cost).
         let fd = ForwardDynamics::new(m);
-        let f = |q: &JVec, qd: &JVec| {
-            let t = if coulomb { with_coulomb(qd) } else { *tau };
-            fd.eval(q, qd, &t)
-        };
+        let torque = |qd: &JVec| if coulomb { with_coulomb(qd) } else { *tau };
         let (q, qd) = (self.q, self.qd);
-        let a1 = f(&q, &qd)?;
-        let (q2, v2) = (q + qd * (h / 2.0), qd + a1 * (h / 2.0));
-        let a2 = f(&q2, &v2)?;
-        let (q3, v3) = (q + v2 * (h / 2.0), qd + a2 * (h / 2.0));
-        let a3 = f(&q3, &v3)?;
-        let (q4, v4) = (q + v3 * h, qd + a3 * h);
-        let a4 = f(&q4, &v4)?;
+        let at = fd.angles(&q);
+        let a1 = fd.eval_at(&at, &qd, &torque(&qd))?;
+        let v2 = qd + a1 * (h / 2.0);
+        let a2 = fd.eval_shifted(&at, &(qd * (h / 2.0)), &v2, &torque(&v2))?;
+        let v3 = qd + a2 * (h / 2.0);
+        let a3 = fd.eval_shifted(&at, &(v2 * (h / 2.0)), &v3, &torque(&v3))?;
+        let v4 = qd + a3 * h;
+        let a4 = fd.eval_shifted(&at, &(v3 * h), &v4, &torque(&v4))?;
         self.q = q + (qd + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0);
         self.qd = qd + (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
         Ok(a1)

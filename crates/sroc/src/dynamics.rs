@@ -143,11 +143,7 @@ fn joint_link(l: &mut Link, j: &crate::model::Joint, q: f64) {
     *l = j.link;
     match j.kind {
         JointKind::Revolute => (l.s, l.c) = sin_cos(q + j.offset),
-        JointKind::Prismatic => {
-            let p = j.x_pos + j.x_rot.column(2) * (q + j.offset);
-            l.p = [p.x, p.y, p.z];
-            l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
-        }
+        JointKind::Prismatic => prismatic_link(l, j, q),
     }
 }
 
@@ -789,11 +785,22 @@ pub fn forward_dynamics(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Resul
 /// [`forward_dynamics`], dispatched on the joint count.
 #[inline(always)]
 fn forward_dynamics_q(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
-    // The common arms' joint counts as constants: the loops' bounds are then known.
+    forward_dynamics_with(model, |n, rel| relative_n(model, n, q, rel), qd, tau)
+}
+
+/// Forward dynamics with the relative transforms written by `fill(n, rel)`, dispatched on the
+/// joint count: the common arms' joint counts as constants, so that the loops' bounds are known.
+#[inline(always)]
+fn forward_dynamics_with(
+    model: &Model,
+    fill: impl FnOnce(usize, &mut Relative),
+    qd: &JVec,
+    tau: &JVec,
+) -> Result<JVec, DynamicsError> {
     match model.dof() {
-        6 => forward_dynamics_n(model, 6, q, qd, tau),
-        7 => forward_dynamics_n(model, 7, q, qd, tau),
-        n => forward_dynamics_n(model, n.min(MAX_DOF), q, qd, tau),
+        6 => forward_dynamics_n(model, 6, fill, qd, tau),
+        7 => forward_dynamics_n(model, 7, fill, qd, tau),
+        n => forward_dynamics_n(model, n.min(MAX_DOF), fill, qd, tau),
     }
 }
 
@@ -802,12 +809,18 @@ fn forward_dynamics_q(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<
 /// and the CRBA run as one tip-to-base pass ([`backward_pass`]), which writes only the lower
 /// triangle of `A`, all the Cholesky factorisation reads.
 #[inline(always)]
-fn forward_dynamics_n(model: &Model, n: usize, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+fn forward_dynamics_n(
+    model: &Model,
+    n: usize,
+    fill: impl FnOnce(usize, &mut Relative),
+    qd: &JVec,
+    tau: &JVec,
+) -> Result<JVec, DynamicsError> {
     if n == 0 {
         return Ok(JVec::zeros());
     }
     let mut rel = Relative { l: [LINK0; MAX_DOF] };
-    relative_n(model, n, q, &mut rel);
+    fill(n, &mut rel);
     let rel = &rel;
     let mut links = ([[0.0; 3]; MAX_DOF], [[0.0; 3]; MAX_DOF]);
     rnea_forward(model, n, rel, qd, None, &model.gravity(), &mut links);
@@ -863,6 +876,112 @@ impl<'a> ForwardDynamics<'a> {
     pub fn eval(&self, q: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
         forward_dynamics_q(self.model, q, qd, tau)
     }
+
+    /// The sines and cosines of the joint angles at `q`, from which [`ForwardDynamics::eval_at`]
+    /// evaluates at `q` itself and [`ForwardDynamics::eval_shifted`] at configurations near it.
+    #[inline]
+    pub fn angles(&self, q: &JVec) -> JointAngles {
+        let mut a = JointAngles { q: *q, s: [0.0; MAX_DOF], c: [1.0; MAX_DOF] };
+        for (i, j) in self.model.joints().iter().enumerate() {
+            if j.kind == JointKind::Revolute {
+                (a.s[i], a.c[i]) = sin_cos(q[i] + j.offset);
+            }
+        }
+        a
+    }
+
+    /// [`ForwardDynamics::eval`] at the configuration of `at`, bit for bit (the same sines and
+    /// cosines).
+    #[inline]
+    pub fn eval_at(&self, at: &JointAngles, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+        let m = self.model;
+        forward_dynamics_with(
+            m,
+            |n, rel| {
+                for (i, (l, j)) in rel.l.iter_mut().zip(m.joints()).enumerate().take(n) {
+                    *l = j.link;
+                    match j.kind {
+                        JointKind::Revolute => (l.s, l.c) = (at.s[i], at.c[i]),
+                        JointKind::Prismatic => prismatic_link(l, j, at.q[i]),
+                    }
+                }
+            },
+            qd,
+            tau,
+        )
+    }
+
+    /// Forward dynamics at `q + δ`, `q` the configuration of `at`, with the joint angles' sines
+    /// and cosines by angle addition, `sin(θ + δ) = sin θ cos δ + cos θ sin δ`,
+    /// `cos(θ + δ) = cos θ cos δ − sin θ sin δ`, and `sin δ`, `cos δ` by their Taylor series
+    /// where `|δ| ≤ 2⁻⁷` (to `δ⁷` and `δ⁸`: truncation below `10⁻²²`, far under the rounding of a
+    /// product); a direct sine and cosine of `θ + δ` elsewhere. What an integrator's later stages
+    /// need (the stage offsets of an RK4 step at a millisecond are `q̇ h/2`, `q̇ h`): the result is
+    /// that of [`ForwardDynamics::eval`] at `q + δ` to rounding, a few ulps of each sine and
+    /// cosine, at a fraction of the cost of computing them.
+    ///
+    /// ```
+    /// use sroc::{dynamics::ForwardDynamics, model::robots};
+    /// let puma = robots::puma560();
+    /// let fd = ForwardDynamics::new(&puma);
+    /// let q = puma.joint_vector("q", &[0.1, -0.4, 0.2, 0.3, 0.9, -0.5]).unwrap();
+    /// let qd = puma.joint_vector("qd", &[0.5, -0.2, 0.1, 0.0, 1.0, 0.3]).unwrap();
+    /// let tau = puma.joint_vector("tau", &[1.0, 20.0, -3.0, 0.5, 0.0, 0.1]).unwrap();
+    /// let at = fd.angles(&q);
+    /// assert_eq!(fd.eval_at(&at, &qd, &tau), fd.eval(&q, &qd, &tau));
+    /// let d = qd * 1e-4; // half an RK4 step of 0.2 ms
+    /// let (near, direct) = (fd.eval_shifted(&at, &d, &qd, &tau).unwrap(), fd.eval(&(q + d), &qd, &tau).unwrap());
+    /// assert!((near - direct).amax() < 1e-12 * direct.amax());
+    /// ```
+    #[inline]
+    pub fn eval_shifted(&self, at: &JointAngles, delta: &JVec, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
+        let m = self.model;
+        forward_dynamics_with(
+            m,
+            |n, rel| {
+                for (i, (l, j)) in rel.l.iter_mut().zip(m.joints()).enumerate().take(n) {
+                    *l = j.link;
+                    let d = delta[i];
+                    match j.kind {
+                        JointKind::Revolute if d.abs() <= SHIFT_SERIES => {
+                            let d2 = d * d;
+                            // Horner in d², the coefficients 1/3!, 1/5!, … as constants (no divisions).
+                            let sd = d * (1.0 + d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))));
+                            let cd = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0 + d2 * (1.0 / 40320.0))));
+                            let (s, c) = (at.s[i], at.c[i]);
+                            (l.s, l.c) = (s * cd + c * sd, c * cd - s * sd);
+                        }
+                        JointKind::Revolute => (l.s, l.c) = sin_cos(at.q[i] + d + j.offset),
+                        JointKind::Prismatic => prismatic_link(l, j, at.q[i] + d),
+                    }
+                }
+            },
+            qd,
+            tau,
+        )
+    }
+}
+
+/// Largest joint offset `|δ|` (rad) that [`ForwardDynamics::eval_shifted`] takes by angle
+/// addition with Taylor series (`2⁻⁷`).
+const SHIFT_SERIES: f64 = 0.0078125;
+
+/// The joint angles' sines and cosines at a configuration ([`ForwardDynamics::angles`]), for
+/// [`ForwardDynamics::eval_at`] and [`ForwardDynamics::eval_shifted`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointAngles {
+    q: JVec,
+    s: [f64; MAX_DOF],
+    c: [f64; MAX_DOF],
+}
+
+/// A prismatic joint's relative transform at its coordinate `q` (the translation along the
+/// joint axis; the rotation is the placement's).
+#[inline(always)]
+fn prismatic_link(l: &mut Link, j: &crate::model::Joint, q: f64) {
+    let p = j.x_pos + j.x_rot.column(2) * (q + j.offset);
+    l.p = [p.x, p.y, p.z];
+    l.p_zero = (p.x == 0.0) & (p.y == 0.0) & (p.z == 0.0);
 }
 
 /// `A x = b` for the leading `n×n` block of a symmetric positive-definite `A` by Cholesky, in
