@@ -791,12 +791,7 @@ fn forward_dynamics_q(model: &Model, q: &JVec, qd: &JVec, tau: &JVec) -> Result<
 /// Forward dynamics with the relative transforms written by `fill(n, rel)`, dispatched on the
 /// joint count: the common arms' joint counts as constants, so that the loops' bounds are known.
 #[inline(always)]
-fn forward_dynamics_with(
-    model: &Model,
-    fill: impl FnOnce(usize, &mut Relative),
-    qd: &JVec,
-    tau: &JVec,
-) -> Result<JVec, DynamicsError> {
+fn forward_dynamics_with(model: &Model, fill: impl FnOnce(usize, &mut Relative), qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
     match model.dof() {
         6 => forward_dynamics_n(model, 6, fill, qd, tau),
         7 => forward_dynamics_n(model, 7, fill, qd, tau),
