@@ -57,7 +57,8 @@ impl Linearised {
             tj: TaskJacobian { m: 0, rows: [0; 6], j: Jac::zeros(), full: Jac::zeros() },
             jjt: Mat6::zeros(),
         };
-        // Written in place: the values are large (≈ 2 kB), and a move is a copy.
+        // Each field filled in place (≈ 2 kB in all: computed as separate values and moved in,
+        // they would be copied).
         crate::dynamics::tick_kinematics_into(model, q, &mut lin.kin);
         (lin.rotation, lin.position) = lin.kin.point_frame(model, &Point::control_point(model));
         task_jacobian_into(model, &lin.kin, &mut lin.tj);
@@ -80,22 +81,12 @@ impl Linearised {
         SmallCholesky::factor_shifted(&self.jjt, self.tj.m, lambda * lambda)
     }
 
-    /// A base-frame `[v; ω]` vector packed to the task rows.
-    #[inline]
-    fn pack(&self, v: &Vec6) -> Vec6 {
-        let mut out = Vec6::zeros();
-        for k in 0..self.tj.m {
-            out[k] = v[self.tj.rows[k]];
-        }
-        out
-    }
-
     /// The task error `[p* − p; δΦ(R, R*)]` packed to the task rows.
     #[inline]
     fn error(&self, position: &Vec3, rotation: &Mat3) -> Vec6 {
         let dp = position - self.position;
         let dphi = orientation_error(&self.rotation, rotation);
-        self.pack(&Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z))
+        self.tj.pack(&Vec6::new(dp.x, dp.y, dp.z, dphi.x, dphi.y, dphi.z))
     }
 
     /// The damped least-squares step toward the pose, `Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e`, or with a
@@ -129,9 +120,9 @@ impl Linearised {
             return (JVec::zeros(), JVec::zeros());
         };
         let jt = self.tj.j.transpose();
-        let qd = jt * c.solve(&self.pack(twist));
+        let qd = jt * c.solve(&self.tj.pack(twist));
         let bias = crate::kinematics::bias_acceleration(model, &self.kin, &qd, &Point::control_point(model));
-        let qdd = jt * c.solve(&self.pack(&(accel - bias)));
+        let qdd = jt * c.solve(&self.tj.pack(&(accel - bias)));
         (qd, qdd)
     }
 }

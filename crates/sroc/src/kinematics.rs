@@ -53,7 +53,7 @@ impl Point {
 /// Computed on the factored relative transforms of the dynamics kernels (the recursion of a
 /// control tick, bit for bit): `⁰R_{i−1} X_i` as a signed permutation of columns for the
 /// `Rx(0)`, `Rx(±π/2)` placements, `Rz(θ_i)` on two columns, the translation skipped where it
-/// is zero (PUMA 560: ≈ 1.5 k instructions, against ≈ 1.9 k with general 3×3 products).
+/// is zero (PUMA 560: ≈ 1.6 k instructions, against ≈ 1.9 k with general 3×3 products).
 ///
 /// ```
 /// use sroc::{kinematics::{forward_kinematics, Point}, model::robots};

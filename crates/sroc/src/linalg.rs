@@ -1043,6 +1043,14 @@ mod tests {
                 let v = warm.v.fixed_view::<MAX_DOF, 6>(0, 0);
                 let back = warm.u * Mat6::from_diagonal(&warm.sigma) * v.transpose();
                 assert!((back.fixed_view::<6, MAX_DOF>(0, 0) - j).amax() < 1e-13, "{m}×{n}: U Σ Vᵀ ≠ J");
+                // Each column keeps the orientation of the start's (the sweeps only rotate a
+                // little), where the singular values are apart.
+                for c in 0..m {
+                    let apart = (0..m).filter(|&o| o != c).all(|o| (cold.sigma[o] - cold.sigma[c]).abs() > 1e-2 * cold.sigma[0]);
+                    if apart {
+                        assert!(warm.u.column(c).dot(&u.column(c)) > 0.9, "{m}×{n}: u{} flipped", c + 1);
+                    }
+                }
                 u = warm.u;
             }
         }

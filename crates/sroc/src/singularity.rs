@@ -71,6 +71,14 @@ pub fn task_jacobian_into(model: &Model, kin: &Kinematics, t: &mut TaskJacobian)
 }
 
 impl TaskJacobian {
+    /// A base-frame `[v; ω]` vector packed to the task rows (first `m` entries; zero past them).
+    pub fn pack(&self, v: &Vec6) -> Vec6 {
+        let mut out = Vec6::zeros();
+        for k in 0..self.m {
+            out[k] = v[self.rows[k]];
+        }
+        out
+    }
     /// Embeds a packed task-space vector (first `m` entries) back into `[v; ω]` coordinates.
     pub fn unpack(&self, x: &Vec6) -> Vec6 {
         let mut out = Vec6::zeros();

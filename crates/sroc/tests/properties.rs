@@ -152,3 +152,29 @@ fn puma_det_j_factorises_as_eq_18() {
         assert!((det - j11 * -s5).abs() < 1e-12, "det J = {det}, eq. 18 = {}", j11 * -s5);
     }
 }
+
+/// The RK4 stages' forward dynamics by angle addition (`ForwardDynamics::eval_shifted`): at the
+/// configuration itself (`eval_at`) and for offsets beyond the series' range (a direct sine and
+/// cosine of `q + δ`) bit for bit `eval`; for the small offsets of an integrator's stages
+/// (`|δ| ≤ 2⁻⁷`) `eval` at `q + δ` to rounding.
+#[test]
+fn shifted_forward_dynamics_is_the_direct_one() {
+    let mut seed = 31u64;
+    for m in [robots::puma560(), robots::puma560_std(), robots::planar2()] {
+        let fd = ForwardDynamics::new(&m);
+        let mut worst = 0.0f64;
+        for _ in 0..300 {
+            let (q, qd, tau) = (random(&m, &mut seed, 3.0), random(&m, &mut seed, 2.0), random(&m, &mut seed, 20.0));
+            let at = fd.angles(&q);
+            assert_eq!(fd.eval_at(&at, &qd, &tau), fd.eval(&q, &qd, &tau));
+            // Every offset past 2⁻⁷: the direct path.
+            let far = random(&m, &mut seed, 1.0).map(|x| x.signum() * (0.01 + 0.3 * x.abs()));
+            assert_eq!(fd.eval_shifted(&at, &far, &qd, &tau), fd.eval(&(q + far), &qd, &tau));
+            // Stage offsets: the series.
+            let near = random(&m, &mut seed, 0.0078);
+            let (a, b) = (fd.eval_shifted(&at, &near, &qd, &tau).unwrap(), fd.eval(&(q + near), &qd, &tau).unwrap());
+            worst = worst.max((a - b).amax() / (1.0 + b.amax()));
+        }
+        assert!(worst < 1e-14, "{}: shifted forward dynamics off by {worst:e} (relative)", m.name());
+    }
+}

@@ -119,17 +119,11 @@ impl sealed::Sealed for JointDynamics {
     }
     #[inline(always)]
     fn fill_task_bias(&mut self, model: &Model, kin: &Kinematics, qd: &JVec, task: &TaskJacobian) {
-        let bias = bias_acceleration(model, kin, qd, &Point::control_point(model));
-        self.jdot_qd = Vec6::zeros();
-        for k in 0..task.m {
-            self.jdot_qd[k] = bias[task.rows[k]];
-        }
+        self.jdot_qd = task.pack(&bias_acceleration(model, kin, qd, &Point::control_point(model)));
     }
     #[inline(always)]
     fn set_task_accel(&mut self, xdd: &Vec6, task: &TaskJacobian) {
-        for k in 0..6 {
-            self.xdd_star[k] = if k < task.m { xdd[task.rows[k]] } else { 0.0 };
-        }
+        self.xdd_star = task.pack(xdd);
     }
 }
 
@@ -631,11 +625,7 @@ pub(crate) struct TaskTorque {
 impl<D: Level> TickData<D> {
     /// A base-frame 6-vector in packed task coordinates.
     pub fn pack(&self, v: &Vec6) -> Vec6 {
-        let mut out = Vec6::zeros();
-        for k in 0..self.task.m {
-            out[k] = v[self.task.rows[k]];
-        }
-        out
+        self.task.pack(v)
     }
 }
 
