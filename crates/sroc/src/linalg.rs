@@ -25,6 +25,34 @@ pub struct Svd {
     pub v: JMat,
 }
 
+/// `$f` evaluated with `$k` clamped to `$n` and, for the sizes the arms' tasks have (`$n`; 6
+/// and 7 joints; a six-row task with one row removed, 5), bound to a literal: an inlined body
+/// with a constant loop bound unrolls its loops. The same
+/// operations in the same order whatever the branch, so the result is bit for bit that of the
+/// runtime bound. (A macro, not a function taking a closure: through a closure the compiler
+/// inlined less, measured +400 instructions on a velocity-level tick.)
+macro_rules! with_constant_bound {
+    ($k:expr, $n:expr, |$b:ident| $f:expr) => {{
+        let k: usize = $k;
+        if k >= $n {
+            let $b = $n;
+            $f
+        } else if k == 6 {
+            let $b = 6;
+            $f
+        } else if k == 7 {
+            let $b = 7;
+            $f
+        } else if k == 5 {
+            let $b = 5;
+            $f
+        } else {
+            let $b = k;
+            $f
+        }
+    }};
+}
+
 /// Computes the SVD of the leading `m × n` block of `j`.
 ///
 /// ```
@@ -354,9 +382,15 @@ impl<const N: usize> SmallCholesky<N> {
         Self::factor_with(m, k, shift)
     }
 
+    /// The factorisation, its loop bound a constant for the common sizes
+    /// (`with_constant_bound!`).
     #[inline(always)]
     fn factor_with(m: &SMatrix<f64, N, N>, k: usize, shift: f64) -> Option<Self> {
-        let k = k.min(N);
+        with_constant_bound!(k, N, |b| Self::factor_k(m, b, shift))
+    }
+
+    #[inline(always)]
+    fn factor_k(m: &SMatrix<f64, N, N>, k: usize, shift: f64) -> Option<Self> {
         let mut l = [[0.0; N]; N];
         let mut inv_diag = [0.0; N];
         for i in 0..k {
@@ -384,7 +418,12 @@ impl<const N: usize> SmallCholesky<N> {
     /// Solves `M x = b` on the leading `k` entries (entries past `k` are returned unchanged).
     #[inline]
     pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
-        let (l, k) = (&self.l, self.k.min(N));
+        with_constant_bound!(self.k, N, |k| self.solve_k(b, k))
+    }
+
+    #[inline(always)]
+    fn solve_k(&self, b: &SVector<f64, N>, k: usize) -> SVector<f64, N> {
+        let l = &self.l;
         let mut x = [0.0; N];
         x.copy_from_slice(b.as_slice());
         for i in 0..k {
@@ -420,8 +459,13 @@ impl<const N: usize> SmallCholesky<N> {
 
     /// Forward substitution `L⁻¹ B` on the rows of `B`.
     #[inline(always)]
-    fn forward_rows<const C: usize>(&self, mut rows: [[f64; C]; N]) -> SMatrix<f64, N, C> {
-        let (l, k) = (&self.l, self.k.min(N));
+    fn forward_rows<const C: usize>(&self, rows: [[f64; C]; N]) -> SMatrix<f64, N, C> {
+        with_constant_bound!(self.k, N, |k| self.forward_rows_k(rows, k))
+    }
+
+    #[inline(always)]
+    fn forward_rows_k<const C: usize>(&self, mut rows: [[f64; C]; N], k: usize) -> SMatrix<f64, N, C> {
+        let l = &self.l;
         for i in 0..k {
             let mut acc = rows[i];
             for p in 0..i {
@@ -463,7 +507,12 @@ impl<const N: usize> SmallCholesky<N> {
     /// `X = L⁻ᵀ Y` (backward substitution on all columns at once; rows past `k` pass through).
     #[inline]
     pub fn backward_columns<const C: usize>(&self, y: &SMatrix<f64, N, C>, _c: usize) -> SMatrix<f64, N, C> {
-        let (l, k) = (&self.l, self.k.min(N));
+        with_constant_bound!(self.k, N, |k| self.backward_columns_k(y, k))
+    }
+
+    #[inline(always)]
+    fn backward_columns_k<const C: usize>(&self, y: &SMatrix<f64, N, C>, k: usize) -> SMatrix<f64, N, C> {
+        let l = &self.l;
         let mut rows = [[0.0; C]; N];
         for i in 0..N {
             for j in 0..C {
@@ -942,6 +991,34 @@ mod tests {
             }
         }
         warm
+    }
+
+    /// Every size `with_constant_bound!` binds to a literal (and the runtime ones beside them)
+    /// gives, bit for bit, what the loops give with the bound hidden from the compiler: the
+    /// factor, a solve, both substitutions. It fails if a branch binds the wrong size.
+    #[test]
+    fn constant_bound_sizes_are_the_runtime_bound_bit_for_bit() {
+        use std::hint::black_box;
+        fn check<const N: usize>(rng: &mut Rng) {
+            let b = SMatrix::<f64, N, N>::from_fn(|_, _| rng.next());
+            let m = b * b.transpose() + SMatrix::<f64, N, N>::identity() * 0.1;
+            let rhs = SVector::<f64, N>::from_fn(|_, _| rng.next());
+            let cols = SMatrix::<f64, N, 3>::from_fn(|_, _| rng.next());
+            for k in 0..=N + 1 {
+                let c = SmallCholesky::factor_shifted(&m, k, 0.25).unwrap();
+                let r = SmallCholesky::factor_k(&m, black_box(k.min(N)), 0.25).unwrap();
+                assert_eq!((c.l, c.inv_diag), (r.l, r.inv_diag), "factor, N = {N}, k = {k}");
+                assert_eq!((c.k, r.k), (k.min(N), k.min(N)), "k kept, N = {N}, k = {k}");
+                assert_eq!(c.solve(&rhs), c.solve_k(&rhs, black_box(c.k.min(N))), "solve, N = {N}, k = {k}");
+                let rows: [[f64; 3]; N] = std::array::from_fn(|i| [cols[(i, 0)], cols[(i, 1)], cols[(i, 2)]]);
+                assert_eq!(c.forward_rows(rows), c.forward_rows_k(rows, black_box(c.k.min(N))), "forward, N = {N}, k = {k}");
+                assert_eq!(c.backward_columns(&cols, 3), c.backward_columns_k(&cols, black_box(c.k.min(N))), "backward, N = {N}, k = {k}");
+            }
+        }
+        let mut rng = Rng(0x5eed_cafe);
+        check::<6>(&mut rng);
+        check::<7>(&mut rng);
+        check::<8>(&mut rng);
     }
 
     #[test]
