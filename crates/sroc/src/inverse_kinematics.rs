@@ -47,31 +47,34 @@ struct Linearised {
 }
 
 impl Linearised {
-    /// At `q`.
+    /// Storage for [`Linearised::fill`].
     #[inline]
-    fn at(model: &Model, q: &JVec) -> Linearised {
-        let mut lin = Linearised {
+    fn empty() -> Linearised {
+        Linearised {
             kin: Kinematics::empty(),
             rotation: Mat3::identity(),
             position: Vec3::zeros(),
             tj: TaskJacobian { m: 0, rows: [0; 6], j: Jac::zeros(), full: Jac::zeros() },
             jjt: Mat6::zeros(),
-        };
-        // Each field filled in place (≈ 2 kB in all: computed as separate values and moved in,
-        // they would be copied).
-        crate::dynamics::tick_kinematics_into(model, q, &mut lin.kin);
-        (lin.rotation, lin.position) = lin.kin.point_frame(model, &Point::control_point(model));
-        task_jacobian_into(model, &lin.kin, &mut lin.tj);
+        }
+    }
+
+    /// At `q`, written over `lin` (≈ 2 kB: each field filled in place, and no value returned
+    /// through the stack, which would be copied).
+    #[inline]
+    fn fill(&mut self, model: &Model, q: &JVec) {
+        crate::dynamics::tick_kinematics_into(model, q, &mut self.kin);
+        (self.rotation, self.position) = self.kin.point_frame(model, &Point::control_point(model));
+        task_jacobian_into(model, &self.kin, &mut self.tj);
         // (The packed rows past m are zero, and so is the block past m × m.) Over the arm's own
         // columns where it has six or fewer: the padding's zero columns would add exact zeros
         // after the same terms, so the product is bit for bit the padded one.
-        lin.jjt = if model.dof() <= 6 {
-            let j6 = lin.tj.j.fixed_columns::<6>(0);
+        self.jjt = if model.dof() <= 6 {
+            let j6 = self.tj.j.fixed_columns::<6>(0);
             j6 * j6.transpose()
         } else {
-            lin.tj.j * lin.tj.j.transpose()
+            self.tj.j * self.tj.j.transpose()
         };
-        lin
     }
 
     /// The Cholesky factor of `J Jᵀ + λ² I` on the task rows (its solves pass the entries past
@@ -130,7 +133,9 @@ impl Linearised {
 /// The damped least-squares step at `q` and the task error norm there ([`Linearised::step`]).
 #[inline]
 fn step_at(model: &Model, q: &JVec, position: &Vec3, rotation: &Mat3, bias: Option<&JVec>, opts: &IkOptions) -> (JVec, f64) {
-    Linearised::at(model, q).step(position, rotation, bias, opts)
+    let mut lin = Linearised::empty();
+    lin.fill(model, q);
+    lin.step(position, rotation, bias, opts)
 }
 
 /// One damped least-squares step from `q` toward the pose `(position, rotation)` of the control
@@ -237,7 +242,9 @@ pub fn inverse_kinematics(model: &Model, seed: &JVec, position: &Vec3, rotation:
 /// assert!((v - qd).amax() < 1e-9);
 /// ```
 pub fn differential_inverse_kinematics(model: &Model, q: &JVec, twist: &Vec6, accel: &Vec6, opts: &IkOptions) -> (JVec, JVec) {
-    Linearised::at(model, q).differential(model, twist, accel, opts.damping)
+    let mut lin = Linearised::empty();
+    lin.fill(model, q);
+    lin.differential(model, twist, accel, opts.damping)
 }
 
 /// One tick of tracking a moving pose: the biased step of [`inverse_kinematics_step_toward`]
@@ -279,7 +286,8 @@ pub fn inverse_kinematics_track(
     opts: &IkOptions,
     diff_damping: f64,
 ) -> Tracking {
-    let lin = Linearised::at(model, q);
+    let mut lin = Linearised::empty();
+    lin.fill(model, q);
     let d = (toward - q) * mu.clamp(0.0, 1.0);
     let (dq, _) = lin.step(position, rotation, Some(&d), opts);
     let (qd, qdd) = lin.differential(model, twist, accel, diff_damping);
