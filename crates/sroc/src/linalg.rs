@@ -143,9 +143,9 @@ fn rotations_sorted(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>) -> (Mat6, Ve
     if n <= 3 {
         jacobi_rotations::<3>(j, m, n, u0, &mut u, &mut b);
     } else if n <= 6 {
-        jacobi_rotations::<6>(j, m, n, u0, &mut u, &mut b);
+        with_constant_bound!(m, 6, |mm| jacobi_rotations::<6>(j, mm, n, u0, &mut u, &mut b));
     } else if n == 7 {
-        jacobi_rotations::<7>(j, m, n, u0, &mut u, &mut b);
+        with_constant_bound!(m, 6, |mm| jacobi_rotations::<7>(j, mm, n, u0, &mut u, &mut b));
     } else {
         jacobi_rotations::<MAX_DOF>(j, m, n, u0, &mut u, &mut b);
     }
