@@ -172,6 +172,7 @@ impl Kinematics {
 /// let j = jacobian(&puma, &kin, &Point::control_point(&puma), Expressed::Base);
 /// assert!((j[(1, 0)] - 0.4115).abs() < 1e-12); // ∂y/∂q1 = x of the wrist centre
 /// ```
+#[inline]
 pub fn jacobian(model: &Model, kin: &Kinematics, pt: &Point, expressed: Expressed) -> Jac {
     let mut j = Jac::zeros();
     let p = kin.point_position(model, pt);
