@@ -139,6 +139,7 @@ impl LostSet {
         self.as_slice().iter().map(|l| l.beta).fold(1.0, f64::min)
     }
     /// The partition into always-removed and blending directions.
+    #[inline]
     pub(crate) fn partition(&self) -> Partition {
         let mut p = Partition { always: [Vec6::zeros(); MAX_SINGULARITIES], na: 0, blending: [(Vec6::zeros(), 0.0); MAX_BLENDING], nb: 0 };
         for l in self.as_slice() {
@@ -197,6 +198,7 @@ impl Partition {
     }
     /// The removed directions of subset `mask` (always-removed ones, then the blending ones
     /// whose bit is set) and its weight `w_R`.
+    #[inline]
     pub(crate) fn subset(&self, mask: usize) -> (Removed<'_>, f64) {
         let blending = &self.blending[..self.nb];
         let mut w = 1.0;

@@ -443,6 +443,7 @@ impl<P: Projection> OperationalSpace<P> {
 /// assert!((s5.transpose() * lost).norm() < 1e-15);
 /// assert!((s5.transpose() * s5 - nalgebra::Matrix5::identity()).norm() < 1e-14);
 /// ```
+#[inline]
 pub fn retained_basis(m: usize, removed: &[Vec6]) -> (Mat6, usize) {
     let m = m.min(6);
     if removed.is_empty() {
