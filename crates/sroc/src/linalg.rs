@@ -27,10 +27,10 @@ pub struct Svd {
 
 /// `$f` evaluated with `$k` clamped to `$n` and, for the sizes the arms' tasks have (`$n`; 6
 /// and 7 joints; a six-row task with one row removed, 5), bound to a literal: an inlined body
-/// with a constant loop bound unrolls its loops. The same
-/// operations in the same order whatever the branch, so the result is bit for bit that of the
-/// runtime bound. (A macro, not a function taking a closure: through a closure the compiler
-/// inlined less, measured +400 instructions on a velocity-level tick.)
+/// with a constant loop bound unrolls its loops. The same operations in the same order whatever
+/// the branch, so the result is bit for bit that of the runtime bound. (A macro, not a function
+/// taking a closure: through a closure the compiler inlined less, measured +400 instructions on
+/// a velocity-level tick.)
 macro_rules! with_constant_bound {
     ($k:expr, $n:expr, |$b:ident| $f:expr) => {{
         let k: usize = $k;
@@ -1019,6 +1019,25 @@ mod tests {
         check::<6>(&mut rng);
         check::<7>(&mut rng);
         check::<8>(&mut rng);
+        // The Jacobi sweeps of a 6- and a 7-column block, every row count, cold and warm.
+        for n in [6, 7] {
+            for m in 1..=6 {
+                let j = rng.jac(m, n, 1.0);
+                let u0 = svd(&rng.jac(m, n, 1.0), m, n).u;
+                for start in [None, Some(&u0)] {
+                    let (mut u, mut b) = (Mat6::identity(), SMatrix::<f64, MAX_DOF, 6>::zeros());
+                    let (mut ur, mut br) = (Mat6::identity(), SMatrix::<f64, MAX_DOF, 6>::zeros());
+                    if n == 6 {
+                        with_constant_bound!(m, 6, |mm| jacobi_rotations::<6>(&j, mm, n, start, &mut u, &mut b));
+                        jacobi_rotations::<6>(&j, black_box(m), n, start, &mut ur, &mut br);
+                    } else {
+                        with_constant_bound!(m, 6, |mm| jacobi_rotations::<7>(&j, mm, n, start, &mut u, &mut b));
+                        jacobi_rotations::<7>(&j, black_box(m), n, start, &mut ur, &mut br);
+                    }
+                    assert_eq!((u, b), (ur, br), "Jacobi sweeps, m = {m}, n = {n}, warm = {}", start.is_some());
+                }
+            }
+        }
     }
 
     #[test]
