@@ -123,27 +123,33 @@ const LINK0: Link = Link { x: XKind::Identity, s: 0.0, c: 0.0, p: [0.0; 3], p_ze
 /// `(sin θ, cos θ)` of a revolute joint or the translation of a prismatic one.
 #[inline(always)]
 fn relative(model: &Model, q: &JVec, rel: &mut Relative) {
-    for (i, (l, j)) in rel.l.iter_mut().zip(model.joints()).enumerate() {
-        joint_link(l, j, q[i]);
-    }
+    relative_n(model, MAX_DOF, q, rel);
 }
 
-/// [`relative`] for a model of `n = model.dof()` joints (`n` a constant where the caller knows it).
+/// [`relative`] for the first `n` joints (`n` a constant where the caller knows it).
 #[inline(always)]
 fn relative_n(model: &Model, n: usize, q: &JVec, rel: &mut Relative) {
-    for (i, (l, j)) in rel.l.iter_mut().zip(model.joints()).enumerate().take(n) {
-        joint_link(l, j, q[i]);
-    }
+    links_into(model, n, rel, |i, j| sin_cos(q[i] + j.offset), |i| q[i]);
 }
 
-/// Writes joint `j`'s relative transform at its coordinate `q` into `l` (in place: the forward
-/// kinematics of a tick compiles to tighter code than with a `Link` built and moved).
+/// The one loop that writes relative transforms (in place: the forward kinematics of a tick
+/// compiles to tighter code than with a `Link` built and moved): for each of the first `n`
+/// joints its constant part, completed by `(sin θ, cos θ) = angle(i, joint)` of a revolute joint
+/// or the translation at coordinate `coordinate(i)` of a prismatic one.
 #[inline(always)]
-fn joint_link(l: &mut Link, j: &crate::model::Joint, q: f64) {
-    *l = j.link;
-    match j.kind {
-        JointKind::Revolute => (l.s, l.c) = sin_cos(q + j.offset),
-        JointKind::Prismatic => prismatic_link(l, j, q),
+fn links_into(
+    model: &Model,
+    n: usize,
+    rel: &mut Relative,
+    angle: impl Fn(usize, &crate::model::Joint) -> (f64, f64),
+    coordinate: impl Fn(usize) -> f64,
+) {
+    for (i, (l, j)) in rel.l.iter_mut().zip(model.joints()).enumerate().take(n) {
+        *l = j.link;
+        match j.kind {
+            JointKind::Revolute => (l.s, l.c) = angle(i, j),
+            JointKind::Prismatic => prismatic_link(l, j, coordinate(i)),
+        }
     }
 }
 
@@ -890,20 +896,7 @@ impl<'a> ForwardDynamics<'a> {
     #[inline]
     pub fn eval_at(&self, at: &JointAngles, qd: &JVec, tau: &JVec) -> Result<JVec, DynamicsError> {
         let m = self.model;
-        forward_dynamics_with(
-            m,
-            |n, rel| {
-                for (i, (l, j)) in rel.l.iter_mut().zip(m.joints()).enumerate().take(n) {
-                    *l = j.link;
-                    match j.kind {
-                        JointKind::Revolute => (l.s, l.c) = (at.s[i], at.c[i]),
-                        JointKind::Prismatic => prismatic_link(l, j, at.q[i]),
-                    }
-                }
-            },
-            qd,
-            tau,
-        )
+        forward_dynamics_with(m, |n, rel| links_into(m, n, rel, |i, _| (at.s[i], at.c[i]), |i| at.q[i]), qd, tau)
     }
 
     /// Forward dynamics at `q + δ`, `q` the configuration of `at`, with the joint angles' sines
@@ -934,22 +927,19 @@ impl<'a> ForwardDynamics<'a> {
         forward_dynamics_with(
             m,
             |n, rel| {
-                for (i, (l, j)) in rel.l.iter_mut().zip(m.joints()).enumerate().take(n) {
-                    *l = j.link;
+                let angle = |i: usize, j: &crate::model::Joint| {
                     let d = delta[i];
-                    match j.kind {
-                        JointKind::Revolute if d.abs() <= SHIFT_SERIES => {
-                            let d2 = d * d;
-                            // Horner in d², the coefficients 1/3!, 1/5!, … as constants (no divisions).
-                            let sd = d * (1.0 + d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))));
-                            let cd = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0 + d2 * (1.0 / 40320.0))));
-                            let (s, c) = (at.s[i], at.c[i]);
-                            (l.s, l.c) = (s * cd + c * sd, c * cd - s * sd);
-                        }
-                        JointKind::Revolute => (l.s, l.c) = sin_cos(at.q[i] + d + j.offset),
-                        JointKind::Prismatic => prismatic_link(l, j, at.q[i] + d),
+                    if d.abs() > SHIFT_SERIES {
+                        return sin_cos(at.q[i] + d + j.offset);
                     }
-                }
+                    let d2 = d * d;
+                    // Horner in d², the coefficients 1/3!, 1/5!, … as constants (no divisions).
+                    let sd = d * (1.0 + d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))));
+                    let cd = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0 + d2 * (1.0 / 40320.0))));
+                    let (s, c) = (at.s[i], at.c[i]);
+                    (s * cd + c * sd, c * cd - s * sd)
+                };
+                links_into(m, n, rel, angle, |i| at.q[i] + delta[i])
             },
             qd,
             tau,

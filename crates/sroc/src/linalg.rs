@@ -140,15 +140,7 @@ fn rotations_sorted(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>) -> (Mat6, Ve
     // result is that of `n` rows, bit for bit whatever the length (and straight-line code).
     let mut u = Mat6::identity();
     let mut b: SMatrix<f64, MAX_DOF, 6> = SMatrix::zeros();
-    if n <= 3 {
-        jacobi_rotations::<3>(j, m, n, u0, &mut u, &mut b);
-    } else if n <= 6 {
-        with_constant_bound!(m, 6, |mm| jacobi_rotations::<6>(j, mm, n, u0, &mut u, &mut b));
-    } else if n == 7 {
-        with_constant_bound!(m, 6, |mm| jacobi_rotations::<7>(j, mm, n, u0, &mut u, &mut b));
-    } else {
-        jacobi_rotations::<MAX_DOF>(j, m, n, u0, &mut u, &mut b);
-    }
+    jacobi(j, m, n, u0, &mut u, &mut b);
     let mut sigma = Vec6::zeros();
     for k in 0..m {
         sigma[k] = b.column(k).norm();
@@ -207,6 +199,22 @@ fn svd_with(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>) -> Svd {
         v[(k, k)] = 1.0;
     }
     Svd { m, n, u, sigma, v }
+}
+
+/// [`jacobi_rotations`] on arrays as wide as the block's columns (3, 6, 7 or `MAX_DOF`), with
+/// the row count a literal for 6- and 7-column blocks (`with_constant_bound!`): bit for bit the
+/// same sweeps whatever the width.
+#[inline(always)]
+fn jacobi(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>, u: &mut Mat6, b: &mut SMatrix<f64, MAX_DOF, 6>) {
+    if n <= 3 {
+        jacobi_rotations::<3>(j, m, n, u0, u, b);
+    } else if n <= 6 {
+        with_constant_bound!(m, 6, |mm| jacobi_rotations::<6>(j, mm, n, u0, u, b));
+    } else if n == 7 {
+        with_constant_bound!(m, 6, |mm| jacobi_rotations::<7>(j, mm, n, u0, u, b));
+    } else {
+        jacobi_rotations::<MAX_DOF>(j, m, n, u0, u, b);
+    }
 }
 
 /// The one-sided Jacobi rotations of [`svd`] on the columns of `B = Jᵀ` (`R ≥ n` rows, zero
@@ -1019,7 +1027,8 @@ mod tests {
         check::<6>(&mut rng);
         check::<7>(&mut rng);
         check::<8>(&mut rng);
-        // The Jacobi sweeps of a 6- and a 7-column block, every row count, cold and warm.
+        // The SVD's dispatch of the Jacobi sweeps (`jacobi`) for 6- and 7-column blocks, every row
+        // count, cold and warm.
         for n in [6, 7] {
             for m in 1..=6 {
                 let j = rng.jac(m, n, 1.0);
@@ -1027,11 +1036,10 @@ mod tests {
                 for start in [None, Some(&u0)] {
                     let (mut u, mut b) = (Mat6::identity(), SMatrix::<f64, MAX_DOF, 6>::zeros());
                     let (mut ur, mut br) = (Mat6::identity(), SMatrix::<f64, MAX_DOF, 6>::zeros());
+                    jacobi(&j, m, n, start, &mut u, &mut b);
                     if n == 6 {
-                        with_constant_bound!(m, 6, |mm| jacobi_rotations::<6>(&j, mm, n, start, &mut u, &mut b));
                         jacobi_rotations::<6>(&j, black_box(m), n, start, &mut ur, &mut br);
                     } else {
-                        with_constant_bound!(m, 6, |mm| jacobi_rotations::<7>(&j, mm, n, start, &mut u, &mut b));
                         jacobi_rotations::<7>(&j, black_box(m), n, start, &mut ur, &mut br);
                     }
                     assert_eq!((u, b), (ur, br), "Jacobi sweeps, m = {m}, n = {n}, warm = {}", start.is_some());
