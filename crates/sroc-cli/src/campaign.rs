@@ -135,6 +135,10 @@ pub(crate) fn nominal_json(m: &RunMetrics) -> Value {
         "peak_position_mm": finite(m.peak_position_m * 1e3),
         "exit_orientation_deg": finite(m.exit_orientation_rad * deg),
         "exit_spike_rad_s2": finite(m.exit_spike_rad_s2),
+        "joint_limit_violations": m.limit_violations,
+        "max_limit_excess_rad": finite(m.max_limit_excess_rad),
+        "max_speed_ratio": finite(m.max_speed_ratio),
+        "hold_drift_rad": m.hold_drift_rad.map(finite),
     })
 }
 
@@ -192,6 +196,35 @@ fn markdown(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], seed: u64)
             p.divergences,
             p.saturated_runs,
             p.null_off_better_share.map_or("–".into(), |x| format!("{:.1} %", 100.0 * x)),
+        );
+    }
+    let _ = writeln!(s, "\nJoint limits and the final hold, nominal and over the same perturbed runs:\n");
+    let _ = writeln!(
+        s,
+        "| controller | limit-violating ticks, nominal | limit-violating runs | limit excess median / max [rad] | max \\|q̇\\|/limit nominal / median / max | hold drift nominal / median / max [rad] |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
+    let sci = |x: f64| if x == 0.0 { "0".to_string() } else { format!("{x:.2e}") };
+    for (i, v) in o.variants.iter().enumerate() {
+        let (n, p) = (&o.nominal[i], &reps[i]);
+        let drift = match (n.hold_drift_rad, &p.hold_drift_rad) {
+            (Some(d), Some(st)) => format!("{} / {} / {}", sci(d), sci(st.median), sci(st.max)),
+            (None, Some(st)) => format!("– / {} / {}", sci(st.median), sci(st.max)),
+            (Some(d), None) => format!("{} / – / –", sci(d)),
+            (None, None) => "–".into(),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} / {} | {:.3} / {:.3} / {:.3} | {} |",
+            v.label(),
+            n.limit_violations,
+            p.limit_violation_runs,
+            sci(p.max_limit_excess_rad.median),
+            sci(p.max_limit_excess_rad.max),
+            n.max_speed_ratio,
+            p.max_speed_ratio.median,
+            p.max_speed_ratio.max,
+            drift,
         );
     }
     s

@@ -311,3 +311,40 @@ fn demo_writes_four_runs_figures_and_comparison() {
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("| sr-osc-no-null |") && text.contains("max orient. err."), "{text}");
 }
+
+/// `sroc campaign` reports the joint limits, speeds and hold drift of every variant, nominal and
+/// perturbed: on the Panda wrist crossing osc-dls, which ignores the limits, runs q7 past its
+/// limit in every run (2272 ticks nominally) and beyond its speed limit, sr-osc in none; the
+/// Markdown carries the second table; a bad run count exits 2 and names the argument.
+#[test]
+fn campaign_reports_limits_speed_and_drift_per_variant() {
+    let dir = tmp("campaign");
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/panda-wrist-crossing.toml");
+    let sc = scenario.to_str().unwrap();
+    let o = sroc_in(Some(&dir), &["campaign", sc, "--runs", "3", "--out", "c", "--json"]);
+    assert!(o.status.success(), "campaign failed: {}", String::from_utf8_lossy(&o.stderr));
+    let printed: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let file: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("c/campaign.json")).unwrap()).unwrap();
+    assert_eq!(printed, file);
+    let v = &file["variants"];
+    let (sr, dls) = (&v["sr-osc"], &v["osc-dls"]);
+    assert_eq!(sr["nominal"]["joint_limit_violations"], 0);
+    assert_eq!(sr["perturbed"]["limit_violation_runs"], 0);
+    assert!(dls["nominal"]["joint_limit_violations"].as_u64().unwrap() > 1000, "{dls}");
+    assert_eq!(dls["perturbed"]["limit_violation_runs"], 3);
+    assert!(dls["perturbed"]["max_limit_excess_rad"]["median"].as_f64().unwrap() > 0.1, "{dls}");
+    assert!(dls["perturbed"]["max_speed_ratio"]["max"].as_f64().unwrap() > 1.0, "{dls}");
+    let sr_speed = &sr["perturbed"]["max_speed_ratio"];
+    assert!(sr_speed["max"].as_f64().unwrap() < 1.0 && sr_speed["median"].as_f64().unwrap() > 0.0, "{sr}");
+    // The scenario ends in a hold: a drift per run, nominal and perturbed.
+    assert!(sr["nominal"]["hold_drift_rad"].as_f64().unwrap() < 1e-6, "{sr}");
+    let drift = &sr["perturbed"]["hold_drift_rad"];
+    assert!(drift["max"].as_f64().unwrap() >= drift["median"].as_f64().unwrap(), "{sr}");
+    let md = std::fs::read_to_string(dir.join("c/campaign.md")).unwrap();
+    assert!(md.contains("| controller | limit-violating ticks, nominal | limit-violating runs |"), "{md}");
+    assert!(md.lines().any(|l| l.starts_with("| osc-dls | 2272 | 3 |")), "{md}");
+
+    let bad = sroc_in(Some(&dir), &["campaign", sc, "--runs", "0", "--out", "c2"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--runs"), "{}", String::from_utf8_lossy(&bad.stderr));
+}

@@ -204,6 +204,14 @@ pub struct RunMetrics {
     pub exit_orientation_rad: f64,
     /// Peak angular acceleration in the 100 ms after a region exit (rad/s²; 0 if none).
     pub exit_spike_rad_s2: f64,
+    /// Ticks at which some joint was outside its position limits ([`Summary::joint_limit_violations`]).
+    pub limit_violations: usize,
+    /// Largest distance of a joint outside its position limits (rad or m; 0 if none was).
+    pub max_limit_excess_rad: f64,
+    /// Largest `|q̇ᵢ| / q̇_max,i` ([`Summary::max_speed_ratio`]; 0 without velocity limits).
+    pub max_speed_ratio: f64,
+    /// Largest joint displacement during the final hold (rad; `None` without one).
+    pub hold_drift_rad: Option<f64>,
 }
 
 impl From<&Summary> for RunMetrics {
@@ -215,6 +223,10 @@ impl From<&Summary> for RunMetrics {
             peak_position_m: s.max_position_error_m,
             exit_orientation_rad: s.exit_error_rad.unwrap_or(0.0),
             exit_spike_rad_s2: s.exit_peak_angular_accel_rad_s2.unwrap_or(0.0),
+            limit_violations: s.joint_limit_violations,
+            max_limit_excess_rad: s.max_limit_excess_rad,
+            max_speed_ratio: s.max_speed_ratio,
+            hold_drift_rad: s.hold_drift_rad,
         }
     }
 }
@@ -297,6 +309,15 @@ pub struct VariantReport {
     pub exit_orientation_deg: Stats,
     /// Peak angular acceleration after the exit (rad/s²).
     pub exit_spike_rad_s2: Stats,
+    /// Runs with a joint outside its position limits at some tick.
+    pub limit_violation_runs: usize,
+    /// Largest distance outside a position limit, per run (rad or m).
+    pub max_limit_excess_rad: Stats,
+    /// Largest `|q̇ᵢ| / q̇_max,i`, per run (above 1: a velocity limit exceeded).
+    pub max_speed_ratio: Stats,
+    /// Largest joint displacement during the final hold, over the runs that have one (rad;
+    /// `None` if none has).
+    pub hold_drift_rad: Option<Stats>,
     /// For a variant with null motion: the share of runs in which the same run with the null
     /// motion off had a smaller peak orientation error.
     pub null_off_better_share: Option<f64>,
@@ -315,6 +336,13 @@ pub fn report(runs: &[RunMetrics], null_off: Option<&[RunMetrics]>) -> VariantRe
         peak_position_mm: Stats::of(&col(&|r| r.peak_position_m * 1e3)),
         exit_orientation_deg: Stats::of(&col(&|r| r.exit_orientation_rad * deg)),
         exit_spike_rad_s2: Stats::of(&col(&|r| r.exit_spike_rad_s2)),
+        limit_violation_runs: runs.iter().filter(|r| r.limit_violations > 0).count(),
+        max_limit_excess_rad: Stats::of(&col(&|r| r.max_limit_excess_rad)),
+        max_speed_ratio: Stats::of(&col(&|r| r.max_speed_ratio)),
+        hold_drift_rad: {
+            let drifts: Vec<f64> = runs.iter().filter_map(|r| r.hold_drift_rad).collect();
+            (!drifts.is_empty()).then(|| Stats::of(&drifts))
+        },
         null_off_better_share: null_off.map(|off| {
             let better = runs.iter().zip(off).filter(|(on, off)| off.peak_orientation_rad < on.peak_orientation_rad).count();
             better as f64 / runs.len().max(1) as f64
@@ -353,5 +381,30 @@ mod tests {
         let s = Stats::of(&v);
         assert_eq!((s.median, s.p95, s.max), (50.0, 95.0, 100.0));
         assert_eq!(Stats::of(&[f64::NAN, 2.0]).max, 2.0);
+    }
+
+    #[test]
+    fn reports_count_limit_violations_speed_and_drift_per_run() {
+        let run = |ticks: usize, excess: f64, speed: f64, drift: Option<f64>| RunMetrics {
+            diverged: false,
+            saturated: false,
+            peak_orientation_rad: 0.0,
+            peak_position_m: 0.0,
+            exit_orientation_rad: 0.0,
+            exit_spike_rad_s2: 0.0,
+            limit_violations: ticks,
+            max_limit_excess_rad: excess,
+            max_speed_ratio: speed,
+            hold_drift_rad: drift,
+        };
+        let runs = [run(0, 0.0, 0.5, Some(1e-6)), run(12, 0.003, 1.2, None), run(1, 1e-4, 0.7, Some(3e-6))];
+        let r = report(&runs, None);
+        assert_eq!(r.limit_violation_runs, 2);
+        assert_eq!((r.max_limit_excess_rad.median, r.max_limit_excess_rad.max), (1e-4, 0.003));
+        assert_eq!((r.max_speed_ratio.median, r.max_speed_ratio.max), (0.7, 1.2));
+        // The drift over the two runs that hold (nearest rank: the median of two is the first).
+        let d = r.hold_drift_rad.unwrap();
+        assert_eq!((d.median, d.max), (1e-6, 3e-6));
+        assert_eq!(report(&runs[1..2], None).hold_drift_rad, None);
     }
 }
