@@ -25,6 +25,13 @@ pub struct Svd {
     pub v: JMat,
 }
 
+impl Default for Svd {
+    /// The SVD of a `0 × 0` block (identity `U`, `V`; storage for [`svd_from_into`]).
+    fn default() -> Self {
+        Svd { m: 0, n: 0, u: Mat6::identity(), sigma: Vec6::zeros(), v: JMat::identity() }
+    }
+}
+
 /// `$f` evaluated with `$k` clamped to `$n` and, for the sizes the arms' tasks have (`$n`; 6
 /// and 7 joints; a six-row task with one row removed, 5), bound to a literal: an inlined body
 /// with a constant loop bound unrolls its loops. The same operations in the same order whatever
@@ -97,6 +104,22 @@ pub fn svd(j: &Jac, m: usize, n: usize) -> Svd {
 /// assert!((warm.u * sig * v6.transpose() - j.fixed_view::<6, 6>(0, 0)).amax() < 1e-13);
 /// ```
 pub fn svd_from(j: &Jac, m: usize, n: usize, u0: &Mat6) -> Svd {
+    let mut out = Svd::default();
+    svd_from_into(j, m, n, u0, &mut out);
+    out
+}
+
+/// [`svd_from`] written into `out` (no 850-byte value moved through the stack: a tick inside a
+/// singular region keeps one as its workspace).
+///
+/// ```
+/// use sroc::{linalg::{svd, svd_from, svd_from_into, Svd}, spatial::Jac};
+/// let j = Jac::from_fn(|r, c| if c < 6 { ((r * 5 + c * 3) % 7) as f64 - 2.5 } else { 0.0 });
+/// let mut out = Svd::default();
+/// svd_from_into(&j, 6, 6, &svd(&j, 6, 6).u, &mut out);
+/// assert_eq!(out, svd_from(&j, 6, 6, &svd(&j, 6, 6).u));
+/// ```
+pub fn svd_from_into(j: &Jac, m: usize, n: usize, u0: &Mat6, out: &mut Svd) {
     // Modified Gram–Schmidt on the leading m × m block: the rotations of one SVD keep U
     // orthonormal only to rounding, and a warm start chained over thousands of ticks would
     // accumulate that (≈ 10⁻¹⁵ per tick); re-orthonormalised, each start is exact to rounding.
@@ -119,16 +142,16 @@ pub fn svd_from(j: &Jac, m: usize, n: usize, u0: &Mat6) -> Svd {
         let len = c[..mm].iter().map(|x| x * x).sum::<f64>().sqrt();
         worst = worst.max((len0 - 1.0).abs());
         if !(len > 0.5) {
-            return svd(j, m, n);
+            return svd_with_into(j, m, n, None, out);
         }
         for k in 0..mm {
             u[(k, a)] = c[k] / len;
         }
     }
     if !(worst <= 1e-8) {
-        return svd(j, m, n);
+        return svd_with_into(j, m, n, None, out);
     }
-    svd_with(j, m, n, Some(&u))
+    svd_with_into(j, m, n, Some(&u), out)
 }
 
 /// The Jacobi rotations of [`svd`] and the singular values sorted descending: `(U, σ, B = V Σ)`.
@@ -181,9 +204,18 @@ pub fn left_singular(j: &Jac, m: usize, n: usize) -> (Mat6, Vec6) {
 /// [`svd`] (`u0 = None`) or [`svd_from`].
 #[inline(always)]
 fn svd_with(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>) -> Svd {
+    let mut out = Svd::default();
+    svd_with_into(j, m, n, u0, &mut out);
+    out
+}
+
+/// [`svd_with`] written into `out`.
+#[inline(always)]
+fn svd_with_into(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>, out: &mut Svd) {
     let (u, sigma, b) = rotations_sorted(j, m, n, u0);
     let r = m.min(n);
-    let mut v = JMat::zeros();
+    let v = &mut out.v;
+    v.fill(0.0);
     let scale = sigma[0].max(f64::MIN_POSITIVE);
     let mut filled = 0;
     for k in 0..r {
@@ -194,11 +226,11 @@ fn svd_with(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>) -> Svd {
             break;
         }
     }
-    complete_basis(&mut v, filled, n);
+    complete_basis(v, filled, n);
     for k in n..MAX_DOF {
         v[(k, k)] = 1.0;
     }
-    Svd { m, n, u, sigma, v }
+    (out.m, out.n, out.u, out.sigma) = (m, n, u, sigma);
 }
 
 /// [`jacobi_rotations`] on arrays as wide as the block's columns (3, 6, 7 or `MAX_DOF`), with
@@ -820,9 +852,19 @@ impl SigmaMinTracker {
     /// last full SVD of the same shape when there is one (a cold [`svd`] otherwise), and reseeding
     /// the warm start: what a tick inside a singular region computes every tick.
     pub fn full_svd(&mut self, j: &Jac, m: usize, n: usize) -> Svd {
-        let s = if self.m == m && self.n == n { svd_from(j, m, n, &self.u_full) } else { svd(j, m, n) };
-        self.seed(&s);
+        let mut s = Svd::default();
+        self.full_svd_into(j, m, n, &mut s);
         s
+    }
+
+    /// [`SigmaMinTracker::full_svd`] written into `out`.
+    pub fn full_svd_into(&mut self, j: &Jac, m: usize, n: usize, out: &mut Svd) {
+        if self.m == m && self.n == n {
+            svd_from_into(j, m, n, &self.u_full, out);
+        } else {
+            svd_with_into(j, m, n, None, out);
+        }
+        self.seed(out);
     }
 
     /// `σ_min` of the leading `m × n` block of `j` (see the type's docs): the certified warm

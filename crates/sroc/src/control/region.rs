@@ -391,14 +391,14 @@ pub(crate) fn sigma_min_pair<D: Level>(
     td: &TickData<D>,
     sigma0: f64,
     tracker: &mut SigmaMinTracker,
-) -> (Svd, Option<SigmaMin>) {
-    let sv = match tracked_svd(model, td, sigma0, tracker) {
-        TrackedSvd::Clear(stand_in, pair) => return (stand_in, Some(pair)),
-        TrackedSvd::Full(sv) => sv,
-    };
+    sv: &mut Svd,
+) -> Option<SigmaMin> {
+    if let TrackedSvd::Clear(pair) = tracked_svd(model, td, sigma0, tracker, sv) {
+        return Some(pair);
+    }
     let m = td.task.m;
     if m > model.dof() || m == 0 {
-        return (sv, None);
+        return None;
     }
     let k = m - 1;
     let mut u = Vec6::zeros();
@@ -407,36 +407,44 @@ pub(crate) fn sigma_min_pair<D: Level>(
     }
     let u6 = td.task.unpack(&u);
     let v = sv.v.column(k).into_owned();
-    let pair = SigmaMin { sigma: sv.sigma[k], u6, v, grad: singular_value_gradient(model, &td.kin, &u6, &v) };
-    (sv, Some(pair))
+    Some(SigmaMin { sigma: sv.sigma[k], u6, v, grad: singular_value_gradient(model, &td.kin, &u6, &v) })
 }
 
-/// What [`tracked_svd`] found.
+/// What [`tracked_svd`] found (the `Svd` it wrote: the stand-in, or the full SVD).
 pub(crate) enum TrackedSvd {
-    /// `σ_min ≥ SVD_CLEAR · σ0`: the stand-in `Svd` and the pair (no gradient).
-    Clear(Svd, SigmaMin),
+    /// `σ_min ≥ SVD_CLEAR · σ0`: the pair (no gradient); the `Svd` written is the stand-in.
+    Clear(SigmaMin),
     /// The full SVD (near or inside a region).
-    Full(Svd),
+    Full,
 }
 
-/// The SVD a tick needs, as in [`sigma_min_pair`] but without `∇σ_min` (what the velocity-level
-/// `sr-rmrc` reads: the lost directions only).
-pub(crate) fn tracked_svd<D: Level>(model: &Model, td: &TickData<D>, sigma0: f64, tracker: &mut SigmaMinTracker) -> TrackedSvd {
+/// The SVD a tick needs, written into `sv`, as in [`sigma_min_pair`] but without `∇σ_min`
+/// (what the velocity-level `sr-rmrc` reads: the lost directions only).
+pub(crate) fn tracked_svd<D: Level>(
+    model: &Model,
+    td: &TickData<D>,
+    sigma0: f64,
+    tracker: &mut SigmaMinTracker,
+    sv: &mut Svd,
+) -> TrackedSvd {
     let (m, n) = (td.task.m, model.dof());
-    let near = tracker.last_sigma().is_some_and(|s| s < SVD_CLEAR * sigma0);
-    let estimate = if near { SmallestSingular::Full(tracker.full_svd(&td.task.j, m, n)) } else { tracker.track(&td.task.j, m, n) };
-    TrackedSvd::Full(match estimate {
-        SmallestSingular::Full(sv) => sv,
+    if tracker.last_sigma().is_some_and(|s| s < SVD_CLEAR * sigma0) {
+        tracker.full_svd_into(&td.task.j, m, n, sv);
+        return TrackedSvd::Full;
+    }
+    match tracker.track(&td.task.j, m, n) {
+        SmallestSingular::Full(full) => *sv = full,
         SmallestSingular::Warm { sigma, u } if sigma >= SVD_CLEAR * sigma0 => {
-            let mut stand_in = Svd { m, n, u: Mat6::identity(), sigma: Vec6::zeros(), v: JMat::identity() };
+            *sv = Svd { m, n, u: Mat6::identity(), sigma: Vec6::zeros(), v: JMat::identity() };
             for k in 0..m {
-                stand_in.sigma[k] = sigma;
+                sv.sigma[k] = sigma;
             }
             let v = td.task.j.transpose() * u / sigma;
-            return TrackedSvd::Clear(stand_in, SigmaMin { sigma, u6: td.task.unpack(&u), v, grad: JVec::zeros() });
+            return TrackedSvd::Clear(SigmaMin { sigma, u6: td.task.unpack(&u), v, grad: JVec::zeros() });
         }
-        SmallestSingular::Warm { .. } => tracker.full_svd(&td.task.j, m, n),
-    })
+        SmallestSingular::Warm { .. } => tracker.full_svd_into(&td.task.j, m, n, sv),
+    }
+    TrackedSvd::Full
 }
 
 /// Removes the share `1 − γ` of the component of `v` along `dir` when it is positive (motion

@@ -14,10 +14,10 @@
 use super::bound::{bound, Limit};
 use super::branch::{BranchTracker, Side};
 use super::potential::potential_gradient;
-use super::region::{lost_directions, tracked_svd, BandShape, CatalogEval, RegionTracker, TrackedSvd};
+use super::region::{lost_directions, tracked_svd, BandShape, CatalogEval, RegionTracker};
 use super::task::{base_diagnostics, finite_or, health_of, retained_basis, velocity_output, KinematicOnly, TickData};
 use super::{Controller, Escape, Gains, JointState, NullMotion, OptionsError, Output, RmrcOptions, TaskReference, DEFAULT_SIGMA0};
-use crate::linalg::{SigmaMinTracker, SmallCholesky};
+use crate::linalg::{SigmaMinTracker, SmallCholesky, Svd};
 use crate::model::{Model, SingularityType};
 use crate::spatial::{JVec, Mat6, Vec6};
 
@@ -42,6 +42,8 @@ pub struct SrRmrc {
     escape_velocity: JVec,
     /// Robots without a catalog: the warm start of `σ_min` (cost only, not the command).
     sigma_min: SigmaMinTracker,
+    /// Workspace, robots without a catalog: the tick's SVD (`region::tracked_svd`).
+    svd: Svd,
     /// Workspace: the tick's kinematic quantities, written in place each tick.
     ws: TickData<KinematicOnly>,
 }
@@ -55,6 +57,7 @@ impl SrRmrc {
             branch: BranchTracker::default(),
             escape_velocity: JVec::zeros(),
             sigma_min: SigmaMinTracker::default(),
+            svd: Svd::default(),
             ws: TickData::default(),
         }
     }
@@ -169,7 +172,7 @@ impl Controller for SrRmrc {
         }
     }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
-        let SrRmrc { options, region, branch, escape_velocity, sigma_min, ws } = self;
+        let SrRmrc { options, region, branch, escape_velocity, sigma_min, svd, ws } = self;
         let o = &*options;
         let td = velocity_tick_data(model, state, reference, &o.gains, ws);
         let mut cat = CatalogEval::new(model, &td.kin);
@@ -179,13 +182,12 @@ impl Controller for SrRmrc {
         // Robots without a catalog: lost directions from the SVD, skipped where the warm-started
         // σ_min is clear of the region (the full SVD only near it; `tracked_svd`).
         let sv = if model.singularities().is_empty() {
-            Some(match tracked_svd(model, td, DEFAULT_SIGMA0, sigma_min) {
-                TrackedSvd::Clear(sv, _) | TrackedSvd::Full(sv) => sv,
-            })
+            tracked_svd(model, td, DEFAULT_SIGMA0, sigma_min, svd);
+            Some(&*svd)
         } else {
             None
         };
-        let lost = lost_directions(model, td, o.transition, o.error_split, DEFAULT_SIGMA0, &mut cat, sv.as_ref(), &mut d);
+        let lost = lost_directions(model, td, o.transition, o.error_split, DEFAULT_SIGMA0, &mut cat, sv, &mut d);
         region.forget_departed(&lost);
         let mut v0 = JVec::zeros();
         if let NullMotion::On { gain, .. } = o.null_motion {

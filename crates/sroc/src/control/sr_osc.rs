@@ -36,7 +36,7 @@ use super::task::{
 };
 use super::{Controller, DirectionSource, Escape, Health, JointState, NullMotion, OptionsError, Output, SrOscOptions, TaskReference};
 use crate::kinematics::forward_kinematics;
-use crate::linalg::{SigmaMinTracker, SmallCholesky};
+use crate::linalg::{SigmaMinTracker, SmallCholesky, Svd};
 use crate::model::{Model, SingularityType};
 use crate::singularity::measure_value;
 use crate::spatial::{JVec, MAX_DOF};
@@ -74,6 +74,9 @@ pub struct SrOsc {
     os_task: OperationalSpace<TaskOnly>,
     /// SVD source: the warm start of `σ_min` (cost only, not the command; see `SigmaMinTracker`).
     sigma_min: SigmaMinTracker,
+    /// Workspace, SVD source: the tick's SVD of the task Jacobian (or the stand-in where `σ_min`
+    /// is clear of the region; `region::tracked_svd`).
+    svd: Svd,
     /// The momentum observer's estimate and the hold prediction's last acceleration (with
     /// [`super::Observer::Momentum`], [`super::Zoh::Predict`]).
     compensation: Compensation,
@@ -91,6 +94,7 @@ impl SrOsc {
             os_all: OperationalSpace::default(),
             os_task: OperationalSpace::default(),
             sigma_min: SigmaMinTracker::default(),
+            svd: Svd::default(),
             compensation: Compensation::default(),
         }
     }
@@ -138,19 +142,20 @@ impl SrOsc {
     /// `reference`, corrected by the observer), with the Cholesky factor `a` of its `A`
     /// (`None`: not positive definite).
     fn filled_tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference, a: Option<&SmallCholesky<MAX_DOF>>) -> Output {
-        let SrOsc { options: o, region, branch, posture, ws: td, os_all, os_task, sigma_min, .. } = self;
+        let SrOsc { options: o, region, branch, posture, ws: td, os_all, os_task, sigma_min, svd, .. } = self;
         let mut cat = CatalogEval::new(model, &td.kin);
         region.update_sides(model, &cat, o.workspace_limit);
         let svd_mode = !matches!(o.source, DirectionSource::Catalog) || model.singularities().is_empty();
         let sigma0 = svd_threshold(o.source);
-        let (sv, sm) = if svd_mode {
-            let (sv, sm) = sigma_min_pair(model, td, sigma0, sigma_min);
+        let sm = if svd_mode {
+            let sm = sigma_min_pair(model, td, sigma0, sigma_min, svd);
             region.recheck_reach_svd(model, state, reference, sm.as_ref(), sigma0, o.workspace_limit);
-            (Some(sv), sm)
+            sm
         } else {
             region.recheck_and_limit(model, td, state, reference, &o.gains, o.workspace_limit, BandShape::EaseOut, &mut cat);
-            (None, None)
+            None
         };
+        let sv = svd_mode.then_some(&*svd);
         match (&sm, svd_mode) {
             // A reference within reach across the σ_min dip (a tangential pass): no limit.
             (Some(sm), _) if !region.ahead_within_reach() => apply_svd_workspace_limit(td, &o.gains, o.workspace_limit, sigma0, sm),
@@ -166,7 +171,7 @@ impl SrOsc {
             d.health = Health::Singular;
             return torque_output(finite_or(td.dynamics.nle, JVec::zeros(), &mut d), d);
         };
-        let lost = lost_directions(model, td, o.transition, o.error_split, sigma0, &mut cat, sv.as_ref(), &mut d);
+        let lost = lost_directions(model, td, o.transition, o.error_split, sigma0, &mut cat, sv, &mut d);
         region.forget_departed(&lost);
         // Joint-space objectives in the null space: the limit potential, and for a redundant arm
         // the posture, weighted by the share the singularities leave it.
