@@ -572,3 +572,28 @@ fn a_joint_at_its_limit_is_saturated_and_the_task_kept() {
     assert!(s.max_position_error_m <= 1e-5 && s.max_orientation_error_rad <= 1e-5, "{s:?}");
     assert_eq!(s.joint_limit_violations, 0, "{s:?}");
 }
+
+/// Issue 10 item 3 under perturbation: the Panda (7 joints, 6 task rows) holding its pose for
+/// 10 s from `wrist_near`, posture held in the null space (the default). Its self-motion must not
+/// drift: ≤ 1e-4 rad nominally and in every one of 8 draws of the campaign class (noise, delay,
+/// model error, friction), with no limit violation. Measured: nominal 2.6e-18 rad; 20 draws
+/// median 2.8e-5, max 4.9e-5 rad. Without the posture the same draws drift 5.2e-4 median and
+/// 3.0e-3 max, so the bound fails without it. (After a move, the hold's settling under Coulomb
+/// friction is larger: `docs/algorithm.md` §5.3.)
+#[test]
+fn a_redundant_hold_does_not_drift_under_perturbation() {
+    let mut sc = scenario("panda-wrist-crossing");
+    sc.segments.retain(|s| matches!(s, sroc_sim::scenario::SegmentSpec::Hold { .. }));
+    assert_eq!(sc.segments.len(), 1, "panda-wrist-crossing.toml changed shape");
+    sc.segments = vec![sroc_sim::scenario::SegmentSpec::Hold { duration: 10.0 }];
+    let model = sc.robot().unwrap();
+    let (_, nominal) = run(&sc, "sr-osc", false);
+    let v = Variant { controller: "sr-osc".into(), null_off: false };
+    let runs: Vec<RunMetrics> = (0..8).map(|k| run_variant(&perturbed(&sc, &draw(&sc.campaign, &model, 1, k)), &v).unwrap()).collect();
+    let r = report(&runs, None);
+    println!("nominal drift {:?}; perturbed {:?}", nominal.hold_drift_rad, r.hold_drift_rad);
+    assert!(nominal.hold_drift_rad.unwrap() <= 1e-4 && nominal.joint_limit_violations == 0);
+    assert_eq!((r.divergences, r.limit_violation_runs), (0, 0));
+    let drift = r.hold_drift_rad.expect("every run ends in the hold");
+    assert!(drift.max <= 1e-4, "{drift:?}");
+}
