@@ -207,7 +207,7 @@ fn markdown(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], seed: u64)
     let sci = |x: f64| if x == 0.0 { "0".to_string() } else { format!("{x:.2e}") };
     for (i, v) in o.variants.iter().enumerate() {
         let (n, p) = (&o.nominal[i], &reps[i]);
-        let drift = match (n.hold_drift_rad, &p.hold_drift_rad) {
+        let drift = match (n.hold_drift_rad.map(finite), &p.hold_drift_rad) {
             (Some(d), Some(st)) => format!("{} / {} / {}", sci(d), sci(st.median), sci(st.max)),
             (None, Some(st)) => format!("– / {} / {}", sci(st.median), sci(st.max)),
             (Some(d), None) => format!("{} / – / –", sci(d)),
@@ -221,7 +221,7 @@ fn markdown(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], seed: u64)
             p.limit_violation_runs,
             sci(p.max_limit_excess_rad.median),
             sci(p.max_limit_excess_rad.max),
-            n.max_speed_ratio,
+            finite(n.max_speed_ratio),
             p.max_speed_ratio.median,
             p.max_speed_ratio.max,
             drift,
