@@ -336,10 +336,19 @@ fn campaign_reports_limits_speed_and_drift_per_variant() {
     assert!(dls["perturbed"]["max_speed_ratio"]["max"].as_f64().unwrap() > 1.0, "{dls}");
     let sr_speed = &sr["perturbed"]["max_speed_ratio"];
     assert!(sr_speed["max"].as_f64().unwrap() < 1.0 && sr_speed["median"].as_f64().unwrap() > 0.0, "{sr}");
-    // The scenario ends in a hold: a drift per run, nominal and perturbed.
-    assert!(sr["nominal"]["hold_drift_rad"].as_f64().unwrap() < 1e-6, "{sr}");
+    // The nominal figures are the run's own: those `sroc simulate` reports for the same scenario.
+    let sim = sroc_in(Some(&dir), &["simulate", sc, "--out", "s", "--json"]);
+    assert!(sim.status.success(), "simulate failed: {}", String::from_utf8_lossy(&sim.stderr));
+    let summary: Value = serde_json::from_slice(&sim.stdout).unwrap();
+    for (campaign_key, summary_key) in
+        [("joint_limit_violations", "joint_limit_violations"), ("max_speed_ratio", "max_speed_ratio"), ("hold_drift_rad", "hold_drift_rad")]
+    {
+        assert_eq!(sr["nominal"][campaign_key], summary[summary_key], "nominal {campaign_key}");
+    }
+    // The scenario ends in a hold: a drift for every perturbed run (3 of 3 counted), larger than
+    // the nominal one (the perturbation moves the arm in its hold).
     let drift = &sr["perturbed"]["hold_drift_rad"];
-    assert!(drift["max"].as_f64().unwrap() >= drift["median"].as_f64().unwrap(), "{sr}");
+    assert!(drift["median"].as_f64().unwrap() > sr["nominal"]["hold_drift_rad"].as_f64().unwrap(), "{sr}");
     let md = std::fs::read_to_string(dir.join("c/campaign.md")).unwrap();
     assert!(md.contains("| controller | limit-violating ticks, nominal | limit-violating runs |"), "{md}");
     assert!(md.lines().any(|l| l.starts_with("| osc-dls | 2272 | 3 |")), "{md}");

@@ -583,8 +583,6 @@ fn a_joint_at_its_limit_is_saturated_and_the_task_kept() {
 #[test]
 fn a_redundant_hold_does_not_drift_under_perturbation() {
     let mut sc = scenario("panda-wrist-crossing");
-    sc.segments.retain(|s| matches!(s, sroc_sim::scenario::SegmentSpec::Hold { .. }));
-    assert_eq!(sc.segments.len(), 1, "panda-wrist-crossing.toml changed shape");
     sc.segments = vec![sroc_sim::scenario::SegmentSpec::Hold { duration: 10.0 }];
     let model = sc.robot().unwrap();
     let (_, nominal) = run(&sc, "sr-osc", false);

@@ -21,7 +21,7 @@ use crate::kinematics::{forward_kinematics, Kinematics};
 use crate::linalg::{svd, SigmaMinTracker, SmallCholesky, SmallestSingular, Svd};
 use crate::model::{Model, SingularityType};
 use crate::singularity::{direction_base_with, measure_gradient, measure_value, singular_value_gradient};
-use crate::spatial::{JMat, JVec, Jac, Mat6, Vec6};
+use crate::spatial::{JVec, Jac, Vec6};
 
 /// Largest number of directions blended at once (the others count as removed).
 pub(crate) const MAX_BLENDING: usize = 2;
@@ -435,7 +435,7 @@ pub(crate) fn tracked_svd<D: Level>(
     match tracker.track(&td.task.j, m, n) {
         SmallestSingular::Full(full) => *sv = full,
         SmallestSingular::Warm { sigma, u } if sigma >= SVD_CLEAR * sigma0 => {
-            *sv = Svd { m, n, u: Mat6::identity(), sigma: Vec6::zeros(), v: JMat::identity() };
+            *sv = Svd { m, n, ..Svd::default() };
             for k in 0..m {
                 sv.sigma[k] = sigma;
             }
