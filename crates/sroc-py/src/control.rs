@@ -45,7 +45,7 @@ fn options_error(e: control::OptionsError) -> PyErr {
 
 /// Every key of [`ControllerSpec`] but `name`, with what it means. The exhaustive destructuring
 /// in [`spec_keys`] makes a new `ControllerSpec` field a compile error here until it is listed.
-const KEYS: [(&str, &str); 32] = [
+const KEYS: [(&str, &str); 37] = [
     ("kp", "task stiffness K_p (1/s²), one value or six [x y z rx ry rz]"),
     ("kv", "task damping K_v (1/s), one value or six"),
     ("null_motion", "\"on\" / \"off\": null-space motion inside a region"),
@@ -74,6 +74,11 @@ const KEYS: [(&str, &str); 32] = [
     ("observer", "\"off\" / \"momentum\": disturbance observer and compensation (torque controllers)"),
     ("observer_gain", "observer bandwidth K_O (1/s)"),
     ("observer_period", "control period the observer integrates over (s), default 0.001"),
+    ("friction", "\"off\" / \"coulomb\": the observer's online Coulomb friction estimate F̂ tanh(q̇/v_c) (needs observer=\"momentum\")"),
+    ("friction_velocity", "transition velocity v_c of the friction estimate (rad/s)"),
+    ("friction_rate", "adaptation rate γ of the friction estimate (1/s)"),
+    ("friction_high_pass", "corner ω_f of the friction estimate's high-pass (rad/s)"),
+    ("friction_max", "bound of the friction estimate, as a fraction of the torque limit"),
     ("zoh", "\"off\" / \"predict\": command computed for the middle of the zero-order hold (torque controllers)"),
     ("zoh_period", "control period the command is held for (s), default 0.001"),
     ("error_length", "characteristic length L (m) splitting a lost catalog direction's error between position and orientation (sr-osc, sr-rmrc; default: the physical direction)"),
@@ -112,6 +117,11 @@ fn spec_keys(s: ControllerSpec) {
         observer: _,
         observer_gain: _,
         observer_period: _,
+        friction: _,
+        friction_velocity: _,
+        friction_rate: _,
+        friction_high_pass: _,
+        friction_max: _,
         zoh: _,
         zoh_period: _,
         error_length: _,
@@ -173,6 +183,11 @@ pub fn spec(name: &str, options: Option<&Bound<'_, PyDict>>) -> PyResult<Control
             "observer" => s.observer = Some(text()?),
             "observer_gain" => s.observer_gain = Some(num()?),
             "observer_period" => s.observer_period = Some(num()?),
+            "friction" => s.friction = Some(text()?),
+            "friction_velocity" => s.friction_velocity = Some(num()?),
+            "friction_rate" => s.friction_rate = Some(num()?),
+            "friction_high_pass" => s.friction_high_pass = Some(num()?),
+            "friction_max" => s.friction_max = Some(num()?),
             "zoh" => s.zoh = Some(text()?),
             "zoh_period" => s.zoh_period = Some(num()?),
             "error_length" => s.error_length = Some(num()?),
@@ -330,6 +345,16 @@ pub fn controller_options(name: &str) -> PyResult<Vec<(&'static str, String, &'s
                 out.push(("observer", "\"momentum\"".into()));
                 out.push(("observer_gain", format!("{}", o.gain)));
                 out.push(("observer_period", format!("{}", o.period)));
+                match o.friction {
+                    control::FrictionEstimate::Coulomb(c) => {
+                        out.push(("friction", "\"coulomb\"".into()));
+                        out.push(("friction_velocity", format!("{}", c.velocity)));
+                        out.push(("friction_rate", format!("{}", c.rate)));
+                        out.push(("friction_high_pass", format!("{}", c.high_pass)));
+                        out.push(("friction_max", format!("{}", c.max_fraction)));
+                    }
+                    control::FrictionEstimate::Off => out.push(("friction", "\"off\"".into())),
+                }
             }
             control::Observer::Off => out.push(("observer", "\"off\"".into())),
         }
@@ -489,6 +514,7 @@ impl Controller {
             ("limits", &s.limits),
             ("posture", &s.posture),
             ("observer", &s.observer),
+            ("friction", &s.friction),
             ("zoh", &s.zoh),
         ] {
             if let Some(v) = v {
@@ -516,6 +542,10 @@ impl Controller {
             ("posture_damping", s.posture_damping),
             ("observer_gain", s.observer_gain),
             ("observer_period", s.observer_period),
+            ("friction_velocity", s.friction_velocity),
+            ("friction_rate", s.friction_rate),
+            ("friction_high_pass", s.friction_high_pass),
+            ("friction_max", s.friction_max),
             ("zoh_period", s.zoh_period),
             ("error_length", s.error_length),
         ] {

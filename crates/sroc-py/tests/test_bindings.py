@@ -199,6 +199,31 @@ def test_observer_keys_and_a_quiet_estimate_at_rest():
         sroc.OscDls(r, observer="momentum", observer_gain=5000.0)
 
 
+def test_friction_estimate_keys_defaults_and_errors():
+    # The observer's Coulomb friction estimate (friction="coulomb"): the keys reach the core,
+    # controller_options lists its defaults under the observer, and it is refused without the
+    # observer or with a bad value, by key. At rest on the reference it adds nothing.
+    r = sroc.Robot.load("puma560")
+    q = np.array([0.3, -0.5, 0.4, 0.7, 1.1, -0.4])
+    ref = sroc.TaskReference.hold(r, q)
+    c = sroc.SrOsc(r, observer="momentum", friction="coulomb", friction_rate=100.0, friction_velocity=0.02)
+    assert c.options["friction"] == "coulomb" and c.options["friction_rate"] == 100.0
+    plain = sroc.SrOsc(r, observer="momentum")
+    for _ in range(3):
+        tau, d = c.tick(q, np.zeros(6), ref)
+        tau0, _ = plain.tick(q, np.zeros(6), ref)
+    close(tau, tau0, 1e-9)
+    close(d.disturbance, np.zeros(6), 1e-9)
+    with_observer = {k: v for k, v, _ in sroc.controller_options("osc")}
+    assert with_observer["observer"] == '"off"'
+    with pytest.raises(sroc.OptionsError, match="friction"):
+        sroc.Osc(r, friction="coulomb")
+    with pytest.raises(sroc.OptionsError, match="friction_velocity"):
+        sroc.Osc(r, observer="momentum", friction="coulomb", friction_velocity=0.0)
+    with pytest.raises(sroc.OptionsError, match="friction_max"):
+        sroc.Osc(r, observer="momentum", friction="coulomb", friction_max=2.0)
+
+
 def test_zoh_keys_and_a_still_command_at_rest():
     # The zero-order-hold compensation (zoh="predict") computes the command for the state half
     # a period ahead: at rest on the reference under b + g nothing moves, so the command is the

@@ -595,3 +595,32 @@ fn a_redundant_hold_does_not_drift_under_perturbation() {
     let drift = r.hold_drift_rad.expect("every run ends in the hold");
     assert!(drift.max <= 1e-4, "{drift:?}");
 }
+
+/// Issue 10 item 5's hold drift after a move, under perturbation: the Panda wrist crossing as
+/// shipped (the momentum observer with its Coulomb friction estimate, `friction = "coulomb"`),
+/// 8 draws of the campaign class. The null space must have settled in the final hold: drift
+/// ≤ 1e-4 rad median and ≤ 2e-4 in every draw, with no limit violation. Without the estimate
+/// the same draws drift several times more (unmodelled Coulomb friction near rest meets the
+/// observer's lag as an apparent inertia: `docs/algorithm.md` §5.3), which is asserted too, so
+/// the test shows what the estimate does. Measured over 20 draws: 6.3e-5 median, 1.2e-4 max
+/// with it; 7.4e-4 median, 2.2e-3 max without.
+#[test]
+fn the_hold_after_a_redundant_move_settles_under_perturbation() {
+    let sc = scenario("panda-wrist-crossing");
+    assert_eq!(sc.controller.friction.as_deref(), Some("coulomb"), "the shipped scenario estimates friction");
+    let model = sc.robot().unwrap();
+    let v = Variant { controller: "sr-osc".into(), null_off: false };
+    let drifts = |sc: &Scenario| {
+        let runs: Vec<RunMetrics> = (0..8).map(|k| run_variant(&perturbed(sc, &draw(&sc.campaign, &model, 1, k)), &v).unwrap()).collect();
+        let r = report(&runs, None);
+        assert_eq!((r.divergences, r.limit_violation_runs), (0, 0));
+        r.hold_drift_rad.expect("every run ends in the hold")
+    };
+    let with = drifts(&sc);
+    let mut off = sc.clone();
+    off.controller.friction = Some("off".into());
+    let without = drifts(&off);
+    println!("hold drift with the estimate {with:?}; without {without:?}");
+    assert!(with.median <= 1e-4 && with.max <= 2e-4, "{with:?}");
+    assert!(without.median >= 3.0 * with.median, "without {without:?}, with {with:?}");
+}

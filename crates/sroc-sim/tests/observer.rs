@@ -44,8 +44,10 @@ fn observer_lifts_the_model_error_floor_on_the_ur5_wrist_crossing() {
     let mut sc = scenario("ur5-wrist-crossing");
     sc.robot = "../robots/ur5-discovered.toml".into();
     let n = 6;
-    // The shipped scenario has the observer on; the floor is measured with it off.
+    // The shipped scenario has the observer on, with its friction estimate; the floor is
+    // measured with both off, then the observer alone is put back.
     sc.controller.observer = Some("off".into());
+    sc.controller.friction = None;
     let (sr_off, _) = perturbed_medians(&sc, "sr-osc", n);
     let obs = with_observer(sc);
     let (sr_p, sr_o) = perturbed_medians(&obs, "sr-osc", n);
@@ -88,6 +90,7 @@ fn model_friction_is_compensated() {
     let (_, on) = simulate(&mut sc.build(None).unwrap()).unwrap();
     let mut off = sc.clone();
     off.controller.observer = Some("off".into());
+    off.controller.friction = None;
     let (_, off) = simulate(&mut off.build(None).unwrap()).unwrap();
     println!(
         "on {} m {} rad; off {} m {} rad",

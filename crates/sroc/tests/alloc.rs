@@ -147,7 +147,15 @@ fn control_ticks_and_identification_do_not_allocate() {
                 ..Default::default()
             })
             .unwrap();
-            for mut c in [plain, observed, predicted] {
+            let friction = from_spec(&ControllerSpec {
+                name: name.into(),
+                observer: Some("momentum".into()),
+                friction: Some("coulomb".into()),
+                zoh: Some("predict".into()),
+                ..Default::default()
+            })
+            .unwrap();
+            for mut c in [plain, observed, predicted, friction] {
                 // Two ticks: the first may set controller state; neither may allocate.
                 assert_eq!(allocations(|| c.tick(m, &st, &r)), 0, "{name} at {q:?}");
                 assert_eq!(allocations(|| c.tick(m, &st, &r)), 0, "{name} at {q:?}");

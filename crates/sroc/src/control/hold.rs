@@ -231,7 +231,7 @@ impl Compensation {
     ) -> Begun<'a> {
         let prediction = self.predictor.predict(zoh, state, reference);
         td.fill(model, &prediction.state, &prediction.reference, gains);
-        let correction = self.observer.correct(observer, td, &prediction.state.qd, prediction.h);
+        let correction = self.observer.correct(model, observer, td, &prediction.state.qd, prediction.h);
         Begun { prediction, correction }
     }
 

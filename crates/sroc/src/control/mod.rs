@@ -82,7 +82,7 @@ mod task;
 
 pub use hold::{Zoh, ZohOptions, ZohPredictor};
 pub use joint_space::{JointObjectives, LimitHandling, Posture, LIMIT_HORIZON};
-pub use observer::{MomentumObserver, Observer, ObserverOptions};
+pub use observer::{CoulombEstimate, FrictionEstimate, MomentumObserver, Observer, ObserverOptions};
 pub use options::{
     Damping, DirectionSource, ErrorSplit, Escape, Gains, NullMotion, OptionsError, OscDlsOptions, OscOptions, RmrcOptions, SrOscOptions,
     Transition, WorkspaceLimit, DEFAULT_SIGMA0,
@@ -235,7 +235,8 @@ pub struct Diagnostics {
     /// Orientation error `δΦ` (eq. 25).
     pub orientation_error: Vec3,
     /// The disturbance torque `r ≈ τ_d` the momentum observer estimates and the command
-    /// compensates (N·m; zero without it: see [`Observer`]).
+    /// compensates (N·m; zero without it: see [`Observer`]); with the Coulomb friction estimate,
+    /// `r − F̂ tanh(q̇ / v_c)`, the friction model's part included.
     pub disturbance: JVec,
     /// Health.
     pub health: Health,

@@ -4,8 +4,8 @@
 
 use super::options::{invalid, non_negative};
 use super::{
-    Damping, DirectionSource, ErrorSplit, Escape, Gains, NullMotion, Observer, ObserverOptions, OptionsError, OscDlsOptions, OscOptions,
-    RmrcOptions, SrOscOptions, Transition, WorkspaceLimit, Zoh, ZohOptions, DEFAULT_SIGMA0,
+    CoulombEstimate, Damping, DirectionSource, ErrorSplit, Escape, FrictionEstimate, Gains, NullMotion, Observer, ObserverOptions,
+    OptionsError, OscDlsOptions, OscOptions, RmrcOptions, SrOscOptions, Transition, WorkspaceLimit, Zoh, ZohOptions, DEFAULT_SIGMA0,
 };
 use crate::spatial::Vec6;
 
@@ -50,6 +50,7 @@ impl PerAxis {
 /// | `limits`, `limit_gain`, `limit_damping` | `sr-osc`, `sr-osc-svd` | `"on"` / `"off"`, `k_L`, `D_L` ([`super::LimitHandling`]) |
 /// | `posture`, `posture_q`, `posture_gain`, `posture_damping` | `sr-osc`, `sr-osc-svd` (redundant arms) | `"hold"` / `"centre"` / `"off"` or a configuration, `k_P`, `D_P` ([`super::Posture`]) |
 /// | `observer`, `observer_gain`, `observer_period` | torque controllers | `"off"` / `"momentum"`, `K_O` (1/s), control period (s) ([`Observer`]) |
+/// | `friction`, `friction_velocity`, `friction_rate`, `friction_high_pass`, `friction_max` | torque controllers with `observer = "momentum"` | `"off"` / `"coulomb"`, `v_c` (rad/s), `γ` (1/s), `ω_f` (rad/s), bound as a fraction of the torque limit ([`super::CoulombEstimate`]) |
 /// | `zoh`, `zoh_period` | torque controllers | `"off"` / `"predict"`, control period (s) ([`Zoh`]) |
 /// | `error_length` | `sr-osc`, `sr-rmrc` | characteristic length `L` (m) that splits a lost catalog direction's error between position and orientation ([`ErrorSplit`]; absent: the physical direction) |
 ///
@@ -122,6 +123,17 @@ pub struct ControllerSpec {
     pub observer_gain: Option<f64>,
     /// The control period the observer integrates over (s; a scenario fills in its own).
     pub observer_period: Option<f64>,
+    /// `off` / `coulomb`: the observer's online Coulomb friction estimate
+    /// ([`super::FrictionEstimate`]).
+    pub friction: Option<String>,
+    /// `v_c` of the friction estimate (rad/s).
+    pub friction_velocity: Option<f64>,
+    /// `γ` of the friction estimate (1/s).
+    pub friction_rate: Option<f64>,
+    /// `ω_f` of the friction estimate's high-pass (rad/s).
+    pub friction_high_pass: Option<f64>,
+    /// Bound of the friction estimate, as a fraction of the torque limit.
+    pub friction_max: Option<f64>,
     /// `off` / `predict`: zero-order-hold compensation of a torque controller ([`Zoh`]).
     pub zoh: Option<String>,
     /// The control period the command is held for (s; a scenario fills in its own).
@@ -317,13 +329,45 @@ impl ControllerSpec {
         v.validate()?;
         Ok(v)
     }
-    /// The disturbance observer ([`Observer`]; off unless `observer = "momentum"`).
+    /// The disturbance observer ([`Observer`]; off unless `observer = "momentum"`), with the
+    /// Coulomb friction estimate if `friction = "coulomb"` ([`FrictionEstimate`]).
+    ///
+    /// ```
+    /// use sroc::control::{ControllerSpec, FrictionEstimate, Observer};
+    /// let s = ControllerSpec { observer: Some("momentum".into()), friction: Some("coulomb".into()), friction_rate: Some(50.0), ..Default::default() };
+    /// let Observer::Momentum(o) = s.observer().unwrap() else { panic!() };
+    /// let FrictionEstimate::Coulomb(c) = o.friction else { panic!() };
+    /// assert_eq!((c.rate, c.velocity), (50.0, 0.01));
+    /// // The estimate needs the observer; its values are checked even when it is off.
+    /// let alone = ControllerSpec { friction: Some("coulomb".into()), ..Default::default() };
+    /// assert_eq!(alone.observer().unwrap_err().key(), "friction");
+    /// let bad = ControllerSpec { friction_velocity: Some(-0.01), ..Default::default() };
+    /// assert_eq!(bad.observer().unwrap_err().key(), "friction_velocity");
+    /// let bad = ControllerSpec { observer: Some("momentum".into()), friction: Some("stiction".into()), ..Default::default() };
+    /// assert_eq!(bad.observer().unwrap_err().key(), "friction");
+    /// ```
     pub fn observer(&self) -> Result<Observer, OptionsError> {
         let d = ObserverOptions::default();
-        let o = ObserverOptions { gain: self.observer_gain.unwrap_or(d.gain), period: self.observer_period.unwrap_or(d.period) };
-        o.validate()?;
+        let c = CoulombEstimate::default();
+        let coulomb = CoulombEstimate {
+            velocity: self.friction_velocity.unwrap_or(c.velocity),
+            rate: self.friction_rate.unwrap_or(c.rate),
+            high_pass: self.friction_high_pass.unwrap_or(c.high_pass),
+            max_fraction: self.friction_max.unwrap_or(c.max_fraction),
+            ..c
+        };
+        let friction = match choice("friction", self.friction.as_deref(), "off", ["off", "coulomb"])? {
+            "coulomb" => FrictionEstimate::Coulomb(coulomb),
+            _ => FrictionEstimate::Off,
+        };
+        let o = ObserverOptions { gain: self.observer_gain.unwrap_or(d.gain), period: self.observer_period.unwrap_or(d.period), friction };
+        // The estimate's values are checked whether or not it is on.
+        ObserverOptions { friction: FrictionEstimate::Coulomb(coulomb), ..o }.validate()?;
         Ok(match choice("observer", self.observer.as_deref(), "off", ["off", "momentum"])? {
             "momentum" => Observer::Momentum(o),
+            _ if matches!(friction, FrictionEstimate::Coulomb(_)) => {
+                return Err(invalid("friction", "\"coulomb\" needs the momentum observer (observer = \"momentum\")".to_string()))
+            }
             _ => Observer::Off,
         })
     }
