@@ -199,6 +199,15 @@ fn markdown(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], seed: u64)
         );
     }
     let _ = writeln!(s, "\nJoint limits and the final hold, nominal and over the same perturbed runs:\n");
+    s.push_str(&limits_table(o, reps));
+    s
+}
+
+/// The table of joint limits, speeds and the final hold per variant: limit-violating ticks
+/// (nominal) and runs (perturbed), the limit excess, `max |q̇|/limit` and the hold drift (shared
+/// by `campaign.md` and the demo's robustness section).
+pub(crate) fn limits_table(o: &Outcome, reps: &[VariantReport]) -> String {
+    let mut s = String::new();
     let _ = writeln!(
         s,
         "| controller | limit-violating ticks, nominal | limit-violating runs | limit excess median / max [rad] | max \\|q̇\\|/limit nominal / median / max | hold drift nominal / median / max [rad] |"

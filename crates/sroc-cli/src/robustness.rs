@@ -6,7 +6,7 @@
 //! Every scenario is read from `scenarios/` in the current directory when it exists, else from a
 //! copy embedded in the binary (as the demo's own scenario is).
 
-use crate::campaign::{class_text, reports, run_all, to_json, variants, Outcome};
+use crate::campaign::{class_text, limits_table, reports, run_all, to_json, variants, Outcome};
 use crate::CliError;
 use serde_json::{json, Value};
 use sroc_sim::campaign::{Variant, VariantReport};
@@ -150,6 +150,12 @@ pub fn markdown(entries: &[Entry]) -> String {
         }
     }
     s.push('\n');
+    let _ = writeln!(s, "Joint limits, speeds and the final hold, per scenario (nominal, and over the same perturbed runs):\n");
+    for e in entries {
+        let _ = writeln!(s, "{}:\n", e.label);
+        s.push_str(&limits_table(&e.outcome, &e.reports));
+        s.push('\n');
+    }
     s.push_str(&targets(entries));
     s
 }

@@ -270,6 +270,8 @@ fn demo_writes_four_runs_figures_and_comparison() {
         "| flange (`wrist-escape-flange`) | sr-osc-no-null |",
         "## Robustness: nominal against perturbed",
         "| wrist-lost-direction | 6 | sr-osc (null off) |",
+        "Joint limits, speeds and the final hold, per scenario",
+        "| hold drift nominal / median / max [rad] |",
     ] {
         assert!(md.contains(needle), "comparison.md lacks '{needle}':\n{md}");
     }
