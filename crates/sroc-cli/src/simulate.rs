@@ -673,6 +673,9 @@ impl RunData {
             s.max_abs_torque_nm.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", ")
         );
         let _ = writeln!(o, "  saturated ticks    {:.1}%", 100.0 * s.saturated_fraction);
+        if let Some(f) = &s.coulomb_estimate_nm {
+            let _ = writeln!(o, "  Coulomb estimate   [{}] N·m", f.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(", "));
+        }
         if self.velocity_limited {
             let _ = writeln!(
                 o,

@@ -588,8 +588,15 @@ fn judge(args: &[&str], dir: &Path, json_nulls_allowed: &[&str], files: &[&str])
 }
 
 /// Nullable fields of `summary.json`.
-const SUMMARY_NULLS: [&str; 6] =
-    ["diagnosis", "exit_error_m", "exit_error_rad", "exit_peak_accel_m_s2", "exit_peak_angular_accel_rad_s2", "hold_drift_rad"];
+const SUMMARY_NULLS: [&str; 7] = [
+    "diagnosis",
+    "exit_error_m",
+    "exit_error_rad",
+    "exit_peak_accel_m_s2",
+    "exit_peak_angular_accel_rad_s2",
+    "hold_drift_rad",
+    "coulomb_estimate_nm",
+];
 /// Nullable fields of `simulate --check --json` (no CSV).
 const CHECK_NULLS: [&str; 2] = ["timeseries_rows", "timeseries_bytes_estimate"];
 /// Nullable fields of `sroc singularities --json` (an infinite condition number, entries not

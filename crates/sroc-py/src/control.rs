@@ -490,6 +490,13 @@ impl Controller {
     fn preview_horizon(&self) -> Option<f64> {
         self.inner.lock().expect("not poisoned").preview_horizon()
     }
+    /// The Coulomb friction magnitudes (N·m per joint) the momentum observer has learnt
+    /// (``friction="coulomb"``), or ``None`` without that estimate or before the first tick.
+    #[getter]
+    fn coulomb_estimate<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        let f = self.inner.lock().expect("not poisoned").coulomb_estimate()?;
+        Some(out_jvec(py, &f, self.model.dof()))
+    }
     /// The options given (not the defaults: see ``help()`` or ``sroc.controller_options``).
     #[getter]
     fn options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {

@@ -214,6 +214,9 @@ def test_friction_estimate_keys_defaults_and_errors():
         tau0, _ = plain.tick(q, np.zeros(6), ref)
     close(tau, tau0, 1e-9)
     close(d.disturbance, np.zeros(6), 1e-9)
+    # Nothing to learn at rest: the estimate is there, and zero; without it, None.
+    assert c.coulomb_estimate.shape == (6,) and np.all(c.coulomb_estimate == 0)
+    assert plain.coulomb_estimate is None and sroc.SrOsc(r).coulomb_estimate is None
     with_observer = {k: v for k, v, _ in sroc.controller_options("osc")}
     assert with_observer["observer"] == '"off"'
     with pytest.raises(sroc.OptionsError, match="friction"):

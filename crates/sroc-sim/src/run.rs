@@ -220,6 +220,10 @@ pub struct Summary {
     /// Largest `|q̇ᵢ| / q̇_max,i` over the joints with a finite velocity limit (above 1: a limit
     /// was exceeded); 0 if no joint has one.
     pub max_speed_ratio: f64,
+    /// The Coulomb friction magnitudes the controller's momentum observer learnt by the end of
+    /// the run (N·m per joint; `friction = "coulomb"`, [`sroc::control::FrictionEstimate`]);
+    /// `None` without that estimate.
+    pub coulomb_estimate_nm: Option<Vec<f64>>,
 }
 
 impl Summary {
@@ -227,7 +231,7 @@ impl Summary {
     /// records it is computed from are finite; writers check it before writing).
     pub fn non_finite(&self) -> Option<&'static str> {
         let opt = |v: Option<f64>| v.map_or(true, f64::is_finite);
-        let named: [(&'static str, bool); 15] = [
+        let named: [(&'static str, bool); 16] = [
             ("duration_s", self.duration_s.is_finite()),
             ("max_position_error_m", self.max_position_error_m.is_finite()),
             ("rms_position_error_m", self.rms_position_error_m.is_finite()),
@@ -243,6 +247,7 @@ impl Summary {
             ("final errors", self.final_position_error_m.is_finite() && self.final_orientation_error_rad.is_finite()),
             ("max_limit_excess_rad", self.max_limit_excess_rad.is_finite()),
             ("max_speed_ratio", self.max_speed_ratio.is_finite()),
+            ("coulomb_estimate_nm", self.coulomb_estimate_nm.as_ref().map_or(true, |v| v.iter().all(|x| x.is_finite()))),
         ];
         named.iter().find(|(_, ok)| !ok).map(|(what, _)| *what)
     }
@@ -436,7 +441,16 @@ pub fn simulate_streamed(sim: &mut Simulation, sink: &mut dyn RecordSink) -> Res
         }
     }
     sink.finish().map_err(SimError::Sink)?;
-    Ok(metrics.summary(sim.controller.name(), diagnosis))
+    let mut summary = metrics.summary(sim.controller.name(), diagnosis);
+    summary.coulomb_estimate_nm = coulomb_estimate(sim);
+    Ok(summary)
+}
+
+/// The controller's learnt Coulomb friction, over the model's joints (finite, or `None`).
+fn coulomb_estimate(sim: &Simulation) -> Option<Vec<f64>> {
+    let f = sim.controller.coulomb_estimate()?;
+    let v = f.as_slice()[..sim.model.dof()].to_vec();
+    v.iter().all(|x| x.is_finite()).then_some(v)
 }
 
 /// The singular regions a record reports at the plant's configuration `kin`: which catalog
@@ -634,6 +648,7 @@ impl Metrics {
             joint_limit_violations: self.limit_violations,
             max_limit_excess_rad: self.max_limit_excess,
             max_speed_ratio: self.max_speed_ratio,
+            coulomb_estimate_nm: None,
         }
     }
 }
@@ -793,6 +808,8 @@ impl Simulation {
             m.push(r, false);
         }
         m.saturated = saturated_ticks;
-        m.summary(self.controller.name(), diagnosis)
+        let mut summary = m.summary(self.controller.name(), diagnosis);
+        summary.coulomb_estimate_nm = coulomb_estimate(self);
+        summary
     }
 }

@@ -99,6 +99,11 @@ fn model_friction_is_compensated() {
     for s in [&on, &off] {
         assert!(s.max_position_error_m <= 10e-6, "{}", s.max_position_error_m);
     }
+    // The shipped scenario learns Coulomb friction; the summary reports what (an exact model:
+    // next to nothing), one value per joint.
+    let learnt = on.coulomb_estimate_nm.as_ref().expect("friction = \"coulomb\" in the scenario");
+    assert!(learnt.len() == 7 && learnt.iter().all(|x| (0.0..0.05).contains(x)), "{learnt:?}");
+    assert!(off.coulomb_estimate_nm.is_none());
     assert!((on.max_position_error_m - off.max_position_error_m).abs() <= 0.01 * off.max_position_error_m);
 }
 

@@ -19,6 +19,8 @@ struct Run {
     disturbance_error: f64,
     /// RMS position error over the last 2 s (m).
     position_error: f64,
+    /// The controller's learnt Coulomb magnitudes at the end.
+    estimate: Option<JVec>,
 }
 
 fn run(friction: FrictionEstimate, tau_c: [f64; 6]) -> Run {
@@ -55,7 +57,7 @@ fn run(friction: FrictionEstimate, tau_c: [f64; 6]) -> Run {
             s.q += s.qd * (dt / sub as f64);
         }
     }
-    Run { disturbance_error: (e_d / (6 * n) as f64).sqrt(), position_error: (e_p / n as f64).sqrt() }
+    Run { disturbance_error: (e_d / (6 * n) as f64).sqrt(), position_error: (e_p / n as f64).sqrt(), estimate: c.coulomb_estimate() }
 }
 
 /// With the estimate, the compensated torque follows the friction through the reversals: the
@@ -72,6 +74,14 @@ fn the_estimate_follows_coulomb_friction_through_reversals() {
     );
     assert!(with.disturbance_error * 10.0 <= alone.disturbance_error);
     assert!(with.position_error * 2.0 <= alone.position_error);
+    // What it learnt, through `Controller::coulomb_estimate`: every joint's magnitude within
+    // 10 % of the plant's (each joint reverses twice a second; measured: within 2 %).
+    assert!(alone.estimate.is_none());
+    let f = with.estimate.expect("the estimate runs");
+    println!("learnt {:?} against {TAU_C:?}", &f.as_slice()[..6]);
+    for (i, t_c) in TAU_C.iter().enumerate() {
+        assert!((f[i] - t_c).abs() <= 0.1 * t_c, "joint {}: {} against {t_c}", i + 1, f[i]);
+    }
 }
 
 /// On a plant without friction the estimate stays near zero: the tracking error is the

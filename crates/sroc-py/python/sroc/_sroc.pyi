@@ -225,6 +225,9 @@ class Controller:
     @property
     def preview_horizon(self) -> Optional[float]: ...
     @property
+    def coulomb_estimate(self) -> Optional[Array]:
+        """Coulomb friction (N·m per joint) learnt with ``friction="coulomb"``, else ``None``."""
+    @property
     def options(self) -> dict[str, Any]: ...
 
 class Recorder:

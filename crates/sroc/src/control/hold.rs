@@ -192,6 +192,13 @@ pub(crate) struct Compensation {
     predictor: ZohPredictor,
 }
 
+impl Compensation {
+    /// The observer's Coulomb friction estimate ([`MomentumObserver::coulomb_estimate`]).
+    pub(crate) fn coulomb_estimate(&self) -> Option<crate::spatial::JVec> {
+        self.observer.coulomb_estimate()
+    }
+}
+
 /// The state and reference a torque tick must use, from
 /// [`Compensation::begin`], to be handed back to [`Compensation::finish`] with its output.
 #[must_use = "the tick's command must be recorded with Compensation::finish"]

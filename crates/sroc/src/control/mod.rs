@@ -278,4 +278,10 @@ pub trait Controller: std::fmt::Debug {
     fn preview_horizon(&self) -> Option<f64> {
         None
     }
+    /// The Coulomb friction magnitudes `F̂ᵢ` (N·m or N) its momentum observer has learnt
+    /// ([`FrictionEstimate::Coulomb`]); `None` for a controller without that estimate, or
+    /// before its first tick.
+    fn coulomb_estimate(&self) -> Option<JVec> {
+        None
+    }
 }

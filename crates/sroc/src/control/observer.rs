@@ -210,8 +210,8 @@ struct ObserverState {
     tau: JVec,
     /// The one before.
     tau_prev: JVec,
-    /// The friction estimate's state (zeros without it).
-    friction: FrictionState,
+    /// The friction estimate's state (`None` without it).
+    friction: Option<FrictionState>,
 }
 
 /// The Coulomb estimate `F̂` and the low-passes `r̄`, `φ̄` of the residual and the regressor.
@@ -291,6 +291,12 @@ impl MomentumObserver {
         self.state = None;
     }
 
+    /// The Coulomb friction magnitudes `F̂` learnt so far (N·m or N per joint), if the observer
+    /// runs with [`FrictionEstimate::Coulomb`] and has ticked.
+    pub fn coulomb_estimate(&self) -> Option<JVec> {
+        self.state.as_ref().and_then(|s| s.friction.as_ref()).map(|f| f.f_hat)
+    }
+
     /// Updates the estimate `r` from the tick's `A`, `b + g` (in `td`) and `q̇`, and replaces
     /// `td`'s `b + g` by `b + g + F̂ φ − r` (`F̂ φ` the friction estimate's torque, zero without
     /// it; `F̂` then adapted from `r`). Without the observer: nothing.
@@ -310,8 +316,8 @@ impl MomentumObserver {
             FrictionEstimate::Off => None,
         };
         let mut friction = JVec::zeros();
-        if let (Some((_, phi)), Some(s)) = (&coulomb, &self.state) {
-            friction = s.friction.f_hat.component_mul(phi);
+        if let (Some((_, phi)), Some(f)) = (&coulomb, self.state.as_ref().and_then(|s| s.friction.as_ref())) {
+            friction = f.f_hat.component_mul(phi);
             td.dynamics.nle += friction;
         }
         let p = td.dynamics.a * qd;
@@ -320,7 +326,6 @@ impl MomentumObserver {
                 // `tau` stands for the command before the first: the one under which the arm
                 // would not accelerate, `b + g`, which is what a zero-order-hold prediction
                 // without memory assumed (it only matters with one, `h > 0`).
-                let phi_low = coulomb.map_or(JVec::zeros(), |(_, phi)| phi);
                 self.state = Some(ObserverState {
                     a_prev: td.dynamics.a,
                     qd_prev: *qd,
@@ -329,7 +334,7 @@ impl MomentumObserver {
                     r: JVec::zeros(),
                     tau: td.dynamics.nle,
                     tau_prev: td.dynamics.nle,
-                    friction: FrictionState { phi_low, ..FrictionState::default() },
+                    friction: coulomb.map(|(_, phi)| FrictionState { phi_low: phi, ..FrictionState::default() }),
                 });
                 JVec::zeros()
             }
@@ -342,8 +347,11 @@ impl MomentumObserver {
                 s.a_prev = td.dynamics.a;
                 s.qd_prev = *qd;
                 s.nle_prev = td.dynamics.nle;
-                if let Some((c, phi)) = &coulomb {
-                    s.friction.adapt(model, c, o.period, &s.r, phi);
+                match (&coulomb, s.friction.as_mut()) {
+                    (Some((c, phi)), Some(f)) => f.adapt(model, c, o.period, &s.r, phi),
+                    // The estimate switched on while the observer ran: it starts now.
+                    (Some((_, phi)), None) => s.friction = Some(FrictionState { phi_low: *phi, ..FrictionState::default() }),
+                    (None, _) => s.friction = None,
                 }
                 s.r
             }

@@ -51,6 +51,9 @@ impl Controller for Osc {
         let o = self.options;
         full_task_tick(model, state, reference, &o.gains, None, (o.observer, o.zoh), &mut self.memory)
     }
+    fn coulomb_estimate(&self) -> Option<JVec> {
+        self.memory.compensation.coulomb_estimate()
+    }
 }
 
 /// The operational-space tick on the full task, shared by `osc` (`damping = None`) and

@@ -59,4 +59,7 @@ impl Controller for OscDls {
         let o = self.options;
         full_task_tick(model, state, reference, &o.gains, Some((&o.damping, &mut self.sigma_min)), (o.observer, o.zoh), &mut self.memory)
     }
+    fn coulomb_estimate(&self) -> Option<crate::spatial::JVec> {
+        self.memory.compensation.coulomb_estimate()
+    }
 }

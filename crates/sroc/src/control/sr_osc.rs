@@ -128,6 +128,9 @@ impl Controller for SrOsc {
             Escape::Angle => None,
         }
     }
+    fn coulomb_estimate(&self) -> Option<JVec> {
+        self.compensation.coulomb_estimate()
+    }
     fn tick(&mut self, model: &Model, state: &JointState, reference: &TaskReference) -> Output {
         let o = &self.options;
         let b = self.compensation.begin(model, state, reference, &o.gains, (o.observer, o.zoh), &mut self.ws);
