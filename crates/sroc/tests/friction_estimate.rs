@@ -98,3 +98,28 @@ fn without_friction_the_estimate_stays_quiet() {
     assert!(with.position_error <= alone.position_error * 1.05 + 1e-12, "{:e} vs {:e}", with.position_error, alone.position_error);
     assert!(with.disturbance_error <= 0.01 * TAU_C.iter().sum::<f64>() / 6.0, "{:e}", with.disturbance_error);
 }
+
+/// A non-finite velocity with the estimate on: the tick reports rather than propagates it, the
+/// observer (and its friction estimate) restarts, and the next finite tick's command is finite.
+#[test]
+fn a_non_finite_velocity_restarts_the_estimate() {
+    let model = puma560();
+    let q = model.joint_vector("q", &[0.3, -0.6, 0.5, 0.4, 0.9, -0.3]).unwrap();
+    let observer =
+        Observer::Momentum(ObserverOptions { friction: FrictionEstimate::Coulomb(CoulombEstimate::default()), ..Default::default() });
+    let mut c = Osc::new(OscOptions { observer, ..Default::default() }).unwrap();
+    let r = TaskReference::hold(&model, &q);
+    let moving = JointState { q, qd: model.joint_vector("qd", &[0.2, -0.1, 0.1, 0.3, -0.2, 0.1]).unwrap() };
+    for _ in 0..3 {
+        c.tick(&model, &moving, &r);
+    }
+    assert!(c.coulomb_estimate().is_some());
+    let mut bad = moving;
+    bad.qd[2] = f64::NAN;
+    let out = c.tick(&model, &bad, &r);
+    assert!(out.command.iter().all(|x| x.is_finite()), "{:?}", out.command);
+    assert!(out.diagnostics.disturbance.iter().all(|x| x.is_finite()));
+    assert!(c.coulomb_estimate().is_none(), "the observer restarts");
+    let out = c.tick(&model, &moving, &r);
+    assert!(out.command.iter().all(|x| x.is_finite()) && c.coulomb_estimate().is_some());
+}

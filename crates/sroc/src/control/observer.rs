@@ -318,6 +318,12 @@ impl MomentumObserver {
         let mut friction = JVec::zeros();
         if let (Some((_, phi)), Some(f)) = (&coulomb, self.state.as_ref().and_then(|s| s.friction.as_ref())) {
             friction = f.f_hat.component_mul(phi);
+            if !friction.iter().all(|x| x.is_finite()) {
+                // A non-finite velocity: the model's `b + g` is left as it is, and the observer
+                // starts again.
+                self.state = None;
+                return Correction { r: JVec::zeros(), friction: JVec::zeros() };
+            }
             td.dynamics.nle += friction;
         }
         let p = td.dynamics.a * qd;
@@ -356,7 +362,9 @@ impl MomentumObserver {
                 s.r
             }
         };
-        if !(r.iter().all(|x| x.is_finite()) && friction.iter().all(|x| x.is_finite())) {
+        if !r.iter().all(|x| x.is_finite()) {
+            // The model's `b + g` without the friction model as well: the observer starts again.
+            td.dynamics.nle -= friction;
             self.state = None;
             return Correction { r: JVec::zeros(), friction: JVec::zeros() };
         }
