@@ -280,9 +280,9 @@ pub struct MomentumObserver {
 #[must_use = "the tick's command must be recorded with MomentumObserver::finish"]
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Correction {
-    r: JVec,
-    /// The friction model's torque `F̂ φ` (zeros without the estimate).
-    friction: JVec,
+    /// The whole estimated disturbance, for the diagnostics: `r`, less the friction model's
+    /// torque `F̂ φ` with the estimate.
+    disturbance: JVec,
 }
 
 impl MomentumObserver {
@@ -308,7 +308,7 @@ impl MomentumObserver {
     /// from the integral by `h (τ_{k−1} − τ_0)`, whose rate `h τ̇` it would take for a
     /// disturbance).
     pub(crate) fn correct(&mut self, model: &Model, observer: Observer, td: &mut TickData, qd: &JVec, h: f64) -> Correction {
-        let Observer::Momentum(o) = observer else { return Correction { r: JVec::zeros(), friction: JVec::zeros() } };
+        let Observer::Momentum(o) = observer else { return Correction { disturbance: JVec::zeros() } };
         // The friction model with the last estimate, part of the model's `b + g` from here on
         // (the observer's integral included).
         let coulomb = match o.friction {
@@ -322,7 +322,7 @@ impl MomentumObserver {
                 // A non-finite velocity: the model's `b + g` is left as it is, and the observer
                 // starts again.
                 self.state = None;
-                return Correction { r: JVec::zeros(), friction: JVec::zeros() };
+                return Correction { disturbance: JVec::zeros() };
             }
             td.dynamics.nle += friction;
         }
@@ -366,10 +366,10 @@ impl MomentumObserver {
             // The model's `b + g` without the friction model as well: the observer starts again.
             td.dynamics.nle -= friction;
             self.state = None;
-            return Correction { r: JVec::zeros(), friction: JVec::zeros() };
+            return Correction { disturbance: JVec::zeros() };
         }
         td.dynamics.nle -= r;
-        Correction { r, friction }
+        Correction { disturbance: if coulomb.is_some() { r - friction } else { r } }
     }
 
     /// Records the tick's command (clipped to the torque limits) for the next update, and the
@@ -381,7 +381,7 @@ impl MomentumObserver {
                 s.tau[i] = out.command[i].clamp(-j.limits.torque, j.limits.torque);
             }
         }
-        out.diagnostics.disturbance = c.r - c.friction;
+        out.diagnostics.disturbance = c.disturbance;
         out
     }
 }
