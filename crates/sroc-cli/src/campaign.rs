@@ -72,6 +72,9 @@ pub(crate) struct Outcome {
     pub(crate) runs: Vec<Vec<RunMetrics>>,
     /// The draws.
     pub(crate) draws: Vec<Draw>,
+    /// Whether some joint of the robot has a finite velocity limit (else `max |q̇|/limit` is 0
+    /// by definition and the tables print "–").
+    pub(crate) velocity_limited: bool,
 }
 
 /// Runs the nominal and `n` perturbed runs (seeded `seed`) of every variant, in parallel, with a
@@ -102,7 +105,8 @@ pub(crate) fn run_all(scenario: &Scenario, variants: Vec<Variant>, n: usize, see
     for (i, &(_, v)) in jobs.iter().enumerate() {
         runs[v].push(results[i]);
     }
-    Ok(Outcome { variants, nominal, runs, draws })
+    let velocity_limited = model.joints().iter().any(|j| j.limits.velocity.is_finite());
+    Ok(Outcome { variants, nominal, runs, draws, velocity_limited })
 }
 
 /// The report of each variant, paired with its null-off twin where there is one.
@@ -222,17 +226,20 @@ pub(crate) fn limits_table(o: &Outcome, reps: &[VariantReport]) -> String {
             (Some(d), None) => format!("{} / – / –", sci(d)),
             (None, None) => "–".into(),
         };
+        let speed = if o.velocity_limited {
+            format!("{:.3} / {:.3} / {:.3}", finite(n.max_speed_ratio), p.max_speed_ratio.median, p.max_speed_ratio.max)
+        } else {
+            "– (no velocity limit)".into()
+        };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} / {} | {:.3} / {:.3} / {:.3} | {} |",
+            "| {} | {} | {} | {} / {} | {} | {} |",
             v.label(),
             n.limit_violations,
             p.limit_violation_runs,
             sci(p.max_limit_excess_rad.median),
             sci(p.max_limit_excess_rad.max),
-            finite(n.max_speed_ratio),
-            p.max_speed_ratio.median,
-            p.max_speed_ratio.max,
+            speed,
             drift,
         );
     }

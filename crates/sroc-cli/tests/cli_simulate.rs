@@ -272,6 +272,8 @@ fn demo_writes_four_runs_figures_and_comparison() {
         "| wrist-lost-direction | 6 | sr-osc (null off) |",
         "Joint limits, speeds and the final hold, per scenario",
         "| hold drift nominal / median / max [rad] |",
+        // The PUMA has no velocity limits: its speed ratio is not a figure.
+        "| – (no velocity limit) |",
     ] {
         assert!(md.contains(needle), "comparison.md lacks '{needle}':\n{md}");
     }
