@@ -353,11 +353,10 @@ impl MomentumObserver {
                 s.a_prev = td.dynamics.a;
                 s.qd_prev = *qd;
                 s.nle_prev = td.dynamics.nle;
-                match (&coulomb, s.friction.as_mut()) {
-                    (Some((c, phi)), Some(f)) => f.adapt(model, c, o.period, &s.r, phi),
-                    // The estimate switched on while the observer ran: it starts now.
-                    (Some((_, phi)), None) => s.friction = Some(FrictionState { phi_low: *phi, ..FrictionState::default() }),
-                    (None, _) => s.friction = None,
+                // The state has the estimate exactly when the options have it (set at the first
+                // tick, and the options are the controller's own).
+                if let (Some((c, phi)), Some(f)) = (&coulomb, s.friction.as_mut()) {
+                    f.adapt(model, c, o.period, &s.r, phi);
                 }
                 s.r
             }
