@@ -411,6 +411,39 @@ fn ur5_elbow_reach_on_the_discovered_catalog_settles_at_the_boundary() {
     assert!((s.max_position_error_m - s.final_position_error_m).abs() <= 2e-3);
 }
 
+/// `ur5-elbow-reach` as shipped (SVD regions, no catalog): the reference runs 0.1 m past the
+/// elbow boundary. The arm reaches the fold of the workspace at speed (q̇3 ≈ −2.7 rad/s); there
+/// the reference lies beyond the fold (`potential::reference_beyond_fold`), so the `σ_min`
+/// potential, which drove the arm back toward `σ0` against the task and chattered at the
+/// locus (its gradient changes sign there), stands aside, and the posture the arm comes to rest
+/// at is held in the null space of the collapsed task. Measured: hold drift 7.2e-10 rad
+/// nominal (1.9e-5 before), q3 = 0.025 rad at the end, 98.005 mm from the unreachable target
+/// (97.962 mm at the locus itself); over 20 draws, drift median 2.9e-5, max 6.7e-5 (before:
+/// 1.2e-4, 4.3e-4). Asserted: nominal drift ≤ 1e-6, the elbow stretched and not folded over
+/// (0 < q3 ≤ 0.03), the final error within 0.1 mm of the locus's and within 2 mm of the peak,
+/// no saturation or limit violation; 4 draws, each drift ≤ 1e-4.
+#[test]
+fn ur5_elbow_reach_on_svd_regions_rests_at_the_fold() {
+    let sc = scenario("ur5-elbow-reach");
+    let (rec, s) = run(&sc, "sr-osc", false);
+    let drift = s.hold_drift_rad.expect("the scenario ends with a hold");
+    let q3 = rec.last().unwrap().q[2];
+    println!("hold drift {drift} rad, q3 {q3}, final {} m, peak {} m", s.final_position_error_m, s.max_position_error_m);
+    assert!(!s.diverged && s.saturated_fraction == 0.0 && s.joint_limit_violations == 0, "{s:?}");
+    assert!(drift <= 1e-6, "{drift}");
+    assert!(q3 > 0.0 && q3 <= 0.03, "{q3}");
+    assert!(s.final_position_error_m <= 0.09796 + 1e-4, "{}", s.final_position_error_m);
+    assert!((s.max_position_error_m - s.final_position_error_m).abs() <= 2e-3);
+    let model = sc.robot().unwrap();
+    let on = Variant { controller: "sr-osc".into(), null_off: false };
+    for k in 0..N {
+        let m = run_variant(&perturbed(&sc, &draw(&sc.campaign, &model, 1, k)), &on).unwrap();
+        println!("draw {k}: drift {:?}", m.hold_drift_rad);
+        assert!(!m.diverged && !m.saturated, "draw {k}: {m:?}");
+        assert!(m.hold_drift_rad.is_some_and(|d| d <= 1e-4), "draw {k}: {m:?}");
+    }
+}
+
 /// `ur5-shoulder-crossing` on the discovered catalog and on SVD regions: the reference sweeps
 /// the wrist past the shoulder's inner cylinder tangentially, so it stays within reach while the
 /// arm crosses the boundary locus. The catalog's type I potential is off while the side re-check

@@ -5,7 +5,7 @@
 
 use super::region::{CatalogEval, SigmaMin};
 use super::task::{Level, TickData};
-use crate::kinematics::forward_kinematics;
+use crate::kinematics::{bias_acceleration, forward_kinematics, Point};
 use crate::model::{LostDirection, Model, SingularityType};
 use crate::singularity::direction_base;
 use crate::spatial::{JVec, Vec3, Vec6};
@@ -119,6 +119,27 @@ pub(crate) fn sigma_min_gradient(sm: &SigmaMin, sigma0: f64, w: f64, gain: f64) 
     }
 }
 
+/// Whether the reference lies beyond the fold of the workspace at the smallest singular pair
+/// (the SVD source's counterpart of a boundary singularity with the reference out of reach).
+///
+/// Along the null motion `q(s) = q + s v_min`, the pose moves along `u_min` by
+/// `σ_min s + ½ c s²` with the curvature `c = u_minᵀ J̇(v_min) v_min` (the bias acceleration at
+/// `q̇ = v_min`). The error's component `e_u = u_minᵀ e` can be taken up by that motion only if
+/// `σ_min s + ½ c s² = e_u` has a real root, `σ_min² + 2 c e_u ≥ 0`. Beyond the fold it has none
+/// (an elbow stretched toward a reference out of reach: every motion along `±v_min` folds the
+/// arm away from it), and driving `σ_min` back up to `σ0` would only pull the arm off the pose
+/// the task can still reach; so the `σ_min` potential stands aside while
+/// `−2 c e_u > σ_min² + (FOLD_MARGIN σ0)²`, the margin keeping a reference held on the locus
+/// (`e_u` of the order of the sensor noise) with its escape.
+pub(crate) fn reference_beyond_fold<D: Level>(model: &Model, td: &TickData<D>, sm: &SigmaMin, error: &Vec6, sigma0: f64) -> bool {
+    let c = sm.u6.dot(&bias_acceleration(model, &td.kin, &sm.v, &Point::control_point(model)));
+    let e_u = sm.u6.dot(error);
+    -2.0 * c * e_u > sm.sigma * sm.sigma + (FOLD_MARGIN * sigma0).powi(2)
+}
+
+/// The margin of [`reference_beyond_fold`], as a fraction of `σ0`.
+const FOLD_MARGIN: f64 = 0.5;
+
 /// Null motions whose rate of change of the measure is below this fraction of its gradient's
 /// norm leave the singular manifold only at second order (type II), as in
 /// [`crate::singularity::classify`].
@@ -133,5 +154,43 @@ pub(crate) fn svd_type(sm: &SigmaMin) -> SingularityType {
         SingularityType::I
     } else {
         SingularityType::II
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::region::sigma_min_pair;
+    use crate::control::{Gains, JointState, TaskReference};
+    use crate::linalg::{SigmaMinTracker, Svd};
+    use crate::model::robots;
+    use crate::spatial::Vec3;
+
+    /// The planar arm (links 0.5 and 0.4 m) near its stretched elbow (`q2 = 0.01`, reach
+    /// 0.9 m): a reference 5 cm further out along the arm is beyond the fold, one 5 cm further in
+    /// is not (folding the elbow reaches it), and neither is a hold of the pose (no error), nor,
+    /// with the elbow bent (`q2 = 0.6`, reach 0.860 m), a reference 2 cm further out (within
+    /// reach: stretching the elbow takes it).
+    #[test]
+    fn a_reference_past_the_stretched_elbow_is_beyond_the_fold() {
+        let m = robots::planar2();
+        let beyond = |q2: f64, radial: f64| {
+            let q = m.joint_vector("q", &[0.2, q2]).unwrap();
+            let state = JointState { q, qd: JVec::zeros() };
+            let mut r = TaskReference::hold(&m, &q);
+            let p = r.position;
+            r.position = p + Vec3::new(p.x, p.y, 0.0).normalize() * radial;
+            let mut td = TickData::<crate::control::task::KinematicOnly>::default();
+            td.fill(&m, &state, &r, &Gains::default());
+            let (mut tracker, mut sv) = (SigmaMinTracker::default(), Svd::default());
+            let sm = sigma_min_pair(&m, &td, 0.02, &mut tracker, &mut sv).unwrap();
+            reference_beyond_fold(&m, &td, &sm, &td.error, 0.02)
+        };
+        assert!(beyond(0.01, 0.05));
+        assert!(beyond(-0.01, 0.05), "either side of the locus");
+        assert!(!beyond(0.01, -0.05));
+        assert!(!beyond(0.01, 0.0));
+        assert!(!beyond(0.01, 1e-5), "within the margin");
+        assert!(!beyond(0.6, 0.02));
     }
 }

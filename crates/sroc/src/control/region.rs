@@ -472,6 +472,10 @@ const BRAKE_TIME_CONSTANTS: f64 = 3.0;
 /// excess of the braking distance over the margin's band.
 const BRAKE_COLLAPSE: f64 = 4.0;
 
+/// Joint speed (rad/s, norm) below which an arm held beyond the fold counts as at rest
+/// ([`RegionTracker::fold_anchor`]).
+const FOLD_REST: f64 = 0.01;
+
 /// Ticks between two steps of [`RegionTracker::recheck_sides`]'s solution of the pose ahead.
 pub(crate) const RECHECK_TICKS: u32 = 4;
 /// Task error norm below which that solution counts as converged (m and rad).
@@ -527,6 +531,9 @@ pub(crate) struct RegionTracker {
     /// SVD source: whether `σ_min` has been above the SVD workspace limit's band since the
     /// start (an arm that starts within it has not come from outside).
     svd_was_clear: bool,
+    /// SVD source, reference beyond the fold ([`super::potential::reference_beyond_fold`]): the
+    /// posture at which the arm came to rest there, held in the null space of the collapsed task.
+    fold_anchor: Option<JVec>,
 }
 
 impl RegionTracker {
@@ -734,6 +741,17 @@ impl RegionTracker {
             return;
         }
         let _ = self.continue_ahead(model, state, reference);
+    }
+
+    /// The posture held while the reference is beyond the fold (`beyond`): latched once the arm
+    /// comes to rest there (`|q̇| < FOLD_REST`), forgotten as soon as it is not beyond.
+    pub(crate) fn fold_anchor(&mut self, beyond: bool, state: &super::JointState) -> Option<JVec> {
+        if !beyond {
+            self.fold_anchor = None;
+        } else if self.fold_anchor.is_none() && state.qd.norm() < FOLD_REST {
+            self.fold_anchor = Some(state.q);
+        }
+        self.fold_anchor
     }
 
     /// Whether the last [`RegionTracker::recheck_sides`] (or [`RegionTracker::recheck_reach_svd`])

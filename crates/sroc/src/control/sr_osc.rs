@@ -25,7 +25,7 @@ use super::hold::Compensation;
 use super::joint_space::{
     acceleration_bounds, any_joint_limited, fit_between, limit_accel, saturate_in_null_space, LimitHandling, PostureTracker, Saturation,
 };
-use super::potential::{potential_gradient, sigma_min_gradient, svd_type};
+use super::potential::{potential_gradient, reference_beyond_fold, sigma_min_gradient, svd_type};
 use super::region::{
     apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, BandShape, CatalogEval, Partition,
     RegionTracker,
@@ -158,6 +158,12 @@ impl SrOsc {
             region.recheck_and_limit(model, td, state, reference, &o.gains, o.workspace_limit, BandShape::EaseOut, &mut cat);
             None
         };
+        // Whether the reference is beyond the fold at σ_min's pair, on the error before the
+        // workspace limit clips it (only where the σ_min potential can act).
+        let beyond_fold = sm.as_ref().is_some_and(|sm| {
+            1.0 - region_weight(o.transition, sm.sigma, sigma0) > 0.0 && reference_beyond_fold(model, td, sm, &td.error, sigma0)
+        });
+        let fold_anchor = region.fold_anchor(beyond_fold, state);
         let sv = svd_mode.then_some(&*svd);
         match (&sm, svd_mode) {
             // A reference within reach across the σ_min dip (a tangential pass): no limit.
@@ -272,10 +278,18 @@ impl SrOsc {
                             }
                         } else if !region.ahead_within_reach() {
                             // Type I, reference out of reach: drive σ_min back up to σ0 (within
-                            // reach the task carries the arm through, as for the catalog).
+                            // reach the task carries the arm through, as for the catalog), unless
+                            // the reference is beyond the fold, where the task holds the arm
+                            // stretched toward it (the null motion is damped only).
                             wmax = wmax.max(w);
-                            if let Some(g) = sigma_min_gradient(sm, sigma0, w, gain) {
-                                grad += g;
+                            if let Some(anchor) = fold_anchor {
+                                // At rest beyond the fold: hold that posture in the null space.
+                                let (kp, _) = o.joint.posture_gains;
+                                grad -= (anchor - state.q) * (kp * w);
+                            } else if !beyond_fold {
+                                if let Some(g) = sigma_min_gradient(sm, sigma0, w, gain) {
+                                    grad += g;
+                                }
                             }
                         }
                     }
