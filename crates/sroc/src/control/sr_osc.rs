@@ -158,12 +158,9 @@ impl SrOsc {
             region.recheck_and_limit(model, td, state, reference, &o.gains, o.workspace_limit, BandShape::EaseOut, &mut cat);
             None
         };
-        // Whether the reference is beyond the fold at σ_min's pair, on the error before the
-        // workspace limit clips it (only where the σ_min potential can act).
-        let beyond_fold = sm.as_ref().is_some_and(|sm| {
-            1.0 - region_weight(o.transition, sm.sigma, sigma0) > 0.0 && reference_beyond_fold(model, td, sm, &td.error, sigma0)
-        });
-        let fold_anchor = region.fold_anchor(beyond_fold, state);
+        // The error before the workspace limit clips it, for the fold test of the σ_min potential.
+        let unclipped_error = td.error;
+        let mut fold_tested = false;
         let sv = svd_mode.then_some(&*svd);
         match (&sm, svd_mode) {
             // A reference within reach across the σ_min dip (a tangential pass): no limit.
@@ -282,7 +279,9 @@ impl SrOsc {
                             // the reference is beyond the fold, where the task holds the arm
                             // stretched toward it (the null motion is damped only).
                             wmax = wmax.max(w);
-                            if let Some(anchor) = fold_anchor {
+                            let beyond_fold = reference_beyond_fold(model, td, sm, &unclipped_error, sigma0);
+                            fold_tested = true;
+                            if let Some(anchor) = region.fold_anchor(beyond_fold, state) {
                                 // At rest beyond the fold: hold that posture in the null space.
                                 let (kp, _) = o.joint.posture_gains;
                                 grad -= (anchor - state.q) * (kp * w);
@@ -315,6 +314,10 @@ impl SrOsc {
             } else {
                 branch.reset();
             }
+        }
+        if !fold_tested {
+            // Not beyond the fold this tick: the posture held there is forgotten.
+            region.fold_anchor(false, state);
         }
         if near_limit || redundant {
             tau0 += td.dynamics.a * joint_accel;
