@@ -780,6 +780,13 @@ impl Diagnostics {
     fn blend(&self) -> f64 {
         self.d.blend
     }
+    /// The reference lies beyond the fold of the workspace at the smallest singular pair: out
+    /// of reach across a type I singularity, the arm held in the fold (``sr-osc`` with SVD
+    /// regions).
+    #[getter]
+    fn beyond_fold(&self) -> bool {
+        self.d.beyond_fold
+    }
     /// Position error ``p_d − p`` (m).
     #[getter]
     fn position_error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {

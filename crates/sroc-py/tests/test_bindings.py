@@ -181,6 +181,21 @@ def test_tick_at_wrist_lock():
     assert dv.kind == "velocity" and np.allclose(v, 0)
 
 
+def test_beyond_fold_is_reported():
+    # The planar arm stretched, at rest, under sr-osc-svd: a reference 5 cm further out along
+    # the arm lies beyond the fold of the workspace; the pose held does not.
+    r = sroc.Robot.load("planar2")
+    q = np.array([0.2, 0.01])
+    ref = sroc.TaskReference.hold(r, q)
+    _, held = sroc.Controller(r, "sr-osc-svd").tick(q, np.zeros(2), ref)
+    assert held.beyond_fold is False and held.removed == 1
+    p = np.array(ref.position)
+    out = p + 0.05 * np.array([p[0], p[1], 0.0]) / np.hypot(p[0], p[1])
+    far = sroc.TaskReference(out, ref.rotation)
+    _, d = sroc.Controller(r, "sr-osc-svd").tick(q, np.zeros(2), far)
+    assert d.beyond_fold is True and d.removed == 1
+
+
 def test_observer_keys_and_a_quiet_estimate_at_rest():
     # The momentum observer (observer="momentum") on an arm held at rest on its reference: the
     # command is b + g, the momentum stays 0 and so does the estimate; without it, the field is 0.

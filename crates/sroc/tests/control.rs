@@ -285,3 +285,29 @@ fn kinematic_only_tick_data_is_the_kinematic_part_of_the_full_one() {
         }
     }
 }
+
+/// `Diagnostics::beyond_fold` (docs/algorithm.md §4.2): the planar arm stretched (`q2 = 0.01`)
+/// under `sr-osc-svd`, at rest. A reference 5 cm further out along the arm is beyond the fold:
+/// reported, and the null command holds the posture (at rest, where it is latched: no null
+/// torque beyond the damping of a zero velocity); 5 cm further in, or the pose held, is not,
+/// and the `σ_min` potential pushes the elbow out of the region.
+#[test]
+fn a_reference_beyond_the_fold_is_reported_and_the_arm_is_held_there() {
+    let m = robots::planar2();
+    let tick = |radial: f64| {
+        let st = state(&m, &[0.2, 0.01], &[0.0, 0.0]);
+        let mut r = TaskReference::hold(&m, &st.q);
+        let p = r.position;
+        r.position = p + sroc::spatial::Vec3::new(p.x, p.y, 0.0).normalize() * radial;
+        let mut c = SrOsc::svd(0.02);
+        c.tick(&m, &st, &r).diagnostics
+    };
+    let beyond = tick(0.05);
+    assert!(beyond.beyond_fold && beyond.removed == 1, "{beyond:?}");
+    assert!(beyond.null_command.norm() < 1e-9, "{:?}", beyond.null_command);
+    for radial in [-0.05, 0.0] {
+        let d = tick(radial);
+        assert!(!d.beyond_fold && d.removed == 1, "{radial}: {d:?}");
+        assert!(d.null_command.norm() > 1e-3, "{radial}: the escape acts: {:?}", d.null_command);
+    }
+}

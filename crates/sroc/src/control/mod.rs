@@ -230,6 +230,11 @@ pub struct Diagnostics {
     /// Saturation in the null space held some joint at its acceleration bound and kept the
     /// tracked task with the others (`sr-osc`; see `control::joint_space`).
     pub limit_saturated: bool,
+    /// The reference lies beyond the fold of the workspace at the smallest singular pair
+    /// (`σ_min² + 2 c e_u < −(σ0/2)²`, `c = u_minᵀ J̇(v_min) v_min`, `e_u = u_minᵀ e`): out of
+    /// reach across a type I singularity, so the arm is held in the fold with the `σ_min`
+    /// potential off (`sr-osc` with the SVD source; docs/algorithm.md §4.2).
+    pub beyond_fold: bool,
     /// Position error `p_d − p` (m).
     pub position_error: Vec3,
     /// Orientation error `δΦ` (eq. 25).

@@ -281,6 +281,7 @@ impl SrOsc {
                             wmax = wmax.max(w);
                             let beyond_fold = reference_beyond_fold(model, td, sm, &unclipped_error, sigma0);
                             fold_tested = true;
+                            d.beyond_fold = beyond_fold;
                             if let Some(anchor) = region.fold_anchor(beyond_fold, state) {
                                 // At rest beyond the fold: hold that posture in the null space.
                                 let (kp, _) = o.joint.posture_gains;

@@ -647,6 +647,7 @@ pub(crate) fn base_diagnostics<D: Level>(td: &TickData<D>) -> Diagnostics {
         near_limit: false,
         limit_braking: false,
         limit_saturated: false,
+        beyond_fold: false,
         position_error: td.error.fixed_rows::<3>(0).into_owned(),
         orientation_error: td.error.fixed_rows::<3>(3).into_owned(),
         disturbance: JVec::zeros(),
