@@ -412,28 +412,37 @@ fn ur5_elbow_reach_on_the_discovered_catalog_settles_at_the_boundary() {
 }
 
 /// `ur5-elbow-reach` as shipped (SVD regions, no catalog): the reference runs 0.1 m past the
-/// elbow boundary. The arm reaches the fold of the workspace at speed (q̇3 ≈ −2.7 rad/s); there
-/// the reference lies beyond the fold (`potential::reference_beyond_fold`), so the `σ_min`
-/// potential, which drove the arm back toward `σ0` against the task and chattered at the
-/// locus (its gradient changes sign there), stands aside, and the posture the arm comes to rest
-/// at is held in the null space of the collapsed task. Measured: hold drift 7.2e-10 rad
-/// nominal (1.9e-5 before), q3 = 0.025 rad at the end, 98.005 mm from the unreachable target
-/// (97.962 mm at the locus itself); over 20 draws, drift median 2.9e-5, max 6.7e-5 (before:
-/// 1.2e-4, 4.3e-4). Asserted: nominal drift ≤ 1e-6, the elbow stretched and not folded over
-/// (0 < q3 ≤ 0.03), the final error within 0.1 mm of the locus's and within 2 mm of the peak,
-/// no saturation or limit violation; 4 draws, each drift ≤ 1e-4.
+/// elbow boundary, and following it to the stretch takes the elbow up to its speed limit
+/// (q̇3 ≈ −2.9 rad/s against 3.14). Two things make the arm stop in the fold cleanly:
+/// - the speed limit's brake acts along `v_min` (`step_into_bounds` in `sr_osc.rs`): it changes
+///   the pose along `u_min` alone, where joint by joint it turned the tool (peak orientation
+///   error 1.18°, against osc-dls's 0.69° at 2.6× the speed limit; now 0.703°, the final error,
+///   which every controller has here);
+/// - beyond the fold (`potential::reference_beyond_fold`) the `σ_min` potential, which drove the
+///   arm back toward `σ0` against the task and chattered at the locus (its gradient changes sign
+///   there), stands aside, and the posture the arm comes to rest at is held in the null space.
+///
+/// Measured: hold drift 5.9e-10 rad nominal (1.9e-5 before both), q3 = 0.049 rad at the end,
+/// 98.17 mm from the unreachable target (97.96 mm at the locus itself); over 20 draws, drift
+/// median 2.9e-5, max 6.7e-5 (before: 1.2e-4, 4.3e-4). Asserted: nominal drift ≤ 1e-6, the elbow
+/// stretched and not folded over (0 < q3 ≤ 0.06), the final error within 0.3 mm of the locus's
+/// and within 2 mm of the peak, the peak orientation error ≤ 0.75° and within 1 % of the final
+/// one, speeds within the limits, no saturation or limit violation; 4 draws, each drift ≤ 1e-4.
 #[test]
 fn ur5_elbow_reach_on_svd_regions_rests_at_the_fold() {
     let sc = scenario("ur5-elbow-reach");
     let (rec, s) = run(&sc, "sr-osc", false);
     let drift = s.hold_drift_rad.expect("the scenario ends with a hold");
     let q3 = rec.last().unwrap().q[2];
-    println!("hold drift {drift} rad, q3 {q3}, final {} m, peak {} m", s.final_position_error_m, s.max_position_error_m);
+    println!("hold drift {drift} rad, q3 {q3}, final {} m, peak {} m, {s:?}", s.final_position_error_m, s.max_position_error_m);
     assert!(!s.diverged && s.saturated_fraction == 0.0 && s.joint_limit_violations == 0, "{s:?}");
+    assert!(s.max_speed_ratio <= 1.0, "{}", s.max_speed_ratio);
     assert!(drift <= 1e-6, "{drift}");
-    assert!(q3 > 0.0 && q3 <= 0.03, "{q3}");
-    assert!(s.final_position_error_m <= 0.09796 + 1e-4, "{}", s.final_position_error_m);
+    assert!(q3 > 0.0 && q3 <= 0.06, "{q3}");
+    assert!(s.final_position_error_m <= 0.09796 + 3e-4, "{}", s.final_position_error_m);
     assert!((s.max_position_error_m - s.final_position_error_m).abs() <= 2e-3);
+    assert!(s.max_orientation_error_rad * DEG <= 0.75, "{}°", s.max_orientation_error_rad * DEG);
+    assert!(s.max_orientation_error_rad <= 1.01 * s.final_orientation_error_rad, "{s:?}");
     let model = sc.robot().unwrap();
     let on = Variant { controller: "sr-osc".into(), null_off: false };
     for k in 0..N {

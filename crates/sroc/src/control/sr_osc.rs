@@ -23,7 +23,8 @@ use super::bound::{bound, Limit};
 use super::branch::{solve_ahead, BranchTracker, Side};
 use super::hold::Compensation;
 use super::joint_space::{
-    acceleration_bounds, any_joint_limited, fit_between, limit_accel, saturate_in_null_space, LimitHandling, PostureTracker, Saturation,
+    acceleration_bounds, any_joint_limited, fit_between, limit_accel, saturate_in_null_space, step_into_bounds, LimitHandling,
+    PostureTracker, Saturation,
 };
 use super::potential::{potential_gradient, reference_beyond_fold, sigma_min_gradient, svd_type};
 use super::region::{
@@ -373,9 +374,16 @@ impl SrOsc {
                     // A joint the rest of the command drives past its bound (momentum into a
                     // limit) gets the torque that brings its acceleration to the bound.
                     let qdd = q0 + qt * limit_scale + accel_of(chol, &null_applied);
+                    // SVD source: that brake along v_min where one step along it brings every
+                    // joint within its bounds (it changes the pose along u_min alone, the
+                    // direction the singularity makes expensive), else joint by joint.
+                    let along_v = sm.as_ref().and_then(|sm| step_into_bounds(&qdd, &sm.v, &lo, &hi, model.dof()).map(|t| sm.v * t));
                     let mut fix = JVec::zeros();
                     for i in 0..model.dof() {
-                        fix[i] = qdd[i].max(lo[i]).min(hi[i]) - qdd[i];
+                        fix[i] = match along_v {
+                            Some(f) => f[i],
+                            None => qdd[i].max(lo[i]).min(hi[i]) - qdd[i],
+                        };
                     }
                     if fix.iter().any(|x| *x != 0.0) {
                         d.limit_braking = true;
