@@ -474,6 +474,38 @@ fn ur5_shoulder_crossing_on_the_discovered_catalog() {
     campaign(&sc, N);
 }
 
+/// The "≥ 10× better than osc-dls in position" on the UR5 shoulder crossing, under
+/// perturbation, is below the floor the perturbations set: the same kind of move (q2 turned by
+/// −0.4 rad, 0.236 m and 22.9°, in 3 s) made far from any singularity (q2 = −1.424 instead of
+/// −2.224, σ_min ≥ 0.25), under the same draws, has the same peak position error for every
+/// controller (there sr-osc is plain OSC). Measured (20 draws, seed 1): crossing sr-osc 0.0741,
+/// osc-dls 0.0741 mm median; the regular move 0.0695 mm for both (and for `osc`). Asserted over
+/// 6 draws: on the crossing, osc-dls's median peak position error is within 1.25× of the
+/// regular move's (so no controller can be 10× better), and sr-osc's no worse than osc-dls's.
+#[test]
+fn ur5_shoulder_crossing_perturbed_is_at_the_floor_of_a_regular_move() {
+    let crossing = scenario("ur5-shoulder-crossing");
+    let mut regular = crossing.clone();
+    regular.initial.pose = None;
+    regular.initial.q = Some(vec![0.0, -1.423970769587012, 1.5707963267948966, -1.5707963267948966, -1.5707963267948966, 0.0]);
+    match &mut regular.segments[0] {
+        sroc_sim::scenario::SegmentSpec::Cartesian { translate, .. } => *translate = [-0.146258, 0.0, 0.185954],
+        other => panic!("expected the cartesian move, found {other:?}"),
+    }
+    let model = crossing.robot().unwrap();
+    let median = |sc: &Scenario, controller: &str| {
+        let v = Variant { controller: controller.into(), null_off: false };
+        let mut peaks: Vec<f64> =
+            (0..6).map(|k| run_variant(&perturbed(sc, &draw(&sc.campaign, &model, 1, k)), &v).unwrap().peak_position_m).collect();
+        peaks.sort_by(f64::total_cmp);
+        0.5 * (peaks[2] + peaks[3])
+    };
+    let (sr, dls, floor) = (median(&crossing, "sr-osc"), median(&crossing, "osc-dls"), median(&regular, "osc-dls"));
+    println!("crossing sr-osc {} mm, osc-dls {} mm; regular move {} mm", sr * 1e3, dls * 1e3, floor * 1e3);
+    assert!(dls <= 1.25 * floor, "osc-dls {dls} against the floor {floor}");
+    assert!(sr <= dls * 1.001, "sr-osc {sr} against osc-dls {dls}");
+}
+
 /// The SVD source's reach check lets a tangential pass through only when the arm came into the
 /// band from outside: `wrist-elbow` starts on the elbow locus (the arm stretched), where only
 /// the `σ_min` potential moves it out. sr-osc-svd peaks there at 2.04 mm; a first version of the
