@@ -487,7 +487,9 @@ fn ur5_shoulder_crossing_perturbed_is_at_the_floor_of_a_regular_move() {
     let crossing = scenario("ur5-shoulder-crossing");
     let mut regular = crossing.clone();
     regular.initial.pose = None;
-    regular.initial.q = Some(vec![0.0, -1.423970769587012, 1.5707963267948966, -1.5707963267948966, -1.5707963267948966, 0.0]);
+    // `shoulder_near` (robots/ur5.toml) with q2 + 0.8.
+    let h = std::f64::consts::FRAC_PI_2;
+    regular.initial.q = Some(vec![0.0, -1.423970769587012, h, -h, -h, 0.0]);
     match &mut regular.segments[0] {
         sroc_sim::scenario::SegmentSpec::Cartesian { translate, .. } => *translate = [-0.146258, 0.0, 0.185954],
         other => panic!("expected the cartesian move, found {other:?}"),
