@@ -15,7 +15,7 @@ use plotters::prelude::*;
 use rayon::prelude::*;
 use serde_json::{json, Value};
 use sroc::control::Entry;
-use sroc_sim::campaign::{draw, perturbed, report, run_variant, Draw, Ranges, RunMetrics, Variant, VariantReport};
+use sroc_sim::campaign::{draw, perturbed, report, run_variant, Draw, Ranges, RunMetrics, Stats, Variant, VariantReport};
 use sroc_sim::Scenario;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -44,6 +44,12 @@ pub struct CampaignArgs {
     /// Print campaign.json's object instead of the table.
     #[arg(long)]
     json: bool,
+    /// Instead of the campaign, re-run one of its perturbed runs with full outputs: run N
+    /// (numbered from 1, as campaign.json's `worst_run` and campaign.md number them) of the
+    /// draws seeded --seed, each of --controllers writing what `sroc simulate` writes into
+    /// OUT/<controller>/, and the perturbation drawn into OUT/draw.json.
+    #[arg(long, value_name = "N")]
+    replay: Option<usize>,
 }
 
 /// The variants run for `controllers`: each, and each `sr-*` with null motion off.
@@ -204,6 +210,35 @@ fn markdown(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], seed: u64)
     }
     let _ = writeln!(s, "\nJoint limits and the final hold, nominal and over the same perturbed runs:\n");
     s.push_str(&limits_table(o, reps));
+    s.push_str(&worst_runs_table(scenario, o, reps, seed));
+    s
+}
+
+/// The run with each variant's largest peak errors, speed ratio and hold drift, for
+/// `--replay`.
+fn worst_runs_table(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], seed: u64) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "\nThe run with each largest figure (numbered from 1; `sroc campaign {} --seed {seed} --replay N --controllers C --out DIR` re-runs it with full outputs):\n",
+        scenario.origin
+    );
+    let _ = writeln!(s, "| controller | peak orient. | peak pos. | max \\|q̇\\|/limit | hold drift |");
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|");
+    let run = |st: Option<&Stats>| st.and_then(|st| st.worst_run).map_or("–".to_string(), |k| k.to_string());
+    for (i, v) in o.variants.iter().enumerate() {
+        let p = &reps[i];
+        let speed = if o.velocity_limited { run(Some(&p.max_speed_ratio)) } else { "–".into() };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} |",
+            v.label(),
+            run(Some(&p.peak_orientation_deg)),
+            run(Some(&p.peak_position_mm)),
+            speed,
+            run(p.hold_drift_rad.as_ref())
+        );
+    }
     s
 }
 
@@ -332,6 +367,9 @@ pub fn run(a: &CampaignArgs) -> Result<(), CliError> {
         return Err(CliError::Input("--controllers: expected at least one controller".into()));
     }
     let variants = variants(&controllers)?;
+    if let Some(n) = a.replay {
+        return replay(a, &scenario, &controllers, n);
+    }
     std::fs::create_dir_all(&a.out).map_err(|e| CliError::Input(format!("--out: cannot create directory '{}': {e}", a.out.display())))?;
     let o = run_all(&scenario, variants, a.runs, a.seed, true)?;
     let reps = reports(&o);
@@ -349,5 +387,55 @@ pub fn run(a: &CampaignArgs) -> Result<(), CliError> {
     }
     print!("{md}");
     println!("\nwrote {}/{{campaign.json, campaign.md, campaign.png}}", a.out.display());
+    Ok(())
+}
+
+/// `--replay N`: run `n` (from 1) of the draws seeded `a.seed`, every controller with the full
+/// outputs of `sroc simulate`, and the draw itself in `draw.json`.
+fn replay(a: &CampaignArgs, scenario: &Scenario, controllers: &[String], n: usize) -> Result<(), CliError> {
+    if n == 0 || n > MAX_RUNS {
+        return Err(CliError::Input(format!("--replay: expected a run number from 1 to {MAX_RUNS}, got {n}")));
+    }
+    let model = scenario.robot()?;
+    let d = draw(&scenario.campaign, &model, a.seed, n - 1);
+    let p = perturbed(scenario, &d);
+    std::fs::create_dir_all(&a.out).map_err(|e| CliError::Input(format!("--out: cannot create directory '{}': {e}", a.out.display())))?;
+    let io = |p: PathBuf| move |e: std::io::Error| CliError::Other(format!("cannot write '{}': {e}", p.display()));
+    let draw_json = json!({
+        "scenario": scenario.name,
+        "seed": a.seed,
+        "run": n,
+        "draw": serde_json::to_value(&d).map_err(|e| CliError::Other(e.to_string()))?,
+    });
+    let text = serde_json::to_string_pretty(&draw_json).map_err(|e| CliError::Other(e.to_string()))?;
+    std::fs::write(a.out.join("draw.json"), text + "\n").map_err(io(a.out.join("draw.json")))?;
+    let mut summaries = serde_json::Map::new();
+    let mut lines = Vec::new();
+    for c in controllers {
+        let dir = a.out.join(c);
+        let sim = p.build(Some(c))?;
+        let data = crate::simulate::RunData::run(c, &p, sim, Some(&dir), None)?;
+        data.write(&dir)?;
+        let s = &data.summary;
+        lines.push(format!(
+            "{c}: peak position error {:.4} mm, peak orientation error {:.4}°, hold drift {}{} -> {}/",
+            s.max_position_error_m * 1e3,
+            s.max_orientation_error_rad.to_degrees(),
+            s.hold_drift_rad.map_or("n/a".into(), |x| format!("{x:.3e} rad")),
+            if s.diverged { ", DIVERGED" } else { "" },
+            dir.display()
+        ));
+        summaries.insert(c.clone(), data.summary_json());
+    }
+    if a.json {
+        return args::print_json(
+            &json!({ "scenario": scenario.name, "seed": a.seed, "run": n, "draw": draw_json["draw"], "summaries": summaries }),
+        );
+    }
+    println!("{}: run {n} of the draws seeded {}", scenario.name, a.seed);
+    for l in lines {
+        println!("{l}");
+    }
+    println!("wrote {}/draw.json", a.out.display());
     Ok(())
 }

@@ -361,3 +361,49 @@ fn campaign_reports_limits_speed_and_drift_per_variant() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--runs"), "{}", String::from_utf8_lossy(&bad.stderr));
 }
+
+/// `sroc campaign --replay N` re-runs run N of a campaign with full outputs: on the UR5 elbow
+/// reach, the run campaign.json names as sr-osc's worst hold drift (`worst_run`) replays to that
+/// drift and peak position, bit for bit, and osc-dls's replay to its own worst peak position;
+/// `draw.json` holds the draw; the outputs are those of `sroc simulate`; campaign.md lists the
+/// worst runs; run 0 exits 2 naming `--replay`.
+#[test]
+fn campaign_replays_its_worst_run_with_full_outputs() {
+    let dir = tmp("replay");
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/ur5-elbow-reach.toml");
+    let sc = scenario.to_str().unwrap();
+    let o = sroc_in(Some(&dir), &["campaign", sc, "--runs", "4", "--seed", "3", "--out", "c", "--json"]);
+    assert!(o.status.success(), "campaign failed: {}", String::from_utf8_lossy(&o.stderr));
+    let c: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let sr = &c["variants"]["sr-osc"]["perturbed"];
+    let dls = &c["variants"]["osc-dls"]["perturbed"];
+    let n = sr["hold_drift_rad"]["worst_run"].as_u64().unwrap();
+    let m = dls["peak_position_mm"]["worst_run"].as_u64().unwrap();
+    assert!((1..=4).contains(&n) && (1..=4).contains(&m), "{sr} {dls}");
+    let md = std::fs::read_to_string(dir.join("c/campaign.md")).unwrap();
+    assert!(md.contains("| controller | peak orient. | peak pos. | max \\|q̇\\|/limit | hold drift |"), "{md}");
+    for (controller, run, key, summary_key, scale, stats) in [
+        ("sr-osc", n, "hold_drift_rad", "hold_drift_rad", 1.0, &sr["hold_drift_rad"]),
+        ("osc-dls", m, "peak_position_mm", "max_position_error_m", 1e3, &dls["peak_position_mm"]),
+    ] {
+        let out = format!("r{run}");
+        let r = sroc_in(
+            Some(&dir),
+            &["campaign", sc, "--seed", "3", "--replay", &run.to_string(), "--controllers", controller, "--out", &out, "--json"],
+        );
+        assert!(r.status.success(), "replay failed: {}", String::from_utf8_lossy(&r.stderr));
+        let j: Value = serde_json::from_slice(&r.stdout).unwrap();
+        assert_eq!(j["run"], run);
+        let summary = &j["summaries"][controller];
+        assert_eq!(summary[summary_key].as_f64().unwrap() * scale, stats["max"].as_f64().unwrap(), "{key}: {summary}");
+        for f in ["timeseries.csv", "summary.json", "errors.png", "joints.png", "torques.png"] {
+            assert!(dir.join(&out).join(controller).join(f).is_file(), "{out}/{controller}/{f}");
+        }
+        let draw: Value = serde_json::from_str(&std::fs::read_to_string(dir.join(&out).join("draw.json")).unwrap()).unwrap();
+        assert_eq!(draw["run"], run);
+        assert!(draw["draw"]["delay_ticks"].as_u64().unwrap() <= 2 && draw["draw"]["noise_q"].as_f64().unwrap() >= 0.0, "{draw}");
+    }
+    let bad = sroc_in(Some(&dir), &["campaign", sc, "--replay", "0", "--out", "b"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--replay"), "{}", String::from_utf8_lossy(&bad.stderr));
+}

@@ -277,18 +277,32 @@ pub struct Stats {
     pub p95: f64,
     /// Maximum.
     pub max: f64,
+    /// The run with the maximum, numbered from 1 in the order of the draws (the first of equal
+    /// maxima; `None` without a finite value): `sroc campaign --replay N` re-runs it with full
+    /// outputs.
+    pub worst_run: Option<usize>,
 }
 
 impl Stats {
-    /// Of the finite values in `v`.
+    /// Of the finite values in `v`, given in the order of the runs (a run without a value:
+    /// a non-finite entry, skipped).
+    ///
+    /// ```
+    /// use sroc_sim::campaign::Stats;
+    /// let s = Stats::of(&[3.0, f64::NAN, 7.0, 1.0, 7.0]);
+    /// assert_eq!((s.median, s.max, s.worst_run), (3.0, 7.0, Some(3)));
+    /// assert_eq!(Stats::of(&[f64::NAN]).worst_run, None);
+    /// ```
     pub fn of(v: &[f64]) -> Stats {
         let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
         if s.is_empty() {
-            return Stats { median: 0.0, p95: 0.0, max: 0.0 };
+            return Stats { median: 0.0, p95: 0.0, max: 0.0, worst_run: None };
         }
         s.sort_by(f64::total_cmp);
         let rank = |p: f64| s[((p * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1];
-        Stats { median: rank(0.5), p95: rank(0.95), max: s[s.len() - 1] }
+        let max = s[s.len() - 1];
+        let worst_run = v.iter().position(|&x| x == max).map(|k| k + 1);
+        Stats { median: rank(0.5), p95: rank(0.95), max, worst_run }
     }
 }
 
@@ -339,10 +353,7 @@ pub fn report(runs: &[RunMetrics], null_off: Option<&[RunMetrics]>) -> VariantRe
         limit_violation_runs: runs.iter().filter(|r| r.limit_violations > 0).count(),
         max_limit_excess_rad: Stats::of(&col(&|r| r.max_limit_excess_rad)),
         max_speed_ratio: Stats::of(&col(&|r| r.max_speed_ratio)),
-        hold_drift_rad: {
-            let drifts: Vec<f64> = runs.iter().filter_map(|r| r.hold_drift_rad).collect();
-            (!drifts.is_empty()).then(|| Stats::of(&drifts))
-        },
+        hold_drift_rad: runs.iter().any(|r| r.hold_drift_rad.is_some()).then(|| Stats::of(&col(&|r| r.hold_drift_rad.unwrap_or(f64::NAN)))),
         null_off_better_share: null_off.map(|off| {
             let better = runs.iter().zip(off).filter(|(on, off)| off.peak_orientation_rad < on.peak_orientation_rad).count();
             better as f64 / runs.len().max(1) as f64
