@@ -477,7 +477,7 @@ fn ur5_shoulder_crossing_on_the_discovered_catalog() {
 /// The "≥ 10× better than osc-dls in position" on the UR5 shoulder crossing, under
 /// perturbation, is below the floor the perturbations set: the same kind of move (q2 turned by
 /// −0.4 rad, 0.236 m and 22.9°, in 3 s) made far from any singularity (q2 = −1.424 instead of
-/// −2.224, σ_min ≥ 0.25), under the same draws, has the same peak position error for every
+/// −2.224, σ_min ≥ 0.22), under the same draws, has the same peak position error for every
 /// controller (there sr-osc is plain OSC). Measured (20 draws, seed 1): crossing sr-osc 0.0741,
 /// osc-dls 0.0741 mm median; the regular move 0.0695 mm for both (and for `osc`). Asserted over
 /// 6 draws: on the crossing, osc-dls's median peak position error is within 1.25× of the
