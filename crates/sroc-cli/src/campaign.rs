@@ -370,15 +370,13 @@ pub fn run(a: &CampaignArgs) -> Result<(), CliError> {
     if let Some(n) = a.replay {
         return replay(a, &scenario, &controllers, n);
     }
-    std::fs::create_dir_all(&a.out).map_err(|e| CliError::Input(format!("--out: cannot create directory '{}': {e}", a.out.display())))?;
+    create_out(&a.out)?;
     let o = run_all(&scenario, variants, a.runs, a.seed, true)?;
     let reps = reports(&o);
     let j = to_json(&scenario, &o, &reps, a.seed)?;
-    let io = |p: PathBuf| move |e: std::io::Error| CliError::Other(format!("cannot write '{}': {e}", p.display()));
-    let text = serde_json::to_string_pretty(&j).map_err(|e| CliError::Other(e.to_string()))?;
-    std::fs::write(a.out.join("campaign.json"), text + "\n").map_err(io(a.out.join("campaign.json")))?;
+    write_json(&a.out.join("campaign.json"), &j)?;
     let md = markdown(&scenario, &o, &reps, a.seed);
-    std::fs::write(a.out.join("campaign.md"), &md).map_err(io(a.out.join("campaign.md")))?;
+    write_file(&a.out.join("campaign.md"), &md)?;
     let png = a.out.join("campaign.png");
     plot(&png, &format!("{}: {} perturbed runs per controller", scenario.name, a.runs), &o)
         .map_err(|e| CliError::Other(format!("cannot draw '{}': {e}", png.display())))?;
@@ -390,6 +388,22 @@ pub fn run(a: &CampaignArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Creates the output directory (an input error: `--out` names it).
+fn create_out(dir: &Path) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir).map_err(|e| CliError::Input(format!("--out: cannot create directory '{}': {e}", dir.display())))
+}
+
+/// Writes `text` to `path`, naming the file in the error.
+fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
+    std::fs::write(path, text).map_err(|e| CliError::Other(format!("cannot write '{}': {e}", path.display())))
+}
+
+/// Writes `v` to `path` as pretty JSON with a final newline.
+fn write_json(path: &Path, v: &Value) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(v).map_err(|e| CliError::Other(e.to_string()))?;
+    write_file(path, &(text + "\n"))
+}
+
 /// `--replay N`: run `n` (from 1) of the draws seeded `a.seed`, every controller with the full
 /// outputs of `sroc simulate`, and the draw itself in `draw.json`.
 fn replay(a: &CampaignArgs, scenario: &Scenario, controllers: &[String], n: usize) -> Result<(), CliError> {
@@ -399,16 +413,14 @@ fn replay(a: &CampaignArgs, scenario: &Scenario, controllers: &[String], n: usiz
     let model = scenario.robot()?;
     let d = draw(&scenario.campaign, &model, a.seed, n - 1);
     let p = perturbed(scenario, &d);
-    std::fs::create_dir_all(&a.out).map_err(|e| CliError::Input(format!("--out: cannot create directory '{}': {e}", a.out.display())))?;
-    let io = |p: PathBuf| move |e: std::io::Error| CliError::Other(format!("cannot write '{}': {e}", p.display()));
+    create_out(&a.out)?;
     let draw_json = json!({
         "scenario": scenario.name,
         "seed": a.seed,
         "run": n,
         "draw": serde_json::to_value(&d).map_err(|e| CliError::Other(e.to_string()))?,
     });
-    let text = serde_json::to_string_pretty(&draw_json).map_err(|e| CliError::Other(e.to_string()))?;
-    std::fs::write(a.out.join("draw.json"), text + "\n").map_err(io(a.out.join("draw.json")))?;
+    write_json(&a.out.join("draw.json"), &draw_json)?;
     let mut summaries = serde_json::Map::new();
     let mut lines = Vec::new();
     for c in controllers {

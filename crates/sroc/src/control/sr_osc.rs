@@ -161,7 +161,6 @@ impl SrOsc {
         };
         // The error before the workspace limit clips it, for the fold test of the σ_min potential.
         let unclipped_error = td.error;
-        let mut fold_tested = false;
         let sv = svd_mode.then_some(&*svd);
         match (&sm, svd_mode) {
             // A reference within reach across the σ_min dip (a tangential pass): no limit.
@@ -281,7 +280,6 @@ impl SrOsc {
                             // stretched toward it (the null motion is damped only).
                             wmax = wmax.max(w);
                             let beyond_fold = reference_beyond_fold(model, td, sm, &unclipped_error, sigma0);
-                            fold_tested = true;
                             d.beyond_fold = beyond_fold;
                             if let Some(anchor) = region.fold_anchor(beyond_fold, state) {
                                 // At rest beyond the fold: hold that posture in the null space.
@@ -317,7 +315,7 @@ impl SrOsc {
                 branch.reset();
             }
         }
-        if !fold_tested {
+        if !d.beyond_fold {
             // Not beyond the fold this tick: the posture held there is forgotten.
             region.fold_anchor(false, state);
         }
@@ -378,13 +376,13 @@ impl SrOsc {
                     // joint within its bounds (it changes the pose along u_min alone, the
                     // direction the singularity makes expensive), else joint by joint.
                     let along_v = sm.as_ref().and_then(|sm| step_into_bounds(&qdd, &sm.v, &lo, &hi, model.dof()).map(|t| sm.v * t));
-                    let mut fix = JVec::zeros();
-                    for i in 0..model.dof() {
-                        fix[i] = match along_v {
-                            Some(f) => f[i],
-                            None => qdd[i].max(lo[i]).min(hi[i]) - qdd[i],
-                        };
-                    }
+                    let fix = along_v.unwrap_or_else(|| {
+                        let mut f = JVec::zeros();
+                        for i in 0..model.dof() {
+                            f[i] = qdd[i].max(lo[i]).min(hi[i]) - qdd[i];
+                        }
+                        f
+                    });
                     if fix.iter().any(|x| *x != 0.0) {
                         d.limit_braking = true;
                         cmd += td.dynamics.a * fix;
