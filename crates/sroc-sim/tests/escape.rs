@@ -282,69 +282,78 @@ fn wrist_unreachable_against_osc_dls_and_perturbed() {
     campaign(&sc, N);
 }
 
-/// The older wrist scenarios. **Shortfall** on all three, for different reasons:
+/// The older wrist scenarios. **Shortfall** on both, for different reasons:
 /// - `wrist-crossing`: neither controller has an appreciable error (peak 1.5e-4° for both, the
 ///   same tick, outside the region; position 3.5e-4 mm and 3.6e-4 mm): the crossing commands
 ///   nothing along the lost direction while the arm is singular, so there is nothing to beat.
 ///   Asserted: both errors of sr-osc ≤ 0.001° / 0.001 mm.
-/// - `ur5-wrist-crossing`: 0.52 orientation (0.113° against 0.218°), 0.53 position (3.5 mm against
-///   6.6 mm): the crossing passes the singular pose off-centre, the branch target jumps to the
-///   branch ahead (the current pose's solution swings faster than the UR5's joint velocity
-///   limits allow) and the error along the lost direction is taken instead of a flip.
 /// - `panda-wrist-crossing`: 0.40 orientation (0.051° against 0.130°), 0.48 position (0.029 mm
 ///   against 0.061 mm): the Panda is redundant and osc-dls's damping costs little there.
-///
-/// Asserted for the two real arms: sr-osc ≤ 0.6 × osc-dls in both.
+///   Asserted: sr-osc ≤ 0.6 × osc-dls in both.
 #[test]
 fn older_wrist_scenarios_against_osc_dls() {
     let a = against_dls(&scenario("wrist-crossing"));
     assert!(a.sr.max_orientation_error_rad * DEG <= 1e-3 && a.sr.max_position_error_m <= 1e-6);
-    for name in ["ur5-wrist-crossing", "panda-wrist-crossing"] {
-        let a = against_dls(&scenario(name));
-        assert!(a.orientation <= 0.6 && a.position <= 0.6, "{name}: {} {}", a.orientation, a.position);
-    }
+    let a = against_dls(&scenario("panda-wrist-crossing"));
+    assert!(a.orientation <= 0.6 && a.position <= 0.6, "panda-wrist-crossing: {} {}", a.orientation, a.position);
 }
 
-/// `ur5-wrist-crossing` on the catalog `sroc discover` found (`robots/ur5-discovered.toml`): the
+/// `ur5-wrist-crossing` as shipped (`robots/ur5.toml`: no catalog, SVD regions with the run-time
+/// type test) and on the catalog `sroc discover` found (`robots/ur5-discovered.toml`): the
 /// reference passes 0.0046 rad from the wrist locus (the current pose's exact solution swings
 /// q4 by π in 0.1 s), so the crossing rule of the branch target applies (`control/branch.rs`,
-/// 4) and some error is unavoidable within the speed limits. The scenario splits it with
-/// `error_length = 0.3` (`ErrorSplit::Length`). Measured: sr-osc 3.584 mrad / 0.585 mm, osc-dls
-/// 3.823 mrad / 6.59 mm (ratios 0.937 and 0.089): the targets (orientation no worse,
-/// position ≥ 10× better). Asserted: orientation ≤ 0.97 × osc-dls's, position ≤ 0.1 × (with the
-/// physical direction, 4.65 mrad: 1.22 × osc-dls's, it fails), no saturation, no limit
-/// violation, speeds within the limits, and the small campaign.
+/// 4; on SVD regions the side of the locus is the sign of `det J`) and some error is
+/// unavoidable within the speed limits. The scenario splits it with `error_length = 0.3`
+/// (`ErrorSplit::Length`; on SVD regions applied to `u_min` where the type test says II).
+/// Measured, both robot files: sr-osc 3.58–3.59 mrad / 0.585 mm, osc-dls 3.823 mrad / 6.59 mm
+/// (ratios 0.937–0.939 and 0.089): the targets (orientation no worse, position ≥ 10×
+/// better). On SVD regions, before the side, the split and the type II exemption from the
+/// workspace limit: 1.96 mrad / 3.50 mm (ratio 0.53 in position). Asserted: orientation ≤ 0.97 ×
+/// osc-dls's, position ≤ 0.1 × (with the catalog's physical direction, 4.65 mrad: 1.22 ×
+/// osc-dls's, it fails), no saturation, no limit violation, speeds within the limits, and the
+/// small campaign.
 #[test]
-fn ur5_wrist_crossing_on_the_discovered_catalog() {
-    let mut sc = scenario("ur5-wrist-crossing");
-    sc.robot = "../robots/ur5-discovered.toml".into();
-    assert_eq!(sc.controller.error_length, Some(0.3));
-    let a = against_dls(&sc);
-    assert!(a.orientation <= 0.97 && a.position <= 0.1, "{} {}", a.orientation, a.position);
-    assert!(a.sr.joint_limit_violations == 0 && a.sr.max_speed_ratio <= 1.0, "{:?}", a.sr);
-    campaign(&sc, N);
+fn ur5_wrist_crossing_on_svd_regions_and_on_the_discovered_catalog() {
+    for robot in ["../robots/ur5.toml", "../robots/ur5-discovered.toml"] {
+        let mut sc = scenario("ur5-wrist-crossing");
+        sc.robot = robot.into();
+        assert_eq!(sc.controller.error_length, Some(0.3));
+        let a = against_dls(&sc);
+        assert!(a.orientation <= 0.97 && a.position <= 0.1, "{robot}: {} {}", a.orientation, a.position);
+        assert!(a.sr.joint_limit_violations == 0 && a.sr.max_speed_ratio <= 1.0, "{robot}: {:?}", a.sr);
+        campaign(&sc, N);
+    }
 }
 
 /// The error split trades position for orientation and nothing else: on the same crossing, as
 /// `L` grows (physical direction, 0.1, 0.3, 1 m) the peak position error grows and the peak
 /// orientation error falls, strictly, with no saturation and speeds within the limits. Measured:
-/// 0.00009 / 0.082 / 0.585 / 1.96 mm against 4.648 / 4.498 / 3.584 / 1.083 mrad. The UR5 elbow
-/// reach (a boundary singularity, which keeps its physical direction) is unchanged by the split.
+/// 0.00009 / 0.082 / 0.585 / 1.96 mm against 4.648 / 4.498 / 3.584 / 1.083 mrad. On SVD regions
+/// (`robots/ur5.toml`) the split acts on `u_min`, whose unit metric is `L = 1 m`: 0.1 / 0.3 m /
+/// none give 0.082 / 0.585 / 1.96 mm against 4.505 / 3.589 / 1.084 mrad, in the same order. The
+/// UR5 elbow reach (a boundary singularity, which keeps its physical direction) is unchanged by
+/// the split.
 #[test]
 fn error_split_trades_position_for_orientation() {
     let mut sc = scenario("ur5-wrist-crossing");
-    sc.robot = "../robots/ur5-discovered.toml".into();
-    let mut last: Option<(f64, f64)> = None;
-    for l in [None, Some(0.1), Some(0.3), Some(1.0)] {
-        sc.controller.error_length = l;
-        let (_, s) = run(&sc, "sr-osc", false);
-        println!("L = {l:?}: {} mm, {} mrad", s.max_position_error_m * 1e3, s.max_orientation_error_rad * 1e3);
-        assert!(!s.diverged && s.saturated_fraction == 0.0 && s.max_speed_ratio <= 1.0, "{s:?}");
-        if let Some((p, o)) = last {
-            assert!(s.max_position_error_m > p && s.max_orientation_error_rad < o, "L = {l:?}: {s:?}");
+    for (robot, lengths) in [
+        ("../robots/ur5-discovered.toml", &[None, Some(0.1), Some(0.3), Some(1.0)][..]),
+        ("../robots/ur5.toml", &[Some(0.1), Some(0.3), None][..]),
+    ] {
+        sc.robot = robot.into();
+        let mut last: Option<(f64, f64)> = None;
+        for &l in lengths {
+            sc.controller.error_length = l;
+            let (_, s) = run(&sc, "sr-osc", false);
+            println!("{robot}, L = {l:?}: {} mm, {} mrad", s.max_position_error_m * 1e3, s.max_orientation_error_rad * 1e3);
+            assert!(!s.diverged && s.saturated_fraction == 0.0 && s.max_speed_ratio <= 1.0, "{s:?}");
+            if let Some((p, o)) = last {
+                assert!(s.max_position_error_m > p && s.max_orientation_error_rad < o, "{robot}, L = {l:?}: {s:?}");
+            }
+            last = Some((s.max_position_error_m, s.max_orientation_error_rad));
         }
-        last = Some((s.max_position_error_m, s.max_orientation_error_rad));
     }
+    sc.robot = "../robots/ur5-discovered.toml".into();
     // sr-rmrc takes the same option: measured 0.135 mm / 4.660 mrad without, 0.686 / 3.434 with.
     sc.controller.error_length = None;
     let (_, rmrc_plain) = run(&sc, "sr-rmrc", false);

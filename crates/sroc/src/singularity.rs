@@ -169,6 +169,27 @@ impl Measures {
 }
 
 /// Determinant of the leading `n × n` block by LU with partial pivoting.
+/// `det J_t` of a square task Jacobian (`m = n`), `None` otherwise: the signed measure of paper
+/// eq. 1, which changes sign where the locus of a simple singularity is crossed.
+///
+/// ```
+/// use sroc::singularity::{task_determinant, task_jacobian};
+/// let puma = sroc::model::robots::puma560();
+/// let q = puma.joint_vector("q", &[0.3, -0.5, 0.4, 0.7, 0.1, -0.4]).unwrap();
+/// let mut q2 = q;
+/// q2[4] = -0.1; // the other side of the wrist lock q5 = 0
+/// let det = |q| task_determinant(&puma, &task_jacobian(&puma, &sroc::kinematics::forward_kinematics(&puma, q))).unwrap();
+/// assert!(det(&q) * det(&q2) < 0.0);
+/// ```
+pub fn task_determinant(model: &Model, task: &TaskJacobian) -> Option<f64> {
+    (task.m == model.dof()).then(|| square_det(&task.j, task.m))
+}
+
+/// [`task_determinant`] at `q` (one forward-kinematics pass and the task Jacobian).
+pub fn task_determinant_at(model: &Model, q: &JVec) -> Option<f64> {
+    task_determinant(model, &task_jacobian(model, &forward_kinematics(model, q)))
+}
+
 fn square_det(j: &Jac, n: usize) -> f64 {
     let mut a = nalgebra::Matrix6::<f64>::zeros();
     for r in 0..n {

@@ -54,7 +54,7 @@
 use super::TaskReference;
 use crate::inverse_kinematics::{inverse_kinematics, inverse_kinematics_step, inverse_kinematics_track, IkOptions};
 use crate::model::{Model, SingularityDecl};
-use crate::singularity::measure_value_at;
+use crate::singularity::{measure_value_at, task_determinant_at};
 use crate::spatial::{JVec, Mat3, Vec3};
 
 /// Offset of the two decision seeds along the null motion (rad of joint-space distance).
@@ -94,12 +94,32 @@ pub(crate) struct BranchTarget {
     pub(crate) qdd: JVec,
 }
 
-/// The singularity whose branch is tracked, with its measure `s(q)` at the measured state: the
-/// side of its locus the arm is on (a measure that does not change sign, such as `σ_min`, never
-/// tells a side).
+/// A signed measure of the tracked singularity: its sign tells the side of the locus.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum SideMeasure<'a> {
+    /// A catalog entry's factor `s_k(q)`.
+    Catalog(&'a SingularityDecl),
+    /// `det J` of a square task Jacobian (the SVD source, `m = n`): it changes sign where a
+    /// simple singularity's locus is crossed, as `σ_min`, which is never negative, cannot.
+    Determinant,
+}
+
+impl SideMeasure<'_> {
+    /// The measure at `q` (`0` where it cannot be computed).
+    fn at(&self, model: &Model, q: &JVec) -> f64 {
+        match self {
+            SideMeasure::Catalog(decl) => measure_value_at(model, q, decl),
+            SideMeasure::Determinant => task_determinant_at(model, q).unwrap_or(0.0),
+        }
+    }
+}
+
+/// The singularity whose branch is tracked, with its signed measure at the measured state: the
+/// side of its locus the arm is on. A redundant arm's SVD source has no signed measure
+/// (`det(J Jᵀ) ≥ 0`, `σ_min ≥ 0`), and so no side.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Side<'a> {
-    pub(crate) decl: &'a SingularityDecl,
+    pub(crate) measure: SideMeasure<'a>,
     pub(crate) now: f64,
 }
 
@@ -184,7 +204,7 @@ impl BranchTracker {
                 // it, and that solution is the one that swings to the other branch faster than
                 // the arm can. The target goes to the branch ahead instead, the null motion's
                 // share concentrated where the arm reaches the locus (see `crossing_target`).
-                let s_of = |q: &JVec| measure_value_at(model, q, side.decl);
+                let s_of = |q: &JVec| side.measure.at(model, q);
                 let s_ahead = s_of(&q_ahead);
                 if s_ahead * side.now < 0.0 && s_ahead * s_of(&start) < 0.0 {
                     self.jumped = true;

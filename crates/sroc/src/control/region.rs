@@ -323,7 +323,25 @@ fn split_error<D: Level>(model: &Model, td: &TickData<D>, length: f64, out: &mut
     if k == 0 || k > m || out.items[..k].iter().all(boundary) {
         return;
     }
-    let sv = svd(&td.task.j, m, n);
+    split_onto(td, length, &svd(&td.task.j, m, n), out, boundary);
+}
+
+/// [`ErrorSplit::Length`] on the SVD source's directions (`sv` the task Jacobian's SVD): each
+/// lost `u_k` becomes its projection on `W⁻¹ N`, i.e. for one lost direction
+/// `W⁻¹ u_min / |W⁻¹ u_min|`. The controller applies it where the run-time type test finds the
+/// smallest pair of type II (the wrist-like losses the split is for); a type I loss keeps
+/// `u_min`, as a catalog's boundary singularity keeps its physical direction.
+pub(crate) fn split_svd_directions<D: Level>(td: &TickData<D>, length: f64, sv: &Svd, out: &mut LostSet) {
+    if out.len > 0 && out.len <= td.task.m {
+        split_onto(td, length, sv, out, |_| false);
+    }
+}
+
+/// The projection of [`split_error`] and [`split_svd_directions`]: the directions `keep` does
+/// not hold become their normalised projections on `W⁻¹ N` (`N` the last `k` left singular
+/// vectors of `sv`, `k = out.len`).
+fn split_onto<D: Level>(td: &TickData<D>, length: f64, sv: &Svd, out: &mut LostSet, keep: impl Fn(&Lost) -> bool) {
+    let (m, k) = (td.task.m, out.len);
     // Orthonormal basis of W⁻¹ N by Gram–Schmidt (at most MAX_SINGULARITIES vectors).
     let mut basis = [Vec6::zeros(); MAX_SINGULARITIES];
     let mut r = 0;
@@ -343,7 +361,7 @@ fn split_error<D: Level>(model: &Model, td: &TickData<D>, length: f64, out: &mut
         }
     }
     for l in &mut out.items[..k] {
-        if boundary(l) {
+        if keep(l) {
             continue;
         }
         let mut p = Vec6::zeros();

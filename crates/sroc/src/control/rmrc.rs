@@ -12,7 +12,7 @@
 //! escape, velocity bound) reads the joint-space dynamics.
 
 use super::bound::{bound, Limit};
-use super::branch::{BranchTracker, Side};
+use super::branch::{BranchTracker, Side, SideMeasure};
 use super::potential::potential_gradient;
 use super::region::{lost_directions, tracked_svd, BandShape, CatalogEval, RegionTracker};
 use super::task::{base_diagnostics, finite_or, health_of, retained_basis, velocity_output, KinematicOnly, TickData};
@@ -223,7 +223,7 @@ impl Controller for SrRmrc {
                     // follow at most SERVO_ACCELERATION.
                     let available = JVec::repeat(SERVO_ACCELERATION);
                     let decl = &model.singularities()[k];
-                    let side = Some(Side { decl, now: cat.values[k] });
+                    let side = Some(Side { measure: SideMeasure::Catalog(decl), now: cat.values[k] });
                     if let Some(t) = branch.update(model, &state.q, reference, &null_dir, &available, side) {
                         // Ramp from the last commanded escape velocity, so that the joint
                         // servo behind the command is never asked for a step.

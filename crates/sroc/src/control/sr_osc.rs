@@ -20,7 +20,7 @@
 //! acceleration bounds scale the result last.
 
 use super::bound::{bound, Limit};
-use super::branch::{solve_ahead, BranchTracker, Side};
+use super::branch::{solve_ahead, BranchTracker, Side, SideMeasure};
 use super::hold::Compensation;
 use super::joint_space::{
     acceleration_bounds, any_joint_limited, fit_between, limit_accel, saturate_in_null_space, step_into_bounds, LimitHandling,
@@ -28,18 +28,19 @@ use super::joint_space::{
 };
 use super::potential::{potential_gradient, reference_beyond_fold, sigma_min_gradient, svd_type};
 use super::region::{
-    apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, svd_threshold, BandShape, CatalogEval, Partition,
+    apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, split_svd_directions, svd_threshold, BandShape, CatalogEval,
+    Partition,
     RegionTracker,
 };
 use super::task::{
     base_diagnostics, factor_a, finite_or, health_of, operational_space_conditioned, retained_basis, task_torque, torque_output,
     OperationalSpace, Projection, TaskOnly, TickData,
 };
-use super::{Controller, DirectionSource, Escape, Health, JointState, NullMotion, OptionsError, Output, SrOscOptions, TaskReference};
+use super::{Controller, DirectionSource, ErrorSplit, Escape, Health, JointState, NullMotion, OptionsError, Output, SrOscOptions, TaskReference};
 use crate::kinematics::forward_kinematics;
 use crate::linalg::{SigmaMinTracker, SmallCholesky, Svd};
 use crate::model::{Model, SingularityType};
-use crate::singularity::measure_value;
+use crate::singularity::{measure_value, task_determinant};
 use crate::spatial::{JVec, MAX_DOF};
 
 /// `sr-osc` / `sr-osc-svd`: the paper's singularity-robust operational space controller.
@@ -164,7 +165,11 @@ impl SrOsc {
         let sv = svd_mode.then_some(&*svd);
         match (&sm, svd_mode) {
             // A reference within reach across the σ_min dip (a tangential pass): no limit.
-            (Some(sm), _) if !region.ahead_within_reach() => apply_svd_workspace_limit(td, &o.gains, o.workspace_limit, sigma0, sm),
+            // A type II loss is no reach boundary (null motion turns the lost direction, it does
+            // not change σ_min): no limit either.
+            (Some(sm), _) if !region.ahead_within_reach() && svd_type(sm) == SingularityType::I => {
+                apply_svd_workspace_limit(td, &o.gains, o.workspace_limit, sigma0, sm)
+            }
             (Some(_), _) | (None, false) => {}
             // No σ_min pair: the catalog's limit, without a side re-decision.
             (None, true) => {
@@ -177,7 +182,13 @@ impl SrOsc {
             d.health = Health::Singular;
             return torque_output(finite_or(td.dynamics.nle, JVec::zeros(), &mut d), d);
         };
-        let lost = lost_directions(model, td, o.transition, o.error_split, sigma0, &mut cat, sv, &mut d);
+        let mut lost = lost_directions(model, td, o.transition, o.error_split, sigma0, &mut cat, sv, &mut d);
+        if let (Some(sm), Some(sv), ErrorSplit::Length { length }) = (&sm, sv, o.error_split) {
+            // SVD source: the split acts on a type II loss (a type I one keeps `u_min`).
+            if svd_type(sm) == SingularityType::II {
+                split_svd_directions(td, length, sv, &mut lost);
+            }
+        }
         region.forget_departed(&lost);
         // Joint-space objectives in the null space: the limit potential, and for a redundant arm
         // the posture, weighted by the share the singularities leave it.
@@ -300,10 +311,11 @@ impl SrOsc {
                         for (i, j) in model.joints().iter().enumerate() {
                             available[i] = o.headroom * j.limits.torque / td.dynamics.a[(i, i)];
                         }
-                        let side = k.map(|k| {
-                            let decl = &model.singularities()[k];
-                            Side { decl, now: cat.values[k] }
-                        });
+                        let side = match k {
+                            Some(k) => Some(Side { measure: SideMeasure::Catalog(&model.singularities()[k]), now: cat.values[k] }),
+                            // SVD source: `det J` tells the side where the task is square.
+                            None => task_determinant(model, &td.task).map(|now| Side { measure: SideMeasure::Determinant, now }),
+                        };
                         if let Some(t) = branch.update(model, &state.q, reference, &null_dir, &available, side) {
                             accel += (t.qdd + (t.q - state.q) * kb + (t.qd - state.qd) * db) * w;
                         }
