@@ -37,7 +37,8 @@
 //!
 //! 4. **Crossing near, not through, the singularity.** When the current pose's solution (from
 //!    `q*_H`, step 3) lies on the arm's side of the locus and `q*_H` on the other (the measure
-//!    `s(q)` of the singularity has opposite signs), the reference passes the locus within the
+//!    `s(q)` of the singularity has opposite signs: a catalog factor, or on the SVD source of a
+//!    square task `det J`, `SideMeasure`), the reference passes the locus within the
 //!    horizon without reaching it: that solution is the one that swings to the other branch
 //!    faster than the arm can, and following it first only turns the null motion the wrong way.
 //!    The target becomes `q* = q_c + f (q*_H − q_c)`, `f = (1 − |s| / |s_c|)^p`
