@@ -29,14 +29,15 @@ use super::joint_space::{
 use super::potential::{potential_gradient, reference_beyond_fold, sigma_min_gradient, svd_type};
 use super::region::{
     apply_svd_workspace_limit, lost_directions, region_weight, sigma_min_pair, split_svd_directions, svd_threshold, BandShape, CatalogEval,
-    Partition,
-    RegionTracker,
+    Partition, RegionTracker,
 };
 use super::task::{
     base_diagnostics, factor_a, finite_or, health_of, operational_space_conditioned, retained_basis, task_torque, torque_output,
     OperationalSpace, Projection, TaskOnly, TickData,
 };
-use super::{Controller, DirectionSource, ErrorSplit, Escape, Health, JointState, NullMotion, OptionsError, Output, SrOscOptions, TaskReference};
+use super::{
+    Controller, DirectionSource, ErrorSplit, Escape, Health, JointState, NullMotion, OptionsError, Output, SrOscOptions, TaskReference,
+};
 use crate::kinematics::forward_kinematics;
 use crate::linalg::{SigmaMinTracker, SmallCholesky, Svd};
 use crate::model::{Model, SingularityType};
