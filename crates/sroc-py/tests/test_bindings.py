@@ -370,3 +370,21 @@ def test_error_length_splits_the_lost_direction_inside_a_region():
         assert (np.abs(tau1 - tau0).max() > 1e-6) == differs, (q, tau0, tau1)
     with pytest.raises(sroc.OptionsError, match="error_length"):
         sroc.SrOsc(r, error_length=-0.3)
+
+
+def test_error_length_splits_the_svd_direction_of_a_type_ii_loss():
+    # On a robot without a catalog (robots/ur5.toml: SVD regions) error_length acts on u_min
+    # where the run-time type test finds a type II loss: near the UR5's wrist locus (q5 = 0.004)
+    # the command differs from u_min's; near its elbow locus (q3 = 0.004, type I) and outside
+    # every region it is the same.
+    r = sroc.Robot.load("ur5")
+    wrist = np.array([0.3, -1.4, 1.6, -1.8, 0.004, 0.4])
+    elbow = np.array([0.0, -1.2, 0.004, -1.57, -1.57, 0.0])
+    outside = np.array([0.3, -1.4, 1.6, -1.8, -0.8, 0.4])
+    for q, differs in ((wrist, True), (elbow, False), (outside, False)):
+        ref = sroc.TaskReference.hold(r, q + 0.01)
+        tau0, d0 = sroc.SrOsc(r).tick(q, np.zeros(6), ref)
+        tau1, d1 = sroc.SrOsc(r, error_length=0.3).tick(q, np.zeros(6), ref)
+        assert np.all(np.isfinite(tau1))
+        assert (d0.task_rank < 6) == (q is not outside), (q, d0.task_rank)
+        assert (np.abs(tau1 - tau0).max() > 1e-6) == differs, (q, tau0, tau1)
