@@ -37,7 +37,9 @@ impl Default for IkOptions {
 
 /// The task linearised at one configuration, what every function here starts from: the forward
 /// kinematics, the control point's pose, the task Jacobian `J` (packed task rows) and `J Jᵀ`.
-struct Linearised {
+/// The branch escape keeps the one of its solution ahead between ticks (`control/branch.rs`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Linearised {
     kin: Kinematics,
     rotation: Mat3,
     position: Vec3,
@@ -49,7 +51,7 @@ struct Linearised {
 impl Linearised {
     /// Storage for [`Linearised::fill`].
     #[inline]
-    fn empty() -> Linearised {
+    pub(crate) fn empty() -> Linearised {
         Linearised {
             kin: Kinematics::empty(),
             rotation: Mat3::identity(),
@@ -62,7 +64,7 @@ impl Linearised {
     /// At `q`, written over `lin` (≈ 2 kB: each field filled in place, and no value returned
     /// through the stack, which would be copied).
     #[inline]
-    fn fill(&mut self, model: &Model, q: &JVec) {
+    pub(crate) fn fill(&mut self, model: &Model, q: &JVec) {
         crate::dynamics::tick_kinematics_into(model, q, &mut self.kin);
         (self.rotation, self.position) = self.kin.point_frame(model, &Point::control_point(model));
         task_jacobian_into(model, &self.kin, &mut self.tj);
@@ -97,7 +99,7 @@ impl Linearised {
     /// scaled down to `max_step`; zero where the damped Gram matrix cannot be factorised.
     /// Returns the step and the norm of `e`.
     #[inline]
-    fn step(&self, position: &Vec3, rotation: &Mat3, bias: Option<&JVec>, opts: &IkOptions) -> (JVec, f64) {
+    pub(crate) fn step(&self, position: &Vec3, rotation: &Mat3, bias: Option<&JVec>, opts: &IkOptions) -> (JVec, f64) {
         let e = self.error(position, rotation);
         let err = e.norm();
         let Some(c) = self.factor(opts.damping) else {
@@ -113,6 +115,12 @@ impl Linearised {
             dq *= opts.max_step / big;
         }
         (dq, err)
+    }
+
+    /// `det J` of a square task ([`crate::singularity::task_determinant`]).
+    #[inline]
+    pub(crate) fn task_determinant(&self, model: &Model) -> Option<f64> {
+        crate::singularity::task_determinant(model, &self.tj)
     }
 
     /// `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ`, `q̈ = Jᵀ (J Jᵀ + λ² I)⁻¹ (ẍ − J̇ q̇)` (zero where the damped

@@ -53,9 +53,9 @@
 //! headroom by the controller.
 
 use super::TaskReference;
-use crate::inverse_kinematics::{inverse_kinematics, inverse_kinematics_step, inverse_kinematics_track, IkOptions};
+use crate::inverse_kinematics::{inverse_kinematics, inverse_kinematics_step, inverse_kinematics_track, IkOptions, Linearised};
 use crate::model::{Model, SingularityDecl};
-use crate::singularity::{measure_value_at, task_determinant_at};
+use crate::singularity::measure_value_at;
 use crate::spatial::{JVec, Mat3, Vec3};
 
 /// Offset of the two decision seeds along the null motion (rad of joint-space distance).
@@ -106,11 +106,17 @@ pub(crate) enum SideMeasure<'a> {
 }
 
 impl SideMeasure<'_> {
-    /// The measure at `q` (`0` where it cannot be computed).
-    fn at(&self, model: &Model, q: &JVec) -> f64 {
+    /// The measure at `q` (`0` where it cannot be computed). `det J` is taken from the task
+    /// linearised at `q`, filled into `keep` where one is given (for the next tick's step).
+    fn at(&self, model: &Model, q: &JVec, keep: Option<&mut Option<Linearised>>) -> f64 {
         match self {
             SideMeasure::Catalog(decl) => measure_value_at(model, q, decl),
-            SideMeasure::Determinant => task_determinant_at(model, q).unwrap_or(0.0),
+            SideMeasure::Determinant => {
+                let mut scratch = None;
+                let lin = keep.unwrap_or(&mut scratch).get_or_insert_with(Linearised::empty);
+                lin.fill(model, q);
+                lin.task_determinant(model).unwrap_or(0.0)
+            }
         }
     }
 }
@@ -129,6 +135,9 @@ pub(crate) struct Side<'a> {
 pub(crate) struct BranchTracker {
     /// `q*_H`, the solution of the pose ahead.
     ahead: Option<JVec>,
+    /// The task linearised at `q*_H`, where this tick's side test (`det J`) computed it: the
+    /// next tick's step toward the pose ahead starts from it.
+    ahead_lin: Option<Linearised>,
     /// `q*`, the solution of the current pose.
     now: Option<JVec>,
     /// Whether the target jumped to `q*_H` in this visit.
@@ -163,7 +172,11 @@ impl BranchTracker {
         // the branch is never re-decided).
         let horizon = reference.preview.as_ref().map_or(0.0, |p| p.horizon);
         let mut q_ahead = match self.ahead {
-            Some(t) => inverse_kinematics_step(model, &t, pa, ra, &opts).0,
+            Some(t) => match &self.ahead_lin {
+                // Linearised at `t` by the last tick's side test.
+                Some(lin) => t + lin.step(pa, ra, None, &opts).0,
+                None => inverse_kinematics_step(model, &t, pa, ra, &opts).0,
+            },
             None => decide(model, q, pa, ra, null_dir, &opts)?,
         };
         if self.ahead.is_some() && self.crossing.is_none() && horizon > 0.0 {
@@ -185,6 +198,7 @@ impl BranchTracker {
             return None;
         }
         self.ahead = Some(q_ahead);
+        self.ahead_lin = None;
         if let (Some(seen), Some(side)) = (self.crossing, side) {
             if side.now * seen.1 > 0.0 {
                 return Some(crossing_target(&seen, side.now, &q_ahead));
@@ -205,9 +219,8 @@ impl BranchTracker {
                 // it, and that solution is the one that swings to the other branch faster than
                 // the arm can. The target goes to the branch ahead instead, the null motion's
                 // share concentrated where the arm reaches the locus (see `crossing_target`).
-                let s_of = |q: &JVec| side.measure.at(model, q);
-                let s_ahead = s_of(&q_ahead);
-                if s_ahead * side.now < 0.0 && s_ahead * s_of(&start) < 0.0 {
+                let s_ahead = side.measure.at(model, &q_ahead, Some(&mut self.ahead_lin));
+                if s_ahead * side.now < 0.0 && s_ahead * side.measure.at(model, &start, None) < 0.0 {
                     self.jumped = true;
                     self.now = None;
                     let seen = (*q, side.now);
