@@ -296,6 +296,25 @@ pub fn inverse_kinematics_track(
 ) -> Tracking {
     let mut lin = Linearised::empty();
     lin.fill(model, q);
+    track_linearised(model, &lin, q, position, rotation, twist, accel, toward, mu, opts, diff_damping)
+}
+
+/// [`inverse_kinematics_track`] from the task already linearised at `q` (`lin`).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn track_linearised(
+    model: &Model,
+    lin: &Linearised,
+    q: &JVec,
+    position: &Vec3,
+    rotation: &Mat3,
+    twist: &Vec6,
+    accel: &Vec6,
+    toward: &JVec,
+    mu: f64,
+    opts: &IkOptions,
+    diff_damping: f64,
+) -> Tracking {
     let d = (toward - q) * mu.clamp(0.0, 1.0);
     let (dq, _) = lin.step(position, rotation, Some(&d), opts);
     let (qd, qdd) = lin.differential(model, twist, accel, diff_damping);

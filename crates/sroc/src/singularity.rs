@@ -191,32 +191,46 @@ pub fn task_determinant_at(model: &Model, q: &JVec) -> Option<f64> {
 }
 
 fn square_det(j: &Jac, n: usize) -> f64 {
-    let mut a = nalgebra::Matrix6::<f64>::zeros();
-    for r in 0..n {
-        for c in 0..n {
-            a[(r, c)] = j[(r, c)];
+    // The size a literal where it is 6 (every 6-joint arm with a full task), so that the loops
+    // unroll and the indexing needs no checks; the same operations in the same order either way.
+    if n == 6 {
+        square_det_of::<6>(j, 6)
+    } else {
+        square_det_of::<6>(j, n.min(6))
+    }
+}
+
+/// Gaussian elimination with partial pivoting of the leading `n × n` block (`n ≤ N ≤ 6`) on a
+/// row-major copy, rows swapped whole.
+#[inline(always)]
+fn square_det_of<const N: usize>(j: &Jac, n: usize) -> f64 {
+    let mut a = [[0.0f64; N]; N];
+    for (r, row) in a.iter_mut().enumerate().take(n) {
+        for (c, x) in row.iter_mut().enumerate().take(n) {
+            *x = j[(r, c)];
         }
     }
     let mut det = 1.0;
     for k in 0..n {
         let mut p = k;
         for r in k + 1..n {
-            if a[(r, k)].abs() > a[(p, k)].abs() {
+            if a[r][k].abs() > a[p][k].abs() {
                 p = r;
             }
         }
-        if a[(p, k)] == 0.0 {
+        if a[p][k] == 0.0 {
             return 0.0;
         }
         if p != k {
-            a.swap_rows(p, k);
+            a.swap(p, k);
             det = -det;
         }
-        det *= a[(k, k)];
-        for r in k + 1..n {
-            let f = a[(r, k)] / a[(k, k)];
+        det *= a[k][k];
+        let pivot = a[k];
+        for row in a.iter_mut().take(n).skip(k + 1) {
+            let f = row[k] / pivot[k];
             for c in k..n {
-                a[(r, c)] -= f * a[(k, c)];
+                row[c] -= f * pivot[c];
             }
         }
     }

@@ -53,7 +53,9 @@
 //! headroom by the controller.
 
 use super::TaskReference;
-use crate::inverse_kinematics::{inverse_kinematics, inverse_kinematics_step, inverse_kinematics_track, IkOptions, Linearised};
+use crate::inverse_kinematics::{
+    inverse_kinematics, inverse_kinematics_step, inverse_kinematics_track, track_linearised, IkOptions, Linearised,
+};
 use crate::model::{Model, SingularityDecl};
 use crate::singularity::measure_value_at;
 use crate::spatial::{JVec, Mat3, Vec3};
@@ -138,6 +140,9 @@ pub(crate) struct BranchTracker {
     /// The task linearised at `q*_H`, where this tick's side test (`det J`) computed it: the
     /// next tick's step toward the pose ahead starts from it.
     ahead_lin: Option<Linearised>,
+    /// Whether `ahead_lin` is that of the current `q*_H` (its storage is kept, and filled in
+    /// place, from tick to tick).
+    ahead_lin_fresh: bool,
     /// `q*`, the solution of the current pose.
     now: Option<JVec>,
     /// Whether the target jumped to `q*_H` in this visit.
@@ -172,10 +177,10 @@ impl BranchTracker {
         // the branch is never re-decided).
         let horizon = reference.preview.as_ref().map_or(0.0, |p| p.horizon);
         let mut q_ahead = match self.ahead {
-            Some(t) => match &self.ahead_lin {
+            Some(t) => match (&self.ahead_lin, self.ahead_lin_fresh) {
                 // Linearised at `t` by the last tick's side test.
-                Some(lin) => t + lin.step(pa, ra, None, &opts).0,
-                None => inverse_kinematics_step(model, &t, pa, ra, &opts).0,
+                (Some(lin), true) => t + lin.step(pa, ra, None, &opts).0,
+                _ => inverse_kinematics_step(model, &t, pa, ra, &opts).0,
             },
             None => decide(model, q, pa, ra, null_dir, &opts)?,
         };
@@ -198,7 +203,7 @@ impl BranchTracker {
             return None;
         }
         self.ahead = Some(q_ahead);
-        self.ahead_lin = None;
+        self.ahead_lin_fresh = false;
         if let (Some(seen), Some(side)) = (self.crossing, side) {
             if side.now * seen.1 > 0.0 {
                 return Some(crossing_target(&seen, side.now, &q_ahead));
@@ -213,6 +218,9 @@ impl BranchTracker {
                 Some(t) => t,
                 None => inverse_kinematics(model, &q_ahead, &reference.position, &reference.rotation, DECISION_STEPS, &opts).q,
             };
+            // The task linearised at `start` where the side test needed it (`det J`), for the
+            // tracking step below.
+            let mut start_lin = None;
             if let Some(side) = side {
                 // The current pose's solution lies across the locus from the solution ahead
                 // (and the arm with it): the reference passes near the singularity, not through
@@ -220,7 +228,8 @@ impl BranchTracker {
                 // the arm can. The target goes to the branch ahead instead, the null motion's
                 // share concentrated where the arm reaches the locus (see `crossing_target`).
                 let s_ahead = side.measure.at(model, &q_ahead, Some(&mut self.ahead_lin));
-                if s_ahead * side.now < 0.0 && s_ahead * side.measure.at(model, &start, None) < 0.0 {
+                self.ahead_lin_fresh = matches!(side.measure, SideMeasure::Determinant);
+                if s_ahead * side.now < 0.0 && s_ahead * side.measure.at(model, &start, Some(&mut start_lin)) < 0.0 {
                     self.jumped = true;
                     self.now = None;
                     let seen = (*q, side.now);
@@ -228,18 +237,24 @@ impl BranchTracker {
                     return Some(crossing_target(&seen, side.now, &q_ahead));
                 }
             }
-            let t = inverse_kinematics_track(
-                model,
-                &start,
-                &reference.position,
-                &reference.rotation,
-                &reference.twist,
-                &reference.accel,
-                &q_ahead,
-                TRACKING_BIAS,
-                &opts,
-                0.01,
-            );
+            let r = reference;
+            let t = match &start_lin {
+                Some(lin) => {
+                    track_linearised(model, lin, &start, &r.position, &r.rotation, &r.twist, &r.accel, &q_ahead, TRACKING_BIAS, &opts, 0.01)
+                }
+                None => inverse_kinematics_track(
+                    model,
+                    &start,
+                    &r.position,
+                    &r.rotation,
+                    &r.twist,
+                    &r.accel,
+                    &q_ahead,
+                    TRACKING_BIAS,
+                    &opts,
+                    0.01,
+                ),
+            };
             let (q_now, qd, qdd) = (start, t.qd, t.qdd);
             if q_now.iter().chain(t.q.iter()).all(|x| x.is_finite()) {
                 let feasible = model.joints().iter().enumerate().all(|(i, j)| {
