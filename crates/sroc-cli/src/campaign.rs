@@ -47,7 +47,9 @@ pub struct CampaignArgs {
     /// Instead of the campaign, re-run one of its perturbed runs with full outputs: run N
     /// (numbered from 1, as campaign.json's `worst_run` and campaign.md number them) of the
     /// draws seeded --seed, each of --controllers writing what `sroc simulate` writes into
-    /// OUT/<controller>/, and the perturbation drawn into OUT/draw.json.
+    /// OUT/<controller>/ (an sr-* one also with its null motion off, into
+    /// OUT/<controller>-null-off/, as the campaign runs it), and the perturbation drawn into
+    /// OUT/draw.json.
     #[arg(long, value_name = "N")]
     replay: Option<usize>,
 }
@@ -220,7 +222,7 @@ fn worst_runs_table(scenario: &Scenario, o: &Outcome, reps: &[VariantReport], se
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "\nThe run with each largest figure (numbered from 1; `sroc campaign {} --seed {seed} --replay N --controllers C --out DIR` re-runs it with full outputs):\n",
+        "\nThe run with each largest figure (numbered from 1; `sroc campaign {} --seed {seed} --replay N --controllers C --out DIR` re-runs it with full outputs, an sr-* controller's null-off twin into DIR/C-null-off/):\n",
         scenario.origin
     );
     let _ = writeln!(s, "| controller | peak orient. | peak pos. | max \\|q̇\\|/limit | hold drift |");
@@ -423,21 +425,29 @@ fn replay(a: &CampaignArgs, scenario: &Scenario, controllers: &[String], n: usiz
     write_json(&a.out.join("draw.json"), &draw_json)?;
     let mut summaries = serde_json::Map::new();
     let mut lines = Vec::new();
-    for c in controllers {
-        let dir = a.out.join(c);
+    for v in variants(controllers)? {
+        let c = &v.controller;
+        let (dir, p) = if v.null_off {
+            let mut off = p.clone();
+            off.controller.null_motion = Some("off".into());
+            (a.out.join(format!("{c}-null-off")), off)
+        } else {
+            (a.out.join(c), p.clone())
+        };
         let sim = p.build(Some(c))?;
         let data = crate::simulate::RunData::run(c, &p, sim, Some(&dir), None)?;
         data.write(&dir)?;
         let s = &data.summary;
         lines.push(format!(
-            "{c}: peak position error {:.4} mm, peak orientation error {:.4}°, hold drift {}{} -> {}/",
+            "{}: peak position error {:.4} mm, peak orientation error {:.4}°, hold drift {}{} -> {}/",
+            v.label(),
             s.max_position_error_m * 1e3,
             s.max_orientation_error_rad.to_degrees(),
             s.hold_drift_rad.map_or("n/a".into(), |x| format!("{x:.3e} rad")),
             if s.diverged { ", DIVERGED" } else { "" },
             dir.display()
         ));
-        summaries.insert(c.clone(), data.summary_json());
+        summaries.insert(v.label(), data.summary_json());
     }
     if a.json {
         return args::print_json(

@@ -364,9 +364,10 @@ fn campaign_reports_limits_speed_and_drift_per_variant() {
 
 /// `sroc campaign --replay N` re-runs run N of a campaign with full outputs: on the UR5 elbow
 /// reach, the run campaign.json names as sr-osc's worst hold drift (`worst_run`) replays to that
-/// drift and peak position, bit for bit, and osc-dls's replay to its own worst peak position;
-/// `draw.json` holds the draw; the outputs are those of `sroc simulate`; campaign.md lists the
-/// worst runs; run 0 exits 2 naming `--replay`.
+/// drift, bit for bit, sr-osc with its null motion off (written to `sr-osc-null-off/`) to its
+/// own worst hold drift, and osc-dls's replay to its own worst peak position; `draw.json` holds
+/// the draw; the outputs are those of `sroc simulate`; campaign.md lists the worst runs; run 0
+/// exits 2 naming `--replay`.
 #[test]
 fn campaign_replays_its_worst_run_with_full_outputs() {
     let dir = tmp("replay");
@@ -376,17 +377,20 @@ fn campaign_replays_its_worst_run_with_full_outputs() {
     assert!(o.status.success(), "campaign failed: {}", String::from_utf8_lossy(&o.stderr));
     let c: Value = serde_json::from_slice(&o.stdout).unwrap();
     let sr = &c["variants"]["sr-osc"]["perturbed"];
+    let off = &c["variants"]["sr-osc (null off)"]["perturbed"];
     let dls = &c["variants"]["osc-dls"]["perturbed"];
     let n = sr["hold_drift_rad"]["worst_run"].as_u64().unwrap();
+    let k = off["hold_drift_rad"]["worst_run"].as_u64().unwrap();
     let m = dls["peak_position_mm"]["worst_run"].as_u64().unwrap();
-    assert!((1..=4).contains(&n) && (1..=4).contains(&m), "{sr} {dls}");
+    assert!((1..=4).contains(&n) && (1..=4).contains(&k) && (1..=4).contains(&m), "{sr} {off} {dls}");
     let md = std::fs::read_to_string(dir.join("c/campaign.md")).unwrap();
     assert!(md.contains("| controller | peak orient. | peak pos. | max \\|q̇\\|/limit | hold drift |"), "{md}");
-    for (controller, run, key, summary_key, scale, stats) in [
-        ("sr-osc", n, "hold_drift_rad", "hold_drift_rad", 1.0, &sr["hold_drift_rad"]),
-        ("osc-dls", m, "peak_position_mm", "max_position_error_m", 1e3, &dls["peak_position_mm"]),
+    for (controller, label, sub, run, key, summary_key, scale, stats) in [
+        ("sr-osc", "sr-osc", "sr-osc", n, "hold_drift_rad", "hold_drift_rad", 1.0, &sr["hold_drift_rad"]),
+        ("sr-osc", "sr-osc (null off)", "sr-osc-null-off", k, "hold_drift_rad", "hold_drift_rad", 1.0, &off["hold_drift_rad"]),
+        ("osc-dls", "osc-dls", "osc-dls", m, "peak_position_mm", "max_position_error_m", 1e3, &dls["peak_position_mm"]),
     ] {
-        let out = format!("r{run}");
+        let out = format!("r{run}-{sub}");
         let r = sroc_in(
             Some(&dir),
             &["campaign", sc, "--seed", "3", "--replay", &run.to_string(), "--controllers", controller, "--out", &out, "--json"],
@@ -394,10 +398,10 @@ fn campaign_replays_its_worst_run_with_full_outputs() {
         assert!(r.status.success(), "replay failed: {}", String::from_utf8_lossy(&r.stderr));
         let j: Value = serde_json::from_slice(&r.stdout).unwrap();
         assert_eq!(j["run"], run);
-        let summary = &j["summaries"][controller];
-        assert_eq!(summary[summary_key].as_f64().unwrap() * scale, stats["max"].as_f64().unwrap(), "{key}: {summary}");
+        let summary = &j["summaries"][label];
+        assert_eq!(summary[summary_key].as_f64().unwrap() * scale, stats["max"].as_f64().unwrap(), "{label}, {key}: {summary}");
         for f in ["timeseries.csv", "summary.json", "errors.png", "joints.png", "torques.png"] {
-            assert!(dir.join(&out).join(controller).join(f).is_file(), "{out}/{controller}/{f}");
+            assert!(dir.join(&out).join(sub).join(f).is_file(), "{out}/{sub}/{f}");
         }
         let draw: Value = serde_json::from_str(&std::fs::read_to_string(dir.join(&out).join("draw.json")).unwrap()).unwrap();
         assert_eq!(draw["run"], run);
