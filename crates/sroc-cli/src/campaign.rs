@@ -4,7 +4,8 @@
 //! scenario's `[campaign]` table), and every requested controller runs under the same draw
 //! (the singularity-robust ones also with their null motion off). Runs go in parallel with a
 //! progress bar; the result is deterministic for a seed. Writes `campaign.json`, `campaign.md`
-//! and `campaign.png` (peak orientation error per run, per controller).
+//! and `campaign.png` (peak orientation error per run, per controller; the peak position error
+//! where no run has an orientation error, as on a planar arm).
 
 use crate::args;
 use crate::plots::{register_fonts, PALETTE};
@@ -295,20 +296,26 @@ pub(crate) fn class_text(r: &Ranges) -> String {
 }
 
 /// Strip plot: one column per variant, one dot per perturbed run (peak orientation error, log
-/// scale), the nominal run as a black bar.
+/// scale; the peak position error where no run has an orientation error, as on a planar arm),
+/// the nominal run as a black bar.
 fn plot(path: &Path, title: &str, o: &Outcome) -> Result<(), Box<dyn std::error::Error>> {
     register_fonts();
     let deg = 180.0 / std::f64::consts::PI;
-    let all: Vec<f64> = o
-        .runs
-        .iter()
-        .flatten()
-        .chain(o.nominal.iter())
-        .map(|r| r.peak_orientation_rad * deg)
-        .filter(|x| x.is_finite() && *x > 0.0)
-        .collect();
-    let lo = all.iter().copied().fold(f64::INFINITY, f64::min).max(1e-6).log10().floor();
-    let hi = all.iter().copied().fold(f64::NEG_INFINITY, f64::max).max(1e-5).log10().ceil().max(lo + 1.0);
+    let positive = |x: &f64| x.is_finite() && *x > 0.0;
+    let every = || o.runs.iter().flatten().chain(o.nominal.iter());
+    let orientation = |r: &RunMetrics| r.peak_orientation_rad * deg;
+    let position = |r: &RunMetrics| r.peak_position_m * 1e3;
+    let (value, y_desc): (&dyn Fn(&RunMetrics) -> f64, &str) = if every().map(orientation).any(|x| positive(&x)) {
+        (&orientation, "peak orientation error [deg]")
+    } else {
+        (&position, "peak position error [mm]")
+    };
+    // Decades from the smallest positive value to the largest (at least one; 1e-6 to 1e-5 where
+    // no run has a positive value: the range must be finite, or the axis' key points never end).
+    let (min, max) = every().map(value).filter(positive).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    let (min, max) = if min <= max { (min, max) } else { (1e-6, 1e-5) };
+    let lo = min.max(1e-6).log10().floor();
+    let hi = max.max(1e-5).log10().ceil().max(lo + 1.0);
     let root = BitMapBackend::new(path, (1000, 560)).into_drawing_area();
     root.fill(&WHITE)?;
     let nv = o.variants.len();
@@ -331,7 +338,7 @@ fn plot(path: &Path, title: &str, o: &Outcome) -> Result<(), Box<dyn std::error:
                 String::new()
             }
         })
-        .y_desc("peak orientation error [deg]")
+        .y_desc(y_desc)
         .y_label_formatter(&|y| format!("1e{}", y.round() as i64))
         .y_labels((hi - lo) as usize + 1)
         .label_style(("sans-serif", 14))
@@ -341,13 +348,12 @@ fn plot(path: &Path, title: &str, o: &Outcome) -> Result<(), Box<dyn std::error:
         let c = PALETTE[i % PALETTE.len()];
         let n = runs.len().max(1) as f64;
         chart.draw_series(runs.iter().enumerate().filter_map(|(k, r)| {
-            let y = r.peak_orientation_rad * deg;
+            let y = value(r);
             // Deterministic jitter across the column.
-            (y.is_finite() && y > 0.0)
-                .then(|| Circle::new((i as f64 - 0.3 + 0.6 * (k as f64 + 0.5) / n, y.log10()), 3, c.mix(0.6).filled()))
+            positive(&y).then(|| Circle::new((i as f64 - 0.3 + 0.6 * (k as f64 + 0.5) / n, y.log10()), 3, c.mix(0.6).filled()))
         }))?;
-        let y = o.nominal[i].peak_orientation_rad * deg;
-        if y.is_finite() && y > 0.0 {
+        let y = value(&o.nominal[i]);
+        if positive(&y) {
             chart.draw_series(std::iter::once(PathElement::new(
                 vec![(i as f64 - 0.4, y.log10()), (i as f64 + 0.4, y.log10())],
                 BLACK.stroke_width(3),

@@ -411,3 +411,39 @@ fn campaign_replays_its_worst_run_with_full_outputs() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--replay"), "{}", String::from_utf8_lossy(&bad.stderr));
 }
+
+/// A campaign whose runs have no orientation error at all (the planar arm of
+/// `scenarios/planar-elbow.toml`) finishes and plots: its strip plot shows the peak position
+/// error instead. Before, the plot's log range from an empty set of positive values was infinite
+/// and the axis' key points never ended (the command hung). Guarded by a 120 s deadline, so a
+/// regression fails instead of hanging the suite.
+#[test]
+fn campaign_without_orientation_errors_finishes_and_plots() {
+    let dir = tmp("campaign-planar");
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/planar-elbow.toml");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sroc"))
+        .args(["campaign", scenario.to_str().unwrap(), "--runs", "3", "--seed", "1", "--out", "c", "--json"])
+        .current_dir(&dir)
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("run sroc");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("sroc campaign on planar-elbow did not finish within 120 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    assert!(status.success());
+    let mut out = String::new();
+    std::io::Read::read_to_string(child.stdout.as_mut().unwrap(), &mut out).unwrap();
+    let c: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(c["variants"]["sr-osc"]["perturbed"]["peak_orientation_deg"]["max"].as_f64(), Some(0.0), "{c}");
+    assert!(c["variants"]["sr-osc"]["perturbed"]["peak_position_mm"]["median"].as_f64().unwrap() > 1.0, "{c}");
+    let png = std::fs::read(dir.join("c/campaign.png")).unwrap();
+    assert!(png.len() > 1000 && png.starts_with(b"\x89PNG"), "{} bytes", png.len());
+}
