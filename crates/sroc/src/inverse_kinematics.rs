@@ -48,6 +48,13 @@ pub(crate) struct Linearised {
     jjt: Mat6,
 }
 
+impl Default for Linearised {
+    /// [`Linearised::empty`].
+    fn default() -> Self {
+        Linearised::empty()
+    }
+}
+
 impl Linearised {
     /// Storage for [`Linearised::fill`].
     #[inline]

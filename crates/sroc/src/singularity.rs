@@ -168,7 +168,6 @@ impl Measures {
     }
 }
 
-/// Determinant of the leading `n × n` block by LU with partial pivoting.
 /// `det J_t` of a square task Jacobian (`m = n`), `None` otherwise: the signed measure of paper
 /// eq. 1, which changes sign where the locus of a simple singularity is crossed.
 ///
@@ -185,26 +184,22 @@ pub fn task_determinant(model: &Model, task: &TaskJacobian) -> Option<f64> {
     (task.m == model.dof()).then(|| square_det(&task.j, task.m))
 }
 
-/// [`task_determinant`] at `q` (one forward-kinematics pass and the task Jacobian).
-pub fn task_determinant_at(model: &Model, q: &JVec) -> Option<f64> {
-    task_determinant(model, &task_jacobian(model, &forward_kinematics(model, q)))
-}
-
+/// Determinant of the leading `n × n` block (`n ≤ 6`) by Gaussian elimination with partial
+/// pivoting on a row-major copy, rows swapped whole. The size is a literal where it is 6 (every
+/// 6-joint arm with a full task), so that the loops unroll and the indexing needs no checks; the
+/// same operations in the same order either way.
 fn square_det(j: &Jac, n: usize) -> f64 {
-    // The size a literal where it is 6 (every 6-joint arm with a full task), so that the loops
-    // unroll and the indexing needs no checks; the same operations in the same order either way.
     if n == 6 {
-        square_det_of::<6>(j, 6)
+        eliminate(j, 6)
     } else {
-        square_det_of::<6>(j, n.min(6))
+        eliminate(j, n.min(6))
     }
 }
 
-/// Gaussian elimination with partial pivoting of the leading `n × n` block (`n ≤ N ≤ 6`) on a
-/// row-major copy, rows swapped whole.
+/// The elimination of [`square_det`].
 #[inline(always)]
-fn square_det_of<const N: usize>(j: &Jac, n: usize) -> f64 {
-    let mut a = [[0.0f64; N]; N];
+fn eliminate(j: &Jac, n: usize) -> f64 {
+    let mut a = [[0.0f64; 6]; 6];
     for (r, row) in a.iter_mut().enumerate().take(n) {
         for (c, x) in row.iter_mut().enumerate().take(n) {
             *x = j[(r, c)];

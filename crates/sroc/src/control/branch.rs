@@ -109,17 +109,20 @@ pub(crate) enum SideMeasure<'a> {
 
 impl SideMeasure<'_> {
     /// The measure at `q` (`0` where it cannot be computed). `det J` is taken from the task
-    /// linearised at `q`, filled into `keep` where one is given (for the next tick's step).
-    fn at(&self, model: &Model, q: &JVec, keep: Option<&mut Option<Linearised>>) -> f64 {
+    /// linearised at `q`, filled into `lin` (which the caller can then reuse at `q`).
+    fn at(&self, model: &Model, q: &JVec, lin: &mut Linearised) -> f64 {
         match self {
             SideMeasure::Catalog(decl) => measure_value_at(model, q, decl),
             SideMeasure::Determinant => {
-                let mut scratch = None;
-                let lin = keep.unwrap_or(&mut scratch).get_or_insert_with(Linearised::empty);
                 lin.fill(model, q);
                 lin.task_determinant(model).unwrap_or(0.0)
             }
         }
+    }
+
+    /// Whether [`SideMeasure::at`] fills its linearisation.
+    fn linearises(&self) -> bool {
+        matches!(self, SideMeasure::Determinant)
     }
 }
 
@@ -137,11 +140,10 @@ pub(crate) struct Side<'a> {
 pub(crate) struct BranchTracker {
     /// `q*_H`, the solution of the pose ahead.
     ahead: Option<JVec>,
-    /// The task linearised at `q*_H`, where this tick's side test (`det J`) computed it: the
-    /// next tick's step toward the pose ahead starts from it.
-    ahead_lin: Option<Linearised>,
-    /// Whether `ahead_lin` is that of the current `q*_H` (its storage is kept, and filled in
-    /// place, from tick to tick).
+    /// Storage for the task linearised at `q*_H` by the side test (`det J`), filled in place
+    /// from tick to tick: the next tick's step toward the pose ahead starts from it.
+    ahead_lin: Linearised,
+    /// Whether `ahead_lin` is that of the current `q*_H`.
     ahead_lin_fresh: bool,
     /// `q*`, the solution of the current pose.
     now: Option<JVec>,
@@ -153,9 +155,12 @@ pub(crate) struct BranchTracker {
 }
 
 impl BranchTracker {
-    /// Forgets the branch (no type II singularity takes part).
+    /// Forgets the branch (no type II singularity takes part). The linearisation's storage is
+    /// kept, only marked stale: this runs on every tick outside a type II visit, and writing a
+    /// fresh 2-kB `Linearised` there would cost every such tick.
     pub(crate) fn reset(&mut self) {
-        *self = BranchTracker::default();
+        let BranchTracker { ahead, ahead_lin: _, ahead_lin_fresh, now, jumped, crossing } = self;
+        (*ahead, *ahead_lin_fresh, *now, *jumped, *crossing) = (None, false, None, false, None);
     }
 
     /// The target of this tick (see the module docs). `null_dir` is the null motion of a
@@ -177,11 +182,9 @@ impl BranchTracker {
         // the branch is never re-decided).
         let horizon = reference.preview.as_ref().map_or(0.0, |p| p.horizon);
         let mut q_ahead = match self.ahead {
-            Some(t) => match (&self.ahead_lin, self.ahead_lin_fresh) {
-                // Linearised at `t` by the last tick's side test.
-                (Some(lin), true) => t + lin.step(pa, ra, None, &opts).0,
-                _ => inverse_kinematics_step(model, &t, pa, ra, &opts).0,
-            },
+            // Linearised at `t` by the last tick's side test, or not.
+            Some(t) if self.ahead_lin_fresh => t + self.ahead_lin.step(pa, ra, None, &opts).0,
+            Some(t) => inverse_kinematics_step(model, &t, pa, ra, &opts).0,
             None => decide(model, q, pa, ra, null_dir, &opts)?,
         };
         if self.ahead.is_some() && self.crossing.is_none() && horizon > 0.0 {
@@ -220,16 +223,25 @@ impl BranchTracker {
             };
             // The task linearised at `start` where the side test needed it (`det J`), for the
             // tracking step below.
-            let mut start_lin = None;
+            let mut start_lin: Option<Linearised> = None;
             if let Some(side) = side {
                 // The current pose's solution lies across the locus from the solution ahead
                 // (and the arm with it): the reference passes near the singularity, not through
                 // it, and that solution is the one that swings to the other branch faster than
                 // the arm can. The target goes to the branch ahead instead, the null motion's
                 // share concentrated where the arm reaches the locus (see `crossing_target`).
-                let s_ahead = side.measure.at(model, &q_ahead, Some(&mut self.ahead_lin));
-                self.ahead_lin_fresh = matches!(side.measure, SideMeasure::Determinant);
-                if s_ahead * side.now < 0.0 && s_ahead * side.measure.at(model, &start, Some(&mut start_lin)) < 0.0 {
+                let s_ahead = side.measure.at(model, &q_ahead, &mut self.ahead_lin);
+                self.ahead_lin_fresh = side.measure.linearises();
+                // The measure at `start`, its linearisation kept where the measure made one.
+                let mut s_start = || {
+                    let mut lin = Linearised::empty();
+                    let s = side.measure.at(model, &start, &mut lin);
+                    if side.measure.linearises() {
+                        start_lin = Some(lin);
+                    }
+                    s
+                };
+                if s_ahead * side.now < 0.0 && s_ahead * s_start() < 0.0 {
                     self.jumped = true;
                     self.now = None;
                     let seen = (*q, side.now);

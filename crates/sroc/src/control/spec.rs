@@ -52,7 +52,7 @@ impl PerAxis {
 /// | `observer`, `observer_gain`, `observer_period` | torque controllers | `"off"` / `"momentum"`, `K_O` (1/s), control period (s) ([`Observer`]) |
 /// | `friction`, `friction_velocity`, `friction_rate`, `friction_high_pass`, `friction_max` | torque controllers with `observer = "momentum"` | `"off"` / `"coulomb"`, `v_c` (rad/s), `γ` (1/s), `ω_f` (rad/s), bound as a fraction of the torque limit ([`super::CoulombEstimate`]) |
 /// | `zoh`, `zoh_period` | torque controllers | `"off"` / `"predict"`, control period (s) ([`Zoh`]) |
-/// | `error_length` | `sr-osc`, `sr-rmrc` | characteristic length `L` (m) that splits a lost catalog direction's error between position and orientation ([`ErrorSplit`]; absent: the physical direction; SVD directions keep the unit metric) |
+/// | `error_length` | `sr-osc`, `sr-rmrc` | characteristic length `L` (m) that splits a lost catalog direction's error between position and orientation ([`ErrorSplit`]; absent: the physical direction; on SVD regions `sr-osc` splits `u_min` where the loss is of type II) |
 ///
 /// ```
 /// use sroc::control::{from_spec, ControllerSpec};

@@ -161,6 +161,9 @@ impl SrOsc {
             region.recheck_and_limit(model, td, state, reference, &o.gains, o.workspace_limit, BandShape::EaseOut, &mut cat);
             None
         };
+        // The run-time type of σ_min's pair (SVD source), read by the workspace limit, the error
+        // split and the escape below.
+        let sm_type = sm.as_ref().map(svd_type);
         // The error before the workspace limit clips it, for the fold test of the σ_min potential.
         let unclipped_error = td.error;
         let sv = svd_mode.then_some(&*svd);
@@ -168,7 +171,7 @@ impl SrOsc {
             // A reference within reach across the σ_min dip (a tangential pass): no limit.
             // A type II loss is no reach boundary (null motion turns the lost direction, it does
             // not change σ_min): no limit either.
-            (Some(sm), _) if !region.ahead_within_reach() && svd_type(sm) == SingularityType::I => {
+            (Some(sm), _) if !region.ahead_within_reach() && sm_type == Some(SingularityType::I) => {
                 apply_svd_workspace_limit(td, &o.gains, o.workspace_limit, sigma0, sm)
             }
             (Some(_), _) | (None, false) => {}
@@ -184,11 +187,9 @@ impl SrOsc {
             return torque_output(finite_or(td.dynamics.nle, JVec::zeros(), &mut d), d);
         };
         let mut lost = lost_directions(model, td, o.transition, o.error_split, sigma0, &mut cat, sv, &mut d);
-        if let (Some(sm), Some(sv), ErrorSplit::Length { length }) = (&sm, sv, o.error_split) {
+        if let (Some(SingularityType::II), Some(sv), ErrorSplit::Length { length }) = (sm_type, sv, o.error_split) {
             // SVD source: the split acts on a type II loss (a type I one keeps `u_min`).
-            if svd_type(sm) == SingularityType::II {
-                split_svd_directions(td, length, sv, &mut lost);
-            }
+            split_svd_directions(td, length, sv, &mut lost);
         }
         region.forget_departed(&lost);
         // Joint-space objectives in the null space: the limit potential, and for a redundant arm
@@ -281,7 +282,7 @@ impl SrOsc {
                 if let Some(sm) = &sm {
                     let w = 1.0 - region_weight(o.transition, sm.sigma, sigma0);
                     if w > 0.0 {
-                        if branch_escape && svd_type(sm) == SingularityType::II {
+                        if branch_escape && sm_type == Some(SingularityType::II) {
                             if branch_part.map_or(true, |(wb, _, _)| w > wb) {
                                 branch_part = Some((w, sm.v, None));
                             }
