@@ -201,6 +201,81 @@ pub fn left_singular(j: &Jac, m: usize, n: usize) -> (Mat6, Vec6) {
     (u, sigma)
 }
 
+/// The left singular vector of the smallest singular value of a `3 × n` block `B` (the leading
+/// `n` columns of `b`), from the eigenvalues of the symmetric `M = B Bᵀ`, without iterating:
+///
+/// - `λ₃`, the smallest eigenvalue of `M`, in closed form (`q = tr M / 3`,
+///   `p = √(‖M − q I‖²_F / 6)`, `r = det((M − q I)/p) / 2`,
+///   `λ₃ = q + 2 p cos(acos(r)/3 + 2π/3)`);
+/// - `u₃` along the largest cross product of two rows of `M − λ₃ I`: those rows span the plane of
+///   `u₁`, `u₂`, and each cross product is a column of `adj(M − λ₃ I) = (λ₁ − λ₃)(λ₂ − λ₃) u₃ u₃ᵀ`.
+///
+/// The vector's error is about `ε λ₁² / ((λ₁ − λ₃)(λ₂ − λ₃))`: forming `B Bᵀ` loses the
+/// smallest singular *value* (`λ₃ = σ₃²` is known only to `ε σ₁²`), not the direction, which
+/// depends on the gap to `σ₂`. Where that gap is below `10⁻⁶ λ₁` (the direction is then
+/// ill-determined, e.g. a block of rank one) it returns `None`, and the caller falls back to
+/// the Jacobi SVD ([`left_singular`]). Sign: the largest-magnitude component is positive.
+/// About a tenth of the instructions of [`left_singular`] on the PUMA's elbow block.
+///
+/// ```
+/// use sroc::{linalg::{left_singular, smallest_left_singular_3}, spatial::{Jac, MAX_DOF}};
+/// let j = Jac::from_fn(|r, c| if r < 3 && c < 3 { [[0.3, -0.1, 0.2], [0.05, 0.4, 0.1], [0.31, 0.29, 0.3]][r][c] } else { 0.0 });
+/// let u = smallest_left_singular_3(&j.fixed_rows::<3>(0).into_owned(), 3).unwrap();
+/// let (us, _) = left_singular(&j, 3, 3);
+/// let reference = us.fixed_view::<3, 1>(0, 2).into_owned();
+/// assert!((u.dot(&reference).abs() - 1.0).abs() < 1e-14);
+/// ```
+pub fn smallest_left_singular_3(b: &SMatrix<f64, 3, MAX_DOF>, n: usize) -> Option<nalgebra::Vector3<f64>> {
+    let mut m = nalgebra::Matrix3::<f64>::zeros();
+    for c in 0..n.min(MAX_DOF) {
+        let col = b.fixed_view::<3, 1>(0, c);
+        for i in 0..3 {
+            for k in 0..=i {
+                m[(i, k)] += col[i] * col[k];
+            }
+        }
+    }
+    let (m00, m11, m22, m10, m20, m21) = (m[(0, 0)], m[(1, 1)], m[(2, 2)], m[(1, 0)], m[(2, 0)], m[(2, 1)]);
+    let q = (m00 + m11 + m22) / 3.0;
+    let (d0, d1, d2) = (m00 - q, m11 - q, m22 - q);
+    let off = m10 * m10 + m20 * m20 + m21 * m21;
+    let p = ((d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * off) / 6.0).sqrt();
+    if !(p > 0.0) || !p.is_finite() {
+        return None;
+    }
+    // det((M − q I) / p) / 2
+    let det = d0 * (d1 * d2 - m21 * m21) - m10 * (m10 * d2 - m21 * m20) + m20 * (m10 * m21 - d1 * m20);
+    let r = (det / (2.0 * p * p * p)).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let l1 = q + 2.0 * p * phi.cos();
+    let l3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    let rows = [
+        nalgebra::Vector3::new(m00 - l3, m10, m20),
+        nalgebra::Vector3::new(m10, m11 - l3, m21),
+        nalgebra::Vector3::new(m20, m21, m22 - l3),
+    ];
+    let cands = [rows[0].cross(&rows[1]), rows[0].cross(&rows[2]), rows[1].cross(&rows[2])];
+    let mut best = cands[0];
+    for c in &cands[1..] {
+        if c.norm_squared() > best.norm_squared() {
+            best = *c;
+        }
+    }
+    let norm = best.norm();
+    if !(norm > 1e-6 * l1 * l1) || !norm.is_finite() {
+        return None;
+    }
+    let u = best / norm;
+    let big = if u[0].abs() >= u[1].abs() && u[0].abs() >= u[2].abs() {
+        u[0]
+    } else if u[1].abs() >= u[2].abs() {
+        u[1]
+    } else {
+        u[2]
+    };
+    Some(if big < 0.0 { -u } else { u })
+}
+
 /// [`svd`] (`u0 = None`) or [`svd_from`].
 #[inline(always)]
 fn svd_with(j: &Jac, m: usize, n: usize, u0: Option<&Mat6>) -> Svd {

@@ -12,7 +12,7 @@
 //! Everything here is allocation-free.
 
 use crate::kinematics::{forward_kinematics, jacobian, Expressed, Kinematics, Point};
-use crate::linalg::{left_singular, svd, Svd};
+use crate::linalg::{left_singular, smallest_left_singular_3, svd, Svd};
 use crate::model::{FrameId, JointKind, LostDirection, Measure, Model, SingularityDecl, SingularityType, MAX_SINGULARITIES};
 use crate::spatial::{twist_rotation, JVec, Jac, Vec3, Vec6, MAX_DOF};
 
@@ -458,8 +458,14 @@ pub(crate) fn direction_base_with(model: &Model, kin: &Kinematics, d: &Singulari
                     &computed
                 }
             };
+            let block = full.fixed_rows::<3>(0).into_owned();
+            if let Some(u) = smallest_left_singular_3(&block, joints) {
+                return Vec6::new(u[0], u[1], u[2], 0.0, 0.0, 0.0);
+            }
+            // An ill-determined direction (the two smallest singular values within 10⁻⁶ of the
+            // largest's square, e.g. fewer than two joints): the Jacobi SVD's complete basis.
             let mut b = Jac::zeros();
-            b.fixed_view_mut::<3, MAX_DOF>(0, 0).copy_from(&full.fixed_rows::<3>(0));
+            b.fixed_view_mut::<3, MAX_DOF>(0, 0).copy_from(&block);
             let (u, _) = left_singular(&b, 3, joints);
             // Column 2 of U: the smallest singular value of the 3-row block (zero if joints < 3).
             let u = u.column(2);

@@ -198,3 +198,90 @@ fn puma_without_shoulder_offset() -> sroc::Model {
     }
     b.control_point("wc", FrameId::Link(6), sroc::spatial::Iso3::identity()).build().unwrap()
 }
+
+/// The closed-form smallest left singular vector of a `3 × n` block (`linalg::
+/// smallest_left_singular_3`, behind the PUMA elbow's lost direction) against the one-sided
+/// Jacobi SVD, on random blocks whose smallest singular value is scaled down to 1, 10⁻³, 10⁻⁶
+/// and 0 of the largest, and two whose two smallest are equal (where it must decline).
+#[test]
+fn closed_form_smallest_left_singular_vector_is_the_jacobi_one() {
+    use sroc::linalg::{left_singular, smallest_left_singular_3, svd};
+    use sroc::spatial::{Jac, MAX_DOF};
+    let mut seed = 5;
+    let mut checked = 0;
+    for trial in 0..400 {
+        let n = 3 + trial % 4; // 3..=6 columns
+        let mut j = Jac::zeros();
+        for r in 0..3 {
+            for c in 0..n {
+                j[(r, c)] = lcg(&mut seed);
+            }
+        }
+        // Rebuild with a chosen smallest singular value: U diag(σ) Vᵀ.
+        let s = svd(&j, 3, n);
+        let shrink = [1.0, 1e-3, 1e-6, 0.0][trial % 4];
+        let mut rebuilt = Jac::zeros();
+        for k in 0..3 {
+            let sigma = if k == 2 { s.sigma[2] * shrink } else { s.sigma[k] };
+            for r in 0..3 {
+                for c in 0..n {
+                    rebuilt[(r, c)] += s.u[(r, k)] * sigma * s.v[(c, k)];
+                }
+            }
+        }
+        let block: nalgebra::SMatrix<f64, 3, MAX_DOF> = rebuilt.fixed_rows::<3>(0).into_owned();
+        let (u, sigma) = left_singular(&rebuilt, 3, n);
+        let reference = nalgebra::Vector3::new(u[(0, 2)], u[(1, 2)], u[(2, 2)]);
+        let gap = (sigma[1] * sigma[1] - sigma[2] * sigma[2]) / (sigma[0] * sigma[0]);
+        match smallest_left_singular_3(&block, n) {
+            Some(x) => {
+                // Error bound of the closed form: ε λ₁² / ((λ₁ − λ₃)(λ₂ − λ₃)).
+                let tol = 1e-13 / gap;
+                assert!((x.norm() - 1.0).abs() < 1e-14, "trial {trial}: not unit");
+                assert!(1.0 - x.dot(&reference).abs() < tol, "trial {trial}: {x:?} vs {reference:?} (gap {gap:e})");
+                assert!((block.transpose() * x).norm() <= sigma[2] + 1e-13 * sigma[0], "trial {trial}: not the smallest");
+                let big = x.iter().copied().fold(0.0f64, |a, v| if v.abs() > a.abs() { v } else { a });
+                assert!(big > 0.0, "trial {trial}: sign convention");
+                checked += 1;
+            }
+            None => assert!(gap < 1e-5, "trial {trial}: declined at gap {gap:e}"),
+        }
+    }
+    assert!(checked >= 390, "only {checked} of 400 checked");
+    // Two equal smallest singular values (rank one): the direction is ill-determined, declined.
+    let mut j = Jac::zeros();
+    for c in 0..3 {
+        j[(0, c)] = 0.3 + c as f64;
+    }
+    assert!(smallest_left_singular_3(&j.fixed_rows::<3>(0).into_owned(), 3).is_none());
+    assert!(smallest_left_singular_3(&Jac::zeros().fixed_rows::<3>(0).into_owned(), 3).is_none());
+}
+
+/// The PUMA elbow's lost direction (a `LinearBlock`) is the smallest left singular vector of the
+/// linear block of joints 1–3 (Jacobi SVD), up to sign, around the elbow lock and away from it.
+#[test]
+fn puma_elbow_direction_is_the_smallest_left_singular_vector_of_the_linear_block() {
+    use sroc::linalg::left_singular;
+    use sroc::spatial::Jac;
+    let p = robots::puma560();
+    let k = index(&p, "elbow");
+    let decl = &p.singularities()[k];
+    let (_, exact) = common::puma_exact_singularities().into_iter().find(|(n, _)| *n == "elbow").unwrap();
+    let mut seed = 3;
+    for trial in 0..100 {
+        let mut q = exact;
+        for (i, x) in q.iter_mut().enumerate() {
+            *x += if trial < 50 { 1e-3 } else { 1.0 } * lcg(&mut seed) * if i == 2 { 0.1 } else { 1.0 };
+        }
+        let q = p.joint_vector("q", &q).unwrap();
+        let kin = forward_kinematics(&p, &q);
+        let d = direction_base(&p, &kin, decl);
+        let full = jacobian(&p, &kin, &Point::control_point(&p), Expressed::Base);
+        let mut b = Jac::zeros();
+        b.fixed_rows_mut::<3>(0).copy_from(&full.fixed_rows::<3>(0));
+        let (u, _) = left_singular(&b, 3, 3);
+        let dot = d[0] * u[(0, 2)] + d[1] * u[(1, 2)] + d[2] * u[(2, 2)];
+        assert!(1.0 - dot.abs() < 1e-12, "trial {trial}: {d:?} vs column 2 of U (dot {dot})");
+        assert!(d.fixed_rows::<3>(3).norm() == 0.0);
+    }
+}
