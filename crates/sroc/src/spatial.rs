@@ -203,15 +203,23 @@ pub fn orientation_error(r: &Mat3, r_d: &Mat3) -> Vec3 {
     0.5 * e
 }
 
-/// Angle of the rotation `rᵀ r_d` (rad, in `[0, π]`): the geodesic orientation distance.
+/// Angle of the rotation `M = rᵀ r_d` (rad, in `[0, π]`): the geodesic orientation distance,
+/// `θ = atan2(‖vee(M − Mᵀ)‖ / 2, (tr M − 1) / 2)` (`sin θ` and `cos θ`). Unlike
+/// `acos((tr M − 1) / 2)`, it keeps full relative precision for small angles: `acos` of a
+/// cosine one rounding step below 1 is already 1.5·10⁻⁸ rad, so sub-microradian errors would be
+/// quantised.
 ///
 /// ```
-/// use sroc::spatial::{rotation_angle, rot_z, Mat3};
+/// use sroc::spatial::{rotation_angle, rot_x, rot_z, Mat3};
 /// assert!((rotation_angle(&Mat3::identity(), &rot_z(2.5)) - 2.5).abs() < 1e-12);
+/// assert!((rotation_angle(&rot_x(0.3), &(rot_x(0.3) * rot_z(3e-9))) / 3e-9 - 1.0).abs() < 1e-6);
+/// assert_eq!(rotation_angle(&rot_x(0.3), &rot_x(0.3)), 0.0);
 /// ```
 pub fn rotation_angle(r: &Mat3, r_d: &Mat3) -> f64 {
     let m = r.transpose() * r_d;
-    (0.5 * (m.trace() - 1.0)).clamp(-1.0, 1.0).acos()
+    let sin = 0.5 * Vec3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]).norm();
+    let cos = 0.5 * (m.trace() - 1.0);
+    sin.atan2(cos)
 }
 
 /// Inertial parameters of a rigid body in some frame: mass `m` (kg), centre of mass `c` (m) and
