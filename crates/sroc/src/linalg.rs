@@ -801,6 +801,8 @@ const CERTIFY_MARGIN: f64 = 1e-10;
 const WARM_FLOOR: f64 = 1e-8;
 /// Largest number of shifted inverse iterations per tick.
 const WARM_ITERATIONS: usize = 4;
+/// Largest residual `‖G x − θ x‖ / tr G` of [`SigmaMinTracker::track_isolated`]'s vector.
+const ISOLATED_RESIDUAL: f64 = 1e-13;
 
 /// Where [`SigmaMinTracker::track`] took `σ_min` from.
 // Returned by value and consumed at once; boxing the SVD would allocate in a control tick.
@@ -856,8 +858,10 @@ impl SmallestSingular {
 /// `J` itself, not of `G`): the state changes the cost of a tick, not its result.
 /// [`SigmaMinTracker::reset`] forgets the warm start.
 ///
-/// Near and inside a region, where the whole SVD is needed, [`SigmaMinTracker::full_svd`]
-/// warm-starts it in the same way ([`svd_from`] from the last full SVD's `U`), with the same
+/// Near and inside a region, [`SigmaMinTracker::track_isolated`] runs the same warm path and
+/// also certifies that the other singular values are above a bound (one direction lost: the
+/// pair is all a tick needs); where they are not, [`SigmaMinTracker::full_svd`] warm-starts
+/// the whole SVD in the same way ([`svd_from`] from the last full SVD's `U`), with the same
 /// guarantee: the cold SVD's result to rounding.
 ///
 /// ```
@@ -942,11 +946,45 @@ impl SigmaMinTracker {
         self.seed(out);
     }
 
+    /// The smallest singular pair of the leading `m × n` block of `j` by the warm path alone,
+    /// where it is certified *isolated*: every other singular value above `bound`
+    /// (`G + tr G · x xᵀ − bound² I = L Lᵀ`, Cholesky; its smallest eigenvalue bounds `λ₂(G)`
+    /// from below by the interlacing of a rank-one update), and the vector `x` an eigenvector
+    /// of `G` to a residual `‖G x − θ x‖ ≤ 10⁻¹³ tr G` (its angle to `u_min` is at most
+    /// `‖r‖ / (λ₂ − θ)`). `Some((σ_min, u_min))`; `None` (no warm start, a failed certificate, two
+    /// singular values below `bound`) leaves the warm start as it was, and the caller takes
+    /// the full SVD ([`SigmaMinTracker::full_svd_into`]). What a tick inside an SVD region with one
+    /// direction lost needs, in about a third of the warm-started full SVD's instructions.
+    ///
+    /// ```
+    /// use sroc::linalg::{svd, SigmaMinTracker};
+    /// use sroc::spatial::Jac;
+    /// let mut j = Jac::from_fn(|r, c| if r < 6 && c < 6 { if r == c { 1.0 + r as f64 } else { 0.1 * ((r * 7 + c * 3) % 5) as f64 } } else { 0.0 });
+    /// j[(5, 5)] = 0.3; // σ_min ≈ 0.24; the next, σ₅ ≈ 0.93
+    /// let mut t = SigmaMinTracker::default();
+    /// t.full_svd(&j, 6, 6);
+    /// j[(2, 3)] += 1e-4; // one tick later
+    /// let (sigma, u) = t.track_isolated(&j, 6, 6, 0.5).unwrap();
+    /// let exact = svd(&j, 6, 6);
+    /// assert!((sigma - exact.sigma_min()).abs() < 1e-13);
+    /// assert!((u.dot(&exact.u.column(5).into_owned()).abs() - 1.0).abs() < 1e-13);
+    /// assert!(t.track_isolated(&j, 6, 6, 1.0).is_none()); // σ₅ is not above 1
+    /// ```
+    pub fn track_isolated(&mut self, j: &Jac, m: usize, n: usize, bound: f64) -> Option<(f64, Vec6)> {
+        if self.m != m || self.n != n {
+            return None;
+        }
+        let (sigma, u) = warm_sigma_min(j, m, n, &self.u, Some(bound))?;
+        self.u = u;
+        self.sigma = sigma;
+        Some((sigma, u))
+    }
+
     /// `σ_min` of the leading `m × n` block of `j` (see the type's docs): the certified warm
     /// path when it can, else the full SVD (returned, and reseeding the warm start).
     pub fn track(&mut self, j: &Jac, m: usize, n: usize) -> SmallestSingular {
         if self.m == m && self.n == n {
-            if let Some((sigma, u)) = warm_sigma_min(j, m, n, &self.u) {
+            if let Some((sigma, u)) = warm_sigma_min(j, m, n, &self.u, None) {
                 self.u = u;
                 self.sigma = sigma;
                 return SmallestSingular::Warm { sigma, u };
@@ -963,19 +1001,22 @@ impl SigmaMinTracker {
 /// Everything is done at the fixed size `6 × MAX_DOF` (straight-line code): `J` is copied with
 /// zeros past `m × n`, and `G − s I` is padded past `m` with a unit diagonal, which leaves the
 /// factorisation and the solves of the leading block unchanged.
-fn warm_sigma_min(j: &Jac, m: usize, n: usize, x0: &Vec6) -> Option<(f64, Vec6)> {
+///
+/// With `isolate = Some(b)` it also certifies that every other singular value exceeds `b`
+/// ([`SigmaMinTracker::track_isolated`]), and returns `None` where it cannot.
+fn warm_sigma_min(j: &Jac, m: usize, n: usize, x0: &Vec6, isolate: Option<f64>) -> Option<(f64, Vec6)> {
     if m == 0 || m > n || m > 6 || n > MAX_DOF {
         return None;
     }
     if n <= 6 {
-        warm_sigma_min_fixed::<6>(j, m, n, x0)
+        warm_sigma_min_fixed::<6>(j, m, n, x0, isolate)
     } else {
-        warm_sigma_min_fixed::<MAX_DOF>(j, m, n, x0)
+        warm_sigma_min_fixed::<MAX_DOF>(j, m, n, x0, isolate)
     }
 }
 
 /// [`warm_sigma_min`] with the rows of `J` held as `C ≥ n` entries.
-fn warm_sigma_min_fixed<const C: usize>(j: &Jac, m: usize, n: usize, x0: &Vec6) -> Option<(f64, Vec6)> {
+fn warm_sigma_min_fixed<const C: usize>(j: &Jac, m: usize, n: usize, x0: &Vec6, isolate: Option<f64>) -> Option<(f64, Vec6)> {
     let mut b = [[0.0; C]; 6];
     for (r, row) in b.iter_mut().enumerate().take(m) {
         for (c, e) in row.iter_mut().enumerate().take(n) {
@@ -1047,6 +1088,39 @@ fn warm_sigma_min_fixed<const C: usize>(j: &Jac, m: usize, n: usize, x0: &Vec6) 
     }
     let eta = CERTIFY_MARGIN.max(64.0 * f64::EPSILON * trace / theta);
     shifted((1.0 - eta) * theta)?;
+    if let Some(bound) = isolate {
+        // The vector: the residual `‖G x − θ x‖ ≤ ISOLATED_RESIDUAL · tr G` bounds the angle
+        // to `u_min` by `‖r‖ / (λ₂ − θ)`.
+        let mut r2 = 0.0;
+        for r in 0..m {
+            let mut gx = 0.0;
+            for c in 0..m {
+                gx += if c <= r { g[r][c] } else { g[c][r] } * x[c];
+            }
+            r2 += (gx - theta * x[r]).powi(2);
+        }
+        if !(r2.sqrt() <= ISOLATED_RESIDUAL * trace) {
+            return None;
+        }
+        // Every other eigenvalue above `b²`: `G + tr G · x xᵀ − b² I` positive definite. (Its
+        // smallest eigenvalue is at most `λ₂(G)`, by interlacing of a rank-one update, whatever
+        // the accuracy of `x`.)
+        let b2 = bound * bound;
+        let h = Mat6::from_fn(|r, c| {
+            if r < c {
+                0.0
+            } else if r >= m {
+                if r == c {
+                    1.0
+                } else {
+                    0.0
+                }
+            } else {
+                g[r][c] + trace * x[r] * x[c] - if r == c { b2 } else { 0.0 }
+            }
+        });
+        SmallCholesky::factor(&h, 6)?;
+    }
     Some((theta.sqrt(), x))
 }
 
@@ -1200,6 +1274,42 @@ mod tests {
                 assert!(warm >= 25, "{sig:?}: only {warm} of 30 ticks warm");
             }
         }
+    }
+
+    /// `track_isolated` along random walks (6 × 6): where it answers, `σ_min` and
+    /// `u_min` are the SVD's to rounding and the SVD's next singular value is above the bound;
+    /// where the two smallest are both below the bound it declines.
+    #[test]
+    fn isolated_pair_is_the_svd_one_and_declines_a_second_small_value() {
+        let mut rng = Rng(4242);
+        let mut answered = 0;
+        for (n, sig, bound, expect) in [
+            (6, [1.0, 0.8, 0.5, 0.3, 0.2, 1e-2], 0.1, true),
+            (6, [2.0, 1.5, 0.9, 0.6, 0.4, 3e-2], 0.3, true),
+            (6, [1.0, 0.8, 0.5, 0.3, 0.2, 1e-3], 0.19, true),
+            (6, [1.0, 0.8, 0.5, 0.3, 0.05, 1e-2], 0.1, false),  // σ₅ below the bound
+            (6, [1.0, 0.8, 0.5, 0.3, 0.011, 1e-2], 0.1, false), // a double singularity
+        ] {
+            let mut j = with_singular_values(&mut rng, 6, n, &sig);
+            let mut t = SigmaMinTracker::default();
+            t.full_svd(&j, 6, n);
+            for tick in 0..30 {
+                j += rng.jac(6, n, 1e-6);
+                let exact = svd(&j, 6, n);
+                match t.track_isolated(&j, 6, n, bound) {
+                    Some((sigma, u)) => {
+                        answered += 1;
+                        assert!(expect, "{sig:?} tick {tick}: answered with σ₅ = {} below {bound}", exact.sigma[4]);
+                        assert!(exact.sigma[4] > bound);
+                        assert!((sigma - exact.sigma_min()).abs() <= 1e-12 * exact.sigma[0], "{sig:?}: {sigma} vs {}", exact.sigma_min());
+                        let dot = u.dot(&exact.u.column(5).into_owned()).abs();
+                        assert!(1.0 - dot < 1e-12, "{sig:?} tick {tick}: |u · u_svd| = {dot}");
+                    }
+                    None => assert!(!expect, "{sig:?} tick {tick}: declined"),
+                }
+            }
+        }
+        assert_eq!(answered, 90);
     }
 
     #[test]

@@ -400,10 +400,14 @@ const SVD_CLEAR: f64 = (1.0 + SVD_MARGIN) * 1.01;
 /// lost, the workspace limit and the null potential do not act, so neither the full SVD nor
 /// `∇σ_min` is computed, and the returned `Svd` is a stand-in holding `σ_min` alone (every `σ_k`
 /// set to it, identity `U`, `V`), which gives [`lost_directions`] exactly what the full SVD
-/// would: no direction, and `σ_min` for the diagnostics. Otherwise the full SVD (directly,
-/// without the tracker's attempt, while the last tick was below `SVD_CLEAR · σ0`), warm-started
-/// from the last full SVD's `U` ([`SigmaMinTracker::full_svd`], `linalg::svd_from`): the cold
-/// SVD's result to rounding, in one or two Jacobi sweeps instead of six or more.
+/// would: no direction, and `σ_min` for the diagnostics. Near or inside a region (`σ_min` below
+/// `SVD_CLEAR · σ0`), where the warm path certifies that every other singular value is clear
+/// ([`SigmaMinTracker::track_isolated`]: one direction lost), the stand-in holds the pair in its
+/// last column and that bound for the others, which is all its readers take (the weights, the
+/// lost column, the pair): the SVD's result to rounding. Otherwise (two or more singular values
+/// below the bound, a failed certificate) the full SVD, warm-started from the last full SVD's
+/// `U` ([`SigmaMinTracker::full_svd`], `linalg::svd_from`): the cold SVD's result to rounding,
+/// in one or two Jacobi sweeps instead of six or more.
 pub(crate) fn sigma_min_pair<D: Level>(
     model: &Model,
     td: &TickData<D>,
@@ -446,23 +450,50 @@ pub(crate) fn tracked_svd<D: Level>(
     sv: &mut Svd,
 ) -> TrackedSvd {
     let (m, n) = (td.task.m, model.dof());
-    if tracker.last_sigma().is_some_and(|s| s < SVD_CLEAR * sigma0) {
-        tracker.full_svd_into(&td.task.j, m, n, sv);
-        return TrackedSvd::Full;
-    }
-    match tracker.track(&td.task.j, m, n) {
-        SmallestSingular::Full(full) => *sv = full,
-        SmallestSingular::Warm { sigma, u } if sigma >= SVD_CLEAR * sigma0 => {
-            *sv = Svd { m, n, ..Svd::default() };
-            for k in 0..m {
-                sv.sigma[k] = sigma;
+    let clear = SVD_CLEAR * sigma0;
+    if !tracker.last_sigma().is_some_and(|s| s < clear) {
+        match tracker.track(&td.task.j, m, n) {
+            SmallestSingular::Full(full) => {
+                *sv = full;
+                return TrackedSvd::Full;
             }
-            let v = td.task.j.transpose() * u / sigma;
-            return TrackedSvd::Clear(SigmaMin { sigma, u6: td.task.unpack(&u), v, grad: JVec::zeros() });
+            SmallestSingular::Warm { sigma, u } if sigma >= clear => {
+                *sv = Svd { m, n, ..Svd::default() };
+                for k in 0..m {
+                    sv.sigma[k] = sigma;
+                }
+                let v = td.task.j.transpose() * u / sigma;
+                return TrackedSvd::Clear(SigmaMin { sigma, u6: td.task.unpack(&u), v, grad: JVec::zeros() });
+            }
+            // Near or inside: as below.
+            SmallestSingular::Warm { .. } => {}
         }
-        SmallestSingular::Warm { .. } => tracker.full_svd_into(&td.task.j, m, n, sv),
+    }
+    // Near or inside a region with one direction lost: the smallest pair alone, where the
+    // warm path certifies every other singular value clear (`≥ SVD_CLEAR · σ0`, so that no
+    // other direction is lost and the weights see 1), else the full SVD.
+    match tracker.track_isolated(&td.task.j, m, n, clear) {
+        Some((sigma, u)) => write_isolated(td, n, sigma, &u, clear, sv),
+        None => tracker.full_svd_into(&td.task.j, m, n, sv),
     }
     TrackedSvd::Full
+}
+
+/// The stand-in `Svd` of an isolated smallest pair ([`tracked_svd`]): `σ_min`, `u_min` and
+/// `v_min = Jᵀ u_min / σ_min` in the last column (`m − 1`), and the certified lower bound `clear`
+/// for the other singular values. What its readers take from it: the weights `β` of every
+/// column (1 above `σ0`), the lost column `m − 1`, and the pair; the other columns of `U` and
+/// `V` are not singular vectors.
+fn write_isolated<D: Level>(td: &TickData<D>, n: usize, sigma: f64, u: &Vec6, clear: f64, sv: &mut Svd) {
+    let m = td.task.m;
+    *sv = Svd { m, n, ..Svd::default() };
+    let k = m - 1;
+    for c in 0..k {
+        sv.sigma[c] = clear;
+    }
+    sv.sigma[k] = sigma;
+    sv.u.column_mut(k).copy_from(u);
+    sv.v.column_mut(k).copy_from(&(td.task.j.transpose() * u / sigma));
 }
 
 /// Removes the share `1 − γ` of the component of `v` along `dir` when it is positive (motion
