@@ -479,6 +479,20 @@ pub fn retained_basis(m: usize, removed: &[Vec6]) -> (Mat6, usize) {
     }
     let r = m - d;
     let mut s = Mat6::zeros();
+    if d == 1 {
+        // One reflector (one direction removed, the common case): column `c` is
+        // `e_{1+c} − h (2 h_{1+c})`, the same operations as the general loop below (`h · e_j` is
+        // `h_j` exactly), written without the vector temporaries.
+        let h0 = &h[0];
+        for c in 0..r {
+            let f = 2.0 * h0[1 + c];
+            for i in 0..6 {
+                let e = if i == 1 + c { 1.0 } else { 0.0 };
+                s[(i, c)] = e - h0[i] * f;
+            }
+        }
+        return (s, r);
+    }
     for c in 0..r {
         let mut x = Vec6::zeros();
         x[d + c] = 1.0;
