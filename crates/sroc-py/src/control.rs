@@ -81,7 +81,7 @@ const KEYS: [(&str, &str); 37] = [
     ("friction_max", "bound of the friction estimate, as a fraction of the torque limit"),
     ("zoh", "\"off\" / \"predict\": command computed for the middle of the zero-order hold (torque controllers)"),
     ("zoh_period", "control period the command is held for (s), default 0.001"),
-    ("error_length", "characteristic length L (m) splitting a lost direction's error between position and orientation (sr-osc, sr-rmrc on catalog directions; sr-osc on SVD regions where the loss is of type II; default: the physical direction, u_min on SVD regions)"),
+    ("error_length", "characteristic length L (m) splitting a lost direction's error between position and orientation (sr-osc and sr-rmrc: on catalog directions, and on SVD regions where the loss is of type II; default: the physical direction, u_min on SVD regions)"),
     ("name", "controller name (given by the class)"),
 ];
 

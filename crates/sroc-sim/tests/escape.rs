@@ -353,6 +353,19 @@ fn error_split_trades_position_for_orientation() {
             last = Some((s.max_position_error_m, s.max_orientation_error_rad));
         }
     }
+    // sr-rmrc on SVD regions splits a type II loss too: measured 3.709 mm / 1.891 mrad at
+    // L = 1 m (u_min itself) and without, 1.111 / 6.636 at 0.3, 0.314 / 8.385 at 0.1.
+    sc.robot = "../robots/ur5.toml".into();
+    let mut last: Option<(f64, f64)> = None;
+    for l in [None, Some(0.3), Some(0.1)] {
+        sc.controller.error_length = l;
+        let (_, s) = run(&sc, "sr-rmrc", false);
+        assert!(!s.diverged && s.max_speed_ratio <= 1.0, "{s:?}");
+        if let Some((p, o)) = last {
+            assert!(s.max_position_error_m < p && s.max_orientation_error_rad > o, "sr-rmrc, L = {l:?}: {s:?}");
+        }
+        last = Some((s.max_position_error_m, s.max_orientation_error_rad));
+    }
     sc.robot = "../robots/ur5-discovered.toml".into();
     // sr-rmrc takes the same option: measured 0.135 mm / 4.660 mrad without, 0.686 / 3.434 with.
     sc.controller.error_length = None;

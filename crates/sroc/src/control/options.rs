@@ -358,9 +358,9 @@ impl WorkspaceLimit {
 /// the workspace limit still use the catalog's physical direction. Boundary singularities
 /// (`boundary = true`) keep it too: the reference beyond them is out of reach, not passing, and
 /// the workspace limit clips it along the physical direction. The SVD source's directions are
-/// `u_min` themselves, the `L = 1 m` split; `sr-osc` (and `sr-osc-svd`) splits them,
-/// `W⁻¹ u_min / |W⁻¹ u_min|`, where the run-time type test finds `σ_min`'s pair of type II, and
-/// keeps `u_min` on a type I loss; `sr-rmrc` keeps `u_min`. Cost: one SVD of the task Jacobian
+/// `u_min` themselves, the `L = 1 m` split; `sr-osc` (and `sr-osc-svd`) and `sr-rmrc` split
+/// them, `W⁻¹ u_min / |W⁻¹ u_min|`, where the run-time type test finds `σ_min`'s pair of type II,
+/// and keep `u_min` on a type I loss (`sr-rmrc` computes `∇σ_min` for that test only then). Cost: one SVD of the task Jacobian
 /// per tick while a catalog direction is lost (none outside the regions; none for the SVD
 /// source, whose SVD the tick has).
 ///

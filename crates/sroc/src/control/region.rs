@@ -418,6 +418,12 @@ pub(crate) fn sigma_min_pair<D: Level>(
     if let TrackedSvd::Clear(pair) = tracked_svd(model, td, sigma0, tracker, sv) {
         return Some(pair);
     }
+    smallest_pair_of(model, td, sv)
+}
+
+/// The smallest pair of a full (or isolated, [`tracked_svd`]) `Svd` of the task Jacobian, with
+/// `∇σ_min`; `None` where the task has more rows than the arm has joints (or none).
+pub(crate) fn smallest_pair_of<D: Level>(model: &Model, td: &TickData<D>, sv: &Svd) -> Option<SigmaMin> {
     let m = td.task.m;
     if m > model.dof() || m == 0 {
         return None;

@@ -13,10 +13,12 @@
 
 use super::bound::{bound, Limit};
 use super::branch::{BranchTracker, Side, SideMeasure};
-use super::potential::potential_gradient;
-use super::region::{lost_directions, tracked_svd, BandShape, CatalogEval, RegionTracker};
+use super::potential::{potential_gradient, svd_type};
+use super::region::{lost_directions, smallest_pair_of, split_svd_directions, tracked_svd, BandShape, CatalogEval, RegionTracker};
 use super::task::{base_diagnostics, finite_or, health_of, retained_basis, velocity_output, KinematicOnly, TickData};
-use super::{Controller, Escape, Gains, JointState, NullMotion, OptionsError, Output, RmrcOptions, TaskReference, DEFAULT_SIGMA0};
+use super::{
+    Controller, ErrorSplit, Escape, Gains, JointState, NullMotion, OptionsError, Output, RmrcOptions, TaskReference, DEFAULT_SIGMA0,
+};
 use crate::linalg::{SigmaMinTracker, SmallCholesky, Svd};
 use crate::model::{Model, SingularityType};
 use crate::spatial::{JVec, Mat6, Vec6};
@@ -187,7 +189,14 @@ impl Controller for SrRmrc {
         } else {
             None
         };
-        let lost = lost_directions(model, td, o.transition, o.error_split, DEFAULT_SIGMA0, &mut cat, sv, &mut d);
+        let mut lost = lost_directions(model, td, o.transition, o.error_split, DEFAULT_SIGMA0, &mut cat, sv, &mut d);
+        if let (Some(sv), ErrorSplit::Length { length }) = (sv, o.error_split) {
+            // SVD source: the split acts where the run-time type test finds σ_min's pair of
+            // type II, as in `sr-osc` (a type I loss keeps `u_min`).
+            if !lost.as_slice().is_empty() && smallest_pair_of(model, td, sv).as_ref().map(svd_type) == Some(SingularityType::II) {
+                split_svd_directions(td, length, sv, &mut lost);
+            }
+        }
         region.forget_departed(&lost);
         let mut v0 = JVec::zeros();
         if let NullMotion::On { gain, .. } = o.null_motion {
