@@ -40,7 +40,8 @@ def ticks_table(v):
     ticks = {(r["controller"], r["state"]): r for r in v["results"] if r["kind"] == "tick"}
     controllers = list(dict.fromkeys(r["controller"] for r in v["results"] if r["kind"] == "tick"))
     lines = [
-        "Each cell: median ns (Ir) and, against the anchor's plain OSC tick, ratio of medians / ratio of Ir.",
+        "Each cell: median ns (Ir) and, against the anchor's plain OSC tick, ratio of medians / ratio of minima / ratio of Ir"
+        " (the minima hold still on a noisy machine, the medians do not).",
         "",
         "| controller | " + " | ".join(f"`{s}`" for s in states) + " |",
         "|---|" + "---:|" * len(states),
@@ -54,7 +55,7 @@ def ticks_table(v):
                 continue
             cell = f"{fmt(r['ns_median'])} ({fmt(r['ir_per_call'])})"
             for cmp in r["compare"]:
-                cell += f"<br>{fmt(cmp['ratio_median'], 2)} / {fmt(cmp['ratio_ir'], 2)}"
+                cell += f"<br>{fmt(cmp['ratio_median'], 2)} / {fmt(cmp['ratio_min'], 2)} / {fmt(cmp['ratio_ir'], 2)}"
             cells.append(cell)
         lines.append(f"| `{c}` | " + " | ".join(cells) + " |")
     lines.append("")
