@@ -1047,24 +1047,7 @@ fn warm_sigma_min_fixed<const C: usize>(j: &Jac, m: usize, n: usize, x0: &Vec6, 
         y.iter().map(|v| v * v).sum::<f64>()
     };
     // Cholesky of G − s I (padded past m with 1 on the diagonal).
-    let shifted = |s: f64| {
-        let h = Mat6::from_fn(|r, c| {
-            if r < c {
-                0.0
-            } else if r >= m {
-                if r == c {
-                    1.0
-                } else {
-                    0.0
-                }
-            } else if r == c {
-                g[r][r] - s
-            } else {
-                g[r][c]
-            }
-        });
-        SmallCholesky::factor(&h, 6)
-    };
+    let shifted = |s: f64| factor_padded(m, |r, c| if r == c { g[r][r] - s } else { g[r][c] });
     let theta0 = rayleigh(x0);
     if !(theta0 >= WARM_FLOOR * trace && trace.is_finite()) {
         return None;
@@ -1106,22 +1089,30 @@ fn warm_sigma_min_fixed<const C: usize>(j: &Jac, m: usize, n: usize, x0: &Vec6, 
         // smallest eigenvalue is at most `λ₂(G)`, by interlacing of a rank-one update, whatever
         // the accuracy of `x`.)
         let b2 = bound * bound;
-        let h = Mat6::from_fn(|r, c| {
-            if r < c {
-                0.0
-            } else if r >= m {
-                if r == c {
-                    1.0
-                } else {
-                    0.0
-                }
-            } else {
-                g[r][c] + trace * x[r] * x[c] - if r == c { b2 } else { 0.0 }
-            }
-        });
-        SmallCholesky::factor(&h, 6)?;
+        factor_padded(m, |r, c| g[r][c] + trace * x[r] * x[c] - if r == c { b2 } else { 0.0 })?;
     }
     Some((theta.sqrt(), x))
+}
+
+/// The Cholesky factor of the symmetric 6 × 6 matrix whose lower triangle over the leading
+/// `m × m` block is `entry(r, c)` (`r ≥ c`), padded past `m` with a unit diagonal (which leaves
+/// the factorisation of the leading block unchanged); `None` if it is not positive definite.
+#[inline(always)]
+fn factor_padded(m: usize, entry: impl Fn(usize, usize) -> f64) -> Option<SmallCholesky<6>> {
+    let h = Mat6::from_fn(|r, c| {
+        if r < c {
+            0.0
+        } else if r >= m {
+            if r == c {
+                1.0
+            } else {
+                0.0
+            }
+        } else {
+            entry(r, c)
+        }
+    });
+    SmallCholesky::factor(&h, 6)
 }
 
 #[cfg(test)]
